@@ -1,0 +1,2 @@
+//! gearsfd — nonlinear dynamics of a two-stage spur-gear transmission supported by squeeze-film dampers.
+pub mod integrate;
