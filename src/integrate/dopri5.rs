@@ -19,7 +19,8 @@ pub const A: [[f64; 6]; 7] = [
     [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
 ];
 /// Fifth-order weights b_i (= last row of A: first same as last).
-pub const B: [f64; 7] = [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0, 0.0];
+pub const B: [f64; 7] =
+    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0, 0.0];
 /// Error weights e_i = b_i − b̂_i (dopri5.f `e1…e7`).
 pub const E: [f64; 7] =
     [71.0 / 57600.0, 0.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0, 22.0 / 525.0, -1.0 / 40.0];
@@ -133,7 +134,11 @@ impl Dopri5 {
     }
 
     /// Initial step selection, Hairer–Nørsett–Wanner I, §II.4, p. 169 (dopri5.f `hinit`).
-    fn initial_step<S: OdeSystem + ?Sized>(&mut self, sys: &mut S, state: &State) -> Result<f64, IntegrateError> {
+    fn initial_step<S: OdeSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        state: &State,
+    ) -> Result<f64, IntegrateError> {
         let n = self.n_err as f64;
         let (mut d0, mut d1) = (0.0, 0.0);
         for i in 0..self.n_err {

@@ -2,7 +2,6 @@
 
 use super::{IntegrateError, Observer, OdeSystem, State, Stepper};
 
-
 /// Limits of one integration call.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Limits {
@@ -90,4 +89,3 @@ where
     }
     Ok(Outcome { reason: StopReason::ReachedEnd, stats })
 }
-

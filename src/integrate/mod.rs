@@ -140,7 +140,16 @@ where
 
 /// Cubic Hermite interpolation between `(t0, y0, f0)` and `(t1, y1, f1)` (Hairer–Nørsett–Wanner I, §II.6,
 /// Eq. (6.7)); third order accurate, used as RK4's dense output.
-pub(crate) fn hermite(t0: f64, t1: f64, y0: &[f64], f0: &[f64], y1: &[f64], f1: &[f64], t: f64, out: &mut [f64]) {
+pub(crate) fn hermite(
+    t0: f64,
+    t1: f64,
+    y0: &[f64],
+    f0: &[f64],
+    y1: &[f64],
+    f1: &[f64],
+    t: f64,
+    out: &mut [f64],
+) {
     let h = t1 - t0;
     if h == 0.0 {
         out.copy_from_slice(y1);

@@ -1,0 +1,65 @@
+//! Film forces at the two damper locations (gear 1 and the intermediate shaft), behind a small trait so
+//! that "no damper", a linear viscous damper and the FEM squeeze-film damper plug into the model alike.
+
+/// Journal kinematics at a damper, SI: position (m) and velocity (m/s) in the fixed frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Journal {
+    /// x position (m).
+    pub x_m: f64,
+    /// y position (m).
+    pub y_m: f64,
+    /// x velocity (m/s).
+    pub vx_m_s: f64,
+    /// y velocity (m/s).
+    pub vy_m_s: f64,
+}
+
+/// Film force on the journal (N) and, when asked, its derivatives `jac[i][j] = ∂F_i/∂(x, y, ẋ, ẏ)_j`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SupportForceValue {
+    /// (Fx, Fy) in N.
+    pub force_n: [f64; 2],
+    /// ∂F/∂(x, y, ẋ, ẏ), in N/m and N s/m.
+    pub jac: [[f64; 4]; 2],
+}
+
+/// The force a damper film applies to its journal (seed Eqs. (3)–(4), (6)–(7): the terms F_x, F_y).
+pub trait SupportForce: std::fmt::Debug + Send {
+    /// Short description for summaries ("linear viscous 3000 N s/m", "sfd gumbel fast", …).
+    fn describe(&self) -> String;
+    /// Film force (and its derivatives if `with_jacobian`). The error text names the offending quantity.
+    fn evaluate(&mut self, j: &Journal, with_jacobian: bool) -> Result<SupportForceValue, String>;
+    /// A boxed copy (each parallel case owns its dampers).
+    fn box_clone(&self) -> Box<dyn SupportForce>;
+}
+
+impl Clone for Box<dyn SupportForce> {
+    fn clone(&self) -> Self {
+        self.box_clone()
+    }
+}
+
+/// A linear viscous damper F = −c v (for comparison with the film; constant c in N s/m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearDamper {
+    /// Damping coefficient (N s/m).
+    pub damping_n_s_m: f64,
+}
+
+impl SupportForce for LinearDamper {
+    fn describe(&self) -> String {
+        format!("linear viscous {} N s/m", self.damping_n_s_m)
+    }
+
+    fn evaluate(&mut self, j: &Journal, _with_jacobian: bool) -> Result<SupportForceValue, String> {
+        let c = self.damping_n_s_m;
+        Ok(SupportForceValue {
+            force_n: [-c * j.vx_m_s, -c * j.vy_m_s],
+            jac: [[0.0, 0.0, -c, 0.0], [0.0, 0.0, 0.0, -c]],
+        })
+    }
+
+    fn box_clone(&self) -> Box<dyn SupportForce> {
+        Box::new(*self)
+    }
+}
