@@ -1,3 +1,5 @@
 //! gearsfd — nonlinear dynamics of a two-stage spur-gear transmission supported by squeeze-film dampers.
+pub mod config;
 pub mod integrate;
 pub mod model;
+pub mod sweep;

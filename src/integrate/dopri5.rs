@@ -65,6 +65,7 @@ pub struct Dopri5 {
     ynew: Vec<f64>,
     // dense output of the last accepted step
     t_old: f64,
+    t_new: f64,
     h_last: f64,
     rc: [Vec<f64>; 5],
 }
@@ -101,6 +102,7 @@ impl Dopri5 {
             ytmp: z(),
             ynew: z(),
             t_old: 0.0,
+            t_new: f64::NAN,
             h_last: 0.0,
             rc: [z(), z(), z(), z(), z()],
         })
@@ -182,6 +184,10 @@ impl<S: OdeSystem + ?Sized> Stepper<S> for Dopri5 {
     }
 
     fn init(&mut self, sys: &mut S, state: &State) -> Result<u32, IntegrateError> {
+        // Continuing from the stepper's own last step: keep the FSAL slope and the controller's step size.
+        if self.h_last > 0.0 && state.t == self.t_new && state.y == self.ynew && self.h > 0.0 {
+            return Ok(0);
+        }
         sys.rhs(state.t, &state.y, &mut self.k[0])?;
         self.err_old = 1e-4;
         self.t_old = state.t;
@@ -280,6 +286,7 @@ impl<S: OdeSystem + ?Sized> Stepper<S> for Dopri5 {
                 self.h_last = h;
                 state.y.copy_from_slice(&self.ynew);
                 state.t = if last { t_end } else { t + h };
+                self.t_new = state.t;
                 let (first, rest) = self.k.split_at_mut(1);
                 first[0].copy_from_slice(&rest[5]);
                 let mut h_new = h / fac;

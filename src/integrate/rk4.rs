@@ -86,6 +86,10 @@ impl<S: OdeSystem + ?Sized> Stepper<S> for Rk4 {
     }
 
     fn init(&mut self, sys: &mut S, state: &State) -> Result<u32, IntegrateError> {
+        // Continuing from the stepper's own last step: keep the time grid and the cached end slope.
+        if self.k > 0 && state.t == self.t_new && state.y == self.y_new {
+            return Ok(0);
+        }
         self.origin = state.t;
         self.k = 0;
         self.t_old = state.t;

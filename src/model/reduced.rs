@@ -182,6 +182,29 @@ impl Coefficients {
     }
 }
 
+impl Coefficients {
+    /// Mesh forces, deflections and contact state at (τ, y).
+    pub fn mesh_state(&self, tau: f64, y: &[f64]) -> MeshState {
+        let ex = self.excitation(tau);
+        let wn2b = self.omega_n * self.omega_n * self.b1;
+        let mut out = MeshState {
+            force_n: [0.0; 2],
+            deflection_m: [0.0; 2],
+            separated: [false; 2],
+            back_side: [false; 2],
+        };
+        for (s, idx) in [XR1, XR2].into_iter().enumerate() {
+            let (f, df) = backlash(y[idx], self.beta[s]);
+            let gate = if self.damping_in_backlash { 1.0 } else { df };
+            out.force_n[s] = (ex.kappa[s] * f + self.zeta[s] * gate * y[idx + 1]) * wn2b;
+            out.deflection_m[s] = y[idx] * self.b1;
+            out.separated[s] = df == 0.0;
+            out.back_side[s] = y[idx] <= -self.beta[s];
+        }
+        out
+    }
+}
+
 /// Mesh excitation at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Excitation {
@@ -270,25 +293,8 @@ impl GearRotor {
     }
 
     /// Mesh quantities at (τ, y).
-    pub fn mesh_state(&mut self, tau: f64, y: &[f64]) -> MeshState {
-        let ex = self.excitation(tau);
-        let c = &self.c;
-        let wn2b = c.omega_n * c.omega_n * c.b1;
-        let mut out = MeshState {
-            force_n: [0.0; 2],
-            deflection_m: [0.0; 2],
-            separated: [false; 2],
-            back_side: [false; 2],
-        };
-        for (s, idx) in [XR1, XR2].into_iter().enumerate() {
-            let (f, df) = backlash(y[idx], c.beta[s]);
-            let gate = if c.damping_in_backlash { 1.0 } else { df };
-            out.force_n[s] = (ex.kappa[s] * f + c.zeta[s] * gate * y[idx + 1]) * wn2b;
-            out.deflection_m[s] = y[idx] * c.b1;
-            out.separated[s] = df == 0.0;
-            out.back_side[s] = y[idx] <= -c.beta[s];
-        }
-        out
+    pub fn mesh_state(&self, tau: f64, y: &[f64]) -> MeshState {
+        self.c.mesh_state(tau, y)
     }
 
     fn excitation(&mut self, tau: f64) -> Excitation {

@@ -1,0 +1,573 @@
+//! The run configuration: the only TOML-aware code of the crate.
+//!
+//! A configuration is TOML in SI units with the unit in every key. [`RunConfig::from_toml_str`] parses and
+//! validates in one pass: unknown keys are rejected (`deny_unknown_fields`), and every bad value yields a
+//! [`ConfigError`] naming the key, the value and what is allowed. The default set (PARAMETERS.md) is embedded;
+//! `RunConfig::default().to_toml()` is what `gearsfd params` prints, and parsing it back gives the same run.
+
+use crate::model::{Equations, GearParams, Harmonics};
+use serde::{Deserialize, Serialize};
+
+/// The configuration format version this build reads and writes.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// A configuration error. The text always names the key, the value and the allowed range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// The text is not valid TOML, has an unknown key or a value of the wrong type.
+    #[error("configuration is not valid: {0}")]
+    Syntax(String),
+    /// A value outside its allowed range.
+    #[error("{key} = {value}: {allowed}")]
+    Invalid {
+        /// Dotted key, e.g. `gears.mass_kg[1]`.
+        key: String,
+        /// The offending value as written.
+        value: String,
+        /// What is allowed.
+        allowed: String,
+    },
+}
+
+fn invalid(key: impl Into<String>, value: impl std::fmt::Display, allowed: impl Into<String>) -> ConfigError {
+    ConfigError::Invalid { key: key.into(), value: value.to_string(), allowed: allowed.into() }
+}
+
+/// Either the word `"auto"` or an explicit value.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Auto<T> {
+    /// An explicit value.
+    Value(T),
+    /// Chosen by the program (documented at the key).
+    Word(AutoWord),
+}
+
+/// The literal `"auto"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AutoWord {
+    /// `"auto"`.
+    Auto,
+}
+
+impl<T: Copy> Auto<T> {
+    /// The explicit value, if any.
+    pub fn value(&self) -> Option<T> {
+        match self {
+            Auto::Value(v) => Some(*v),
+            Auto::Word(_) => None,
+        }
+    }
+}
+
+/// The damper model at the two damper locations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DamperKind {
+    /// No film force (the squirrel cages remain).
+    None,
+    /// Linear viscous damper F = −c v with `supports.linear_damping_n_s_m`.
+    Linear,
+}
+
+/// Integration method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Classical RK4 with an integer number of steps per system period.
+    Rk4,
+    /// Adaptive Dormand–Prince 5(4).
+    Dopri5,
+}
+
+/// Initial state of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialState {
+    /// The static equilibrium under the mean load.
+    Static,
+    /// The seed's y0 = 0.1 in every dimensionless component (seed §3.1, step 1).
+    Seed,
+}
+
+/// `[gears]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GearsToml {
+    /// z1, z2, z3, z4.
+    pub teeth: [u32; 4],
+    /// Module of stage 1 and 2 (m).
+    pub module_m: [f64; 2],
+    /// Pressure angle of stage 1 and 2 (degrees).
+    pub pressure_angle_deg: [f64; 2],
+    /// m1, m2, m3, m4 (kg).
+    pub mass_kg: [f64; 4],
+    /// I1, I2, I3, I4 (kg m²).
+    pub inertia_kg_m2: [f64; 4],
+}
+
+/// `[mesh]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshToml {
+    /// Mean mesh stiffness k_o of each stage (N/m).
+    pub mean_stiffness_n_m: [f64; 2],
+    /// TVMS harmonic amplitudes per stage, j = 1, 2, … (N/m).
+    pub stiffness_harmonics_n_m: [Vec<f64>; 2],
+    /// TVMS harmonic phases (rad).
+    pub stiffness_phases_rad: [Vec<f64>; 2],
+    /// STE harmonic amplitudes per stage (m).
+    pub ste_harmonics_m: [Vec<f64>; 2],
+    /// STE harmonic phases (rad).
+    pub ste_phases_rad: [Vec<f64>; 2],
+    /// Half backlash b of each stage (m).
+    pub half_backlash_m: [f64; 2],
+    /// Mesh damping of each stage (N s/m).
+    pub damping_n_s_m: [f64; 2],
+    /// Keep mesh damping while the teeth are separated (seed Eq. (12)).
+    pub damping_in_backlash: bool,
+    /// `"corrected"` or `"as_printed"` (seed Eq. (8) sign, DESIGN §3).
+    pub equations: Equations,
+}
+
+/// `[supports]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SupportsToml {
+    /// Squirrel-cage stiffness at gear 1 and the intermediate shaft (N/m).
+    pub cage_stiffness_n_m: [f64; 2],
+    /// Squirrel-cage damping (N s/m).
+    pub cage_damping_n_s_m: [f64; 2],
+    /// Gear-4 bearing stiffness (N/m).
+    pub gear4_stiffness_n_m: f64,
+    /// Gear-4 bearing damping (N s/m).
+    pub gear4_damping_n_s_m: f64,
+    /// Damper model: `"none"` or `"linear"`.
+    pub damper: DamperKind,
+    /// Linear damper coefficient at each location (N s/m), used when `damper = "linear"`.
+    pub linear_damping_n_s_m: [f64; 2],
+}
+
+/// `[load]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadToml {
+    /// Input torque T1 (N m).
+    pub input_torque_n_m: f64,
+    /// Output torque T2 (N m); must balance T1: T2 = T1 z2 z4/(z1 z3).
+    pub output_torque_n_m: f64,
+}
+
+/// `[integrator]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntegratorToml {
+    /// `"rk4"` or `"dopri5"`.
+    pub method: Method,
+    /// RK4 steps per system period, or `"auto"`: at least `steps_per_mode_period` steps per period of the
+    /// highest linearised natural frequency (DESIGN §9).
+    pub steps_per_period: Auto<u32>,
+    /// Minimum RK4 steps per period of the highest natural frequency, for `"auto"`.
+    pub steps_per_mode_period: u32,
+    /// Dopri5 absolute tolerance on the dimensionless state (seed: 1e-8).
+    pub abstol: f64,
+    /// Dopri5 relative tolerance (seed: 1e-8).
+    pub reltol: f64,
+    /// Transient to discard (s), or `"auto"` = 5 time constants of the slowest linearised mode.
+    pub transient_s: Auto<f64>,
+    /// The transient also ends when two successive stroboscopic points agree to this relative tolerance.
+    pub settle_tolerance: f64,
+    /// `"static"` (equilibrium) or `"seed"` (0.1 in every component).
+    pub initial_state: InitialState,
+    /// Step limit of one integration.
+    pub max_steps: u64,
+}
+
+/// `[output]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputToml {
+    /// System periods analysed (and recorded) after the transient.
+    pub periods: u32,
+    /// Samples per system period of the recorded history.
+    pub samples_per_period: u32,
+}
+
+/// `[sweep]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepToml {
+    /// Lowest input speed (rpm).
+    pub speed_min_rpm: f64,
+    /// Highest input speed (rpm).
+    pub speed_max_rpm: f64,
+    /// Speed step (rpm).
+    pub speed_step_rpm: f64,
+}
+
+/// The configuration file as written (all keys required, so a printed file is complete).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConfigToml {
+    /// Format version; must be [`SCHEMA_VERSION`].
+    pub schema_version: u32,
+    #[allow(missing_docs)]
+    pub gears: GearsToml,
+    #[allow(missing_docs)]
+    pub mesh: MeshToml,
+    #[allow(missing_docs)]
+    pub supports: SupportsToml,
+    #[allow(missing_docs)]
+    pub load: LoadToml,
+    #[allow(missing_docs)]
+    pub integrator: IntegratorToml,
+    #[allow(missing_docs)]
+    pub output: OutputToml,
+    #[allow(missing_docs)]
+    pub sweep: SweepToml,
+}
+
+impl Default for ConfigToml {
+    /// PARAMETERS.md.
+    fn default() -> Self {
+        let g = GearParams::default();
+        Self {
+            schema_version: SCHEMA_VERSION,
+            gears: GearsToml {
+                teeth: g.teeth,
+                module_m: g.module_m,
+                pressure_angle_deg: [20.0, 20.0],
+                mass_kg: g.mass_kg,
+                inertia_kg_m2: g.inertia_kg_m2,
+            },
+            mesh: MeshToml {
+                mean_stiffness_n_m: g.mean_stiffness_n_m,
+                stiffness_harmonics_n_m: g.stiffness_harmonics.clone().map(|h| h.amplitudes),
+                stiffness_phases_rad: g.stiffness_harmonics.clone().map(|h| h.phases_rad),
+                ste_harmonics_m: g.ste_harmonics.clone().map(|h| h.amplitudes),
+                ste_phases_rad: g.ste_harmonics.clone().map(|h| h.phases_rad),
+                half_backlash_m: g.half_backlash_m,
+                damping_n_s_m: g.mesh_damping_n_s_m,
+                damping_in_backlash: true,
+                equations: Equations::Corrected,
+            },
+            supports: SupportsToml {
+                cage_stiffness_n_m: g.cage_stiffness_n_m,
+                cage_damping_n_s_m: g.cage_damping_n_s_m,
+                gear4_stiffness_n_m: g.gear4_stiffness_n_m,
+                gear4_damping_n_s_m: g.gear4_damping_n_s_m,
+                damper: DamperKind::None,
+                // the centred π-film damping of the default SFD in the short-bearing estimate πμRL³/(2c³)
+                linear_damping_n_s_m: [2980.0, 2980.0],
+            },
+            load: LoadToml { input_torque_n_m: g.input_torque_n_m, output_torque_n_m: g.output_torque_n_m },
+            integrator: IntegratorToml {
+                method: Method::Rk4,
+                steps_per_period: Auto::Word(AutoWord::Auto),
+                steps_per_mode_period: 20,
+                abstol: 1e-8,
+                reltol: 1e-8,
+                transient_s: Auto::Word(AutoWord::Auto),
+                settle_tolerance: 1e-9,
+                initial_state: InitialState::Static,
+                max_steps: 100_000_000,
+            },
+            output: OutputToml { periods: 64, samples_per_period: 32 },
+            sweep: SweepToml { speed_min_rpm: 2000.0, speed_max_rpm: 20000.0, speed_step_rpm: 200.0 },
+        }
+    }
+}
+
+/// Integrator settings after validation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IntegratorSettings {
+    /// Method.
+    pub method: Method,
+    /// Explicit RK4 steps per system period (None = automatic).
+    pub steps_per_period: Option<u32>,
+    /// For the automatic choice.
+    pub steps_per_mode_period: u32,
+    /// Dopri5 tolerances.
+    pub abstol: f64,
+    #[allow(missing_docs)]
+    pub reltol: f64,
+    /// Explicit transient (s), None = automatic.
+    pub transient_s: Option<f64>,
+    /// Poincaré agreement tolerance ending the transient early.
+    pub settle_tolerance: f64,
+    /// Initial state.
+    pub initial_state: InitialState,
+    /// Step limit.
+    pub max_steps: u64,
+}
+
+/// A validated run configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunConfig {
+    /// The text form, as parsed (printing it reproduces the run).
+    pub toml: ConfigToml,
+    /// The transmission in SI.
+    pub gears: GearParams,
+    /// Damper model.
+    pub damper: DamperKind,
+    /// Linear damper coefficients (N s/m).
+    pub linear_damping_n_s_m: [f64; 2],
+    /// Integrator.
+    pub integrator: IntegratorSettings,
+    /// Output.
+    pub output: OutputToml,
+    /// Sweep range.
+    pub sweep: SweepToml,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        // The embedded default is valid by construction; `tests/config.rs` checks it.
+        match Self::from_toml(ConfigToml::default()) {
+            Ok(c) => c,
+            Err(e) => unreachable!("embedded default configuration is invalid: {e}"),
+        }
+    }
+}
+
+struct Check<'a> {
+    errors: &'a mut Vec<ConfigError>,
+}
+
+impl Check<'_> {
+    fn positive(&mut self, key: &str, v: f64) {
+        if !(v.is_finite() && v > 0.0) {
+            self.errors.push(invalid(key, v, "must be finite and > 0"));
+        }
+    }
+    fn non_negative(&mut self, key: &str, v: f64) {
+        if !(v.is_finite() && v >= 0.0) {
+            self.errors.push(invalid(key, v, "must be finite and ≥ 0"));
+        }
+    }
+    fn finite(&mut self, key: &str, v: f64) {
+        if !v.is_finite() {
+            self.errors.push(invalid(key, v, "must be finite"));
+        }
+    }
+    fn positive_all(&mut self, key: &str, v: &[f64]) {
+        for (i, x) in v.iter().enumerate() {
+            self.positive(&format!("{key}[{i}]"), *x);
+        }
+    }
+    fn non_negative_all(&mut self, key: &str, v: &[f64]) {
+        for (i, x) in v.iter().enumerate() {
+            self.non_negative(&format!("{key}[{i}]"), *x);
+        }
+    }
+}
+
+impl RunConfig {
+    /// Parse and validate a TOML configuration.
+    pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
+        let t: ConfigToml =
+            toml::from_str(text).map_err(|e| ConfigError::Syntax(e.to_string().trim().to_string()))?;
+        Self::from_toml(t)
+    }
+
+    /// The configuration as TOML text (complete: every key present).
+    pub fn to_toml(&self) -> String {
+        to_toml_string(&self.toml)
+    }
+
+    /// Validate the text form. Reports the first error found, in key order.
+    pub fn from_toml(t: ConfigToml) -> Result<Self, ConfigError> {
+        let mut errors = Vec::new();
+        let mut c = Check { errors: &mut errors };
+        if t.schema_version != SCHEMA_VERSION {
+            c.errors.push(invalid(
+                "schema_version",
+                t.schema_version,
+                format!("this build reads version {SCHEMA_VERSION}"),
+            ));
+        }
+        let g = &t.gears;
+        for (i, z) in g.teeth.iter().enumerate() {
+            if *z < 5 {
+                c.errors.push(invalid(format!("gears.teeth[{i}]"), z, "must be an integer ≥ 5"));
+            }
+        }
+        c.positive_all("gears.module_m", &g.module_m);
+        for (i, a) in g.pressure_angle_deg.iter().enumerate() {
+            if !(a.is_finite() && *a > 0.0 && *a < 45.0) {
+                c.errors.push(invalid(
+                    format!("gears.pressure_angle_deg[{i}]"),
+                    a,
+                    "must be in (0, 45) degrees",
+                ));
+            }
+        }
+        c.positive_all("gears.mass_kg", &g.mass_kg);
+        c.positive_all("gears.inertia_kg_m2", &g.inertia_kg_m2);
+        let m = &t.mesh;
+        c.positive_all("mesh.mean_stiffness_n_m", &m.mean_stiffness_n_m);
+        for s in 0..2 {
+            let pairs = [
+                (
+                    "stiffness_harmonics_n_m",
+                    &m.stiffness_harmonics_n_m[s],
+                    "stiffness_phases_rad",
+                    &m.stiffness_phases_rad[s],
+                ),
+                ("ste_harmonics_m", &m.ste_harmonics_m[s], "ste_phases_rad", &m.ste_phases_rad[s]),
+            ];
+            for (ka, a, kp, p) in pairs {
+                c.non_negative_all(&format!("mesh.{ka}[{s}]"), a);
+                for (j, x) in p.iter().enumerate() {
+                    c.finite(&format!("mesh.{kp}[{s}][{j}]"), *x);
+                }
+                if a.len() != p.len() {
+                    c.errors.push(invalid(
+                        format!("mesh.{kp}[{s}]"),
+                        format!("{} phases", p.len()),
+                        format!("must have one phase per amplitude of mesh.{ka}[{s}] ({})", a.len()),
+                    ));
+                }
+            }
+            let sum: f64 = m.stiffness_harmonics_n_m[s].iter().sum();
+            if sum >= m.mean_stiffness_n_m[s] {
+                c.errors.push(invalid(
+                    format!("mesh.stiffness_harmonics_n_m[{s}]"),
+                    format!("{:?} (sum {sum:e})", m.stiffness_harmonics_n_m[s]),
+                    format!(
+                        "the amplitudes must sum to less than mesh.mean_stiffness_n_m[{s}] = {:e}, or the stiffness turns negative",
+                        m.mean_stiffness_n_m[s]
+                    ),
+                ));
+            }
+        }
+        c.positive_all("mesh.half_backlash_m", &m.half_backlash_m);
+        c.non_negative_all("mesh.damping_n_s_m", &m.damping_n_s_m);
+        let s = &t.supports;
+        c.positive_all("supports.cage_stiffness_n_m", &s.cage_stiffness_n_m);
+        c.non_negative_all("supports.cage_damping_n_s_m", &s.cage_damping_n_s_m);
+        c.positive("supports.gear4_stiffness_n_m", s.gear4_stiffness_n_m);
+        c.non_negative("supports.gear4_damping_n_s_m", s.gear4_damping_n_s_m);
+        c.non_negative_all("supports.linear_damping_n_s_m", &s.linear_damping_n_s_m);
+        c.positive("load.input_torque_n_m", t.load.input_torque_n_m);
+        c.positive("load.output_torque_n_m", t.load.output_torque_n_m);
+        let i = &t.integrator;
+        if let Some(n) = i.steps_per_period.value()
+            && n == 0
+        {
+            c.errors.push(invalid("integrator.steps_per_period", 0, "must be an integer ≥ 1 or \"auto\""));
+        }
+        if i.steps_per_mode_period < 4 {
+            c.errors.push(invalid(
+                "integrator.steps_per_mode_period",
+                i.steps_per_mode_period,
+                "must be an integer ≥ 4",
+            ));
+        }
+        c.positive("integrator.abstol", i.abstol);
+        c.positive("integrator.reltol", i.reltol);
+        if let Some(x) = i.transient_s.value() {
+            c.non_negative("integrator.transient_s", x);
+        }
+        c.positive("integrator.settle_tolerance", i.settle_tolerance);
+        if i.max_steps == 0 {
+            c.errors.push(invalid("integrator.max_steps", 0, "must be ≥ 1"));
+        }
+        if t.output.periods == 0 {
+            c.errors.push(invalid("output.periods", 0, "must be ≥ 1"));
+        }
+        if t.output.samples_per_period == 0 {
+            c.errors.push(invalid("output.samples_per_period", 0, "must be ≥ 1"));
+        }
+        let w = &t.sweep;
+        c.positive("sweep.speed_min_rpm", w.speed_min_rpm);
+        c.positive("sweep.speed_max_rpm", w.speed_max_rpm);
+        c.positive("sweep.speed_step_rpm", w.speed_step_rpm);
+        if w.speed_max_rpm < w.speed_min_rpm {
+            c.errors.push(invalid(
+                "sweep.speed_max_rpm",
+                w.speed_max_rpm,
+                format!("must be ≥ sweep.speed_min_rpm = {}", w.speed_min_rpm),
+            ));
+        }
+        if let Some(e) = errors.into_iter().next() {
+            return Err(e);
+        }
+        let gears = GearParams {
+            teeth: g.teeth,
+            module_m: g.module_m,
+            pressure_angle_rad: g.pressure_angle_deg.map(f64::to_radians),
+            mass_kg: g.mass_kg,
+            inertia_kg_m2: g.inertia_kg_m2,
+            mean_stiffness_n_m: m.mean_stiffness_n_m,
+            stiffness_harmonics: [0, 1].map(|s| Harmonics {
+                amplitudes: m.stiffness_harmonics_n_m[s].clone(),
+                phases_rad: m.stiffness_phases_rad[s].clone(),
+            }),
+            ste_harmonics: [0, 1].map(|s| Harmonics {
+                amplitudes: m.ste_harmonics_m[s].clone(),
+                phases_rad: m.ste_phases_rad[s].clone(),
+            }),
+            half_backlash_m: m.half_backlash_m,
+            mesh_damping_n_s_m: m.damping_n_s_m,
+            damping_in_backlash: m.damping_in_backlash,
+            cage_stiffness_n_m: s.cage_stiffness_n_m,
+            cage_damping_n_s_m: s.cage_damping_n_s_m,
+            gear4_stiffness_n_m: s.gear4_stiffness_n_m,
+            gear4_damping_n_s_m: s.gear4_damping_n_s_m,
+            input_torque_n_m: t.load.input_torque_n_m,
+            output_torque_n_m: t.load.output_torque_n_m,
+            equations: m.equations,
+        };
+        // Cross-field: the output torque must balance the input torque, or the drivetrain accelerates.
+        let t2 = gears.balanced_output_torque_n_m();
+        if (gears.output_torque_n_m - t2).abs() > 1e-9 * t2 {
+            return Err(invalid(
+                "load.output_torque_n_m",
+                gears.output_torque_n_m,
+                format!("must equal T1 (Rb2/Rb1)(Rb4/Rb3) = {t2} N m for the given input torque and teeth"),
+            ));
+        }
+        let integrator = IntegratorSettings {
+            method: i.method,
+            steps_per_period: i.steps_per_period.value(),
+            steps_per_mode_period: i.steps_per_mode_period,
+            abstol: i.abstol,
+            reltol: i.reltol,
+            transient_s: i.transient_s.value(),
+            settle_tolerance: i.settle_tolerance,
+            initial_state: i.initial_state,
+            max_steps: i.max_steps,
+        };
+        Ok(Self {
+            damper: s.damper,
+            linear_damping_n_s_m: s.linear_damping_n_s_m,
+            output: t.output.clone(),
+            sweep: t.sweep.clone(),
+            integrator,
+            gears,
+            toml: t,
+        })
+    }
+}
+
+fn to_toml_string(t: &ConfigToml) -> String {
+    let body = match toml::to_string(t) {
+        Ok(s) => s,
+        Err(e) => unreachable!("a ConfigToml always serialises: {e}"),
+    };
+    format!(
+        "# gearsfd run configuration (SI units; the unit is in every key).\n\
+         # Default set: the documented proposal of PARAMETERS.md, not the seed paper's missing tables.\n{body}"
+    )
+}
+
+/// Validate an input speed given on the command line.
+pub fn check_speed_rpm(key: &str, v: f64) -> Result<f64, ConfigError> {
+    if v.is_finite() && v > 0.0 && v <= 1.0e6 {
+        Ok(v)
+    } else {
+        Err(invalid(key, v, "must be finite, > 0 and ≤ 1e6 rpm"))
+    }
+}
