@@ -1,5 +1,6 @@
 //! Integrators: order conditions, observed orders, dense output, a forced oscillator's analytic steady state,
 //! and the driver's typed errors.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 use gearsfd::integrate::dopri5::{A, B, C, E};
 use gearsfd::integrate::{
     DenseOutput, Dopri5, EvalError, IntegrateError, Limits, OdeSystem, Rk4, State, StepInfo, Stepper,

@@ -1,5 +1,6 @@
 //! The reduced model against the independent 9-DOF physical form, and its analytic Jacobian against
 //! central finite differences.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 mod common;
 use common::SplitMix64;
 use gearsfd::integrate::{Dopri5, Jacobian, Limits, OdeSystem, State, Tolerances, integrate};

@@ -1,4 +1,5 @@
 //! Static equilibrium, linearised modes and the as-printed / corrected variants of the reduced model.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 use gearsfd::integrate::{Jacobian, OdeSystem};
 use gearsfd::model::{DIM, Equations, GearParams, GearRotor, Harmonics, modes, physical};
 use nalgebra::{DMatrix, SymmetricEigen};

@@ -220,7 +220,7 @@ impl<S: OdeSystem + ?Sized> Stepper<S> for Dopri5 {
             if last {
                 h = t_end - t;
             }
-            if !(h > h_min) && !last {
+            if (h <= h_min || h.is_nan()) && !last {
                 return Err(IntegrateError::StepSizeUnderflow { t, h, h_min });
             }
             // Stages 2..7 (stage 1 is FSAL from the previous step).
@@ -232,8 +232,7 @@ impl<S: OdeSystem + ?Sized> Stepper<S> for Dopri5 {
                     }
                     self.ytmp[i] = state.y[i] + h * acc;
                 }
-                let (done, rest) = self.k.split_at_mut(s);
-                let _ = done;
+                let (_, rest) = self.k.split_at_mut(s);
                 if s == 6 {
                     self.ynew.copy_from_slice(&self.ytmp);
                 }

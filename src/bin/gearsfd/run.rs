@@ -8,7 +8,7 @@ use std::path::PathBuf;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Input shaft speed (rpm).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub rpm: f64,
     /// Run configuration (TOML); default: the embedded set (`gearsfd params`).
     #[arg(long)]

@@ -1,0 +1,113 @@
+//! End-to-end tests of the `gearsfd` binary.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+use std::process::Command;
+
+fn gearsfd(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_gearsfd")).args(args).output().unwrap()
+}
+
+#[test]
+fn params_prints_the_default_configuration_and_run_reproduces_it_from_a_file() {
+    let out = gearsfd(&["params"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("[gears]") && text.contains("schema_version = 1"));
+    let dir = std::env::temp_dir().join(format!("gearsfd-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("params.toml");
+    std::fs::write(&path, &text).unwrap();
+    let a = gearsfd(&["run", "--rpm", "6000", "--periods", "4"]);
+    let b = gearsfd(&["run", "--rpm", "6000", "--periods", "4", "--config", path.to_str().unwrap()]);
+    assert!(a.status.success() && b.status.success(), "{}", String::from_utf8_lossy(&b.stderr));
+    assert_eq!(a.stdout, b.stdout, "the printed defaults must reproduce the default run exactly");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn run_prints_a_json_summary() {
+    let out = gearsfd(&["run", "--rpm", "4000", "--periods", "8", "--no-sfd"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["speed_rpm"], 4000.0);
+    assert_eq!(v["analysis_periods"], 8);
+    assert_eq!(v["method"], "rk4");
+    // 4000 rpm: fm1 = 25 · 4000/60 Hz, T = 2 Tm1
+    let fm1 = v["mesh_frequency_hz"][0].as_f64().unwrap();
+    assert!((fm1 - 25.0 * 4000.0 / 60.0).abs() < 1e-9);
+    assert!((v["system_period_s"].as_f64().unwrap() - 2.0 / fm1).abs() < 1e-15);
+    for k in ["x1", "y1", "x2", "y2", "x4", "y4"] {
+        let p = v["ppv_um"][k].as_f64().unwrap();
+        assert!(p > 0.0 && p < 1000.0, "{k}: {p}");
+    }
+    // the mean mesh force of a periodic steady state equals the static force T1/Rb1 (to the window's
+    // averaging error)
+    let s = &v["stages"][0];
+    let mean = s["mesh_force_n"]["mean"].as_f64().unwrap();
+    let stat = s["static_force_n"].as_f64().unwrap();
+    assert!((mean - stat).abs() < 1e-3 * stat, "{mean} vs {stat}");
+    let steps = v["steps"]["accepted"].as_u64().unwrap();
+    assert!(steps > 0);
+}
+
+#[test]
+fn seed_initial_state_flag_is_accepted_and_converges_to_the_same_attractor_at_low_speed() {
+    // The default transient (5 time constants) leaves e^-5 of the initial offset; the seed's state is far
+    // from equilibrium, so give both runs 20 time constants.
+    let text = String::from_utf8(gearsfd(&["params"]).stdout)
+        .unwrap()
+        .replace("transient_s = \"auto\"", "transient_s = 0.4");
+    let dir = std::env::temp_dir().join(format!("gearsfd-seed-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("long.toml");
+    std::fs::write(&path, text).unwrap();
+    let cfg = path.to_str().unwrap();
+    let a = gearsfd(&["run", "--rpm", "3000", "--periods", "4", "--config", cfg]);
+    let b = gearsfd(&["run", "--rpm", "3000", "--periods", "4", "--seed-initial", "--config", cfg]);
+    std::fs::remove_dir_all(&dir).ok();
+    let va: serde_json::Value = serde_json::from_slice(&a.stdout).unwrap();
+    let vb: serde_json::Value = serde_json::from_slice(&b.stdout).unwrap();
+    let pa = va["ppv_um"]["y1"].as_f64().unwrap();
+    let pb = vb["ppv_um"]["y1"].as_f64().unwrap();
+    assert!((pa - pb).abs() < 1e-6 * pa, "{pa} vs {pb}");
+    // the transient ends at transient_s (rounded up to whole periods) or earlier once the stroboscopic
+    // points settle, and says which
+    let d = va["transient"]["duration_s"].as_f64().unwrap();
+    let t = va["system_period_s"].as_f64().unwrap();
+    match va["transient"]["ended_by"].as_str().unwrap() {
+        "time_constants" => assert!((d - 0.4).abs() <= t, "{d}"),
+        "poincare_settled" => assert!(d < 0.4, "{d}"),
+        other => panic!("ended_by = {other}"),
+    }
+}
+
+#[test]
+fn bad_flags_exit_with_code_2_and_usage() {
+    for args in [
+        &["run"][..],
+        &["run", "--rpm"],
+        &["run", "--rpm", "abc"],
+        &["frobnicate"],
+        &["run", "--rpm", "1", "--bogus"],
+    ] {
+        let out = gearsfd(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.starts_with("error:") && (err.contains("Usage:") || err.contains("--help")),
+            "{args:?}: {err}"
+        );
+    }
+}
+
+#[test]
+fn bad_values_exit_with_code_1_and_name_the_value() {
+    let out = gearsfd(&["run", "--rpm", "-5"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim(),
+        "gearsfd: error: --rpm = -5: must be finite, > 0 and ≤ 1e6 rpm"
+    );
+    let out = gearsfd(&["run", "--rpm", "5000", "--config", "/nonexistent/gearsfd.toml"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("reading /nonexistent/gearsfd.toml"));
+}

@@ -1,0 +1,149 @@
+//! The run configuration: round trip of the printed defaults and the documented error of each class of bad
+//! value.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+use gearsfd::config::{ConfigError, RunConfig};
+
+fn default_text() -> String {
+    RunConfig::default().to_toml()
+}
+
+/// Replace the first line starting with `key =` inside `[section]` by `key = value`.
+fn with(section: &str, key: &str, value: &str) -> String {
+    let text = default_text();
+    let mut out = Vec::new();
+    let mut current = String::new();
+    let mut done = false;
+    for line in text.lines() {
+        if line.starts_with('[') {
+            current = line.trim_matches(|c| c == '[' || c == ']').to_string();
+        }
+        if !done && current == section && line.starts_with(&format!("{key} =")) {
+            out.push(format!("{key} = {value}"));
+            done = true;
+        } else {
+            out.push(line.to_string());
+        }
+    }
+    assert!(done, "key {section}.{key} not found in the default configuration");
+    out.join("\n")
+}
+
+fn err(text: &str) -> String {
+    RunConfig::from_toml_str(text).unwrap_err().to_string()
+}
+
+#[test]
+fn printed_defaults_parse_back_to_the_same_configuration() {
+    let text = default_text();
+    let parsed = RunConfig::from_toml_str(&text).unwrap();
+    assert_eq!(parsed, RunConfig::default());
+    assert_eq!(parsed.to_toml(), text, "printing is a fixed point");
+    // the embedded set is PARAMETERS.md
+    let g = &parsed.gears;
+    assert_eq!(g.teeth, [25, 50, 25, 50]);
+    assert_eq!(g.mean_stiffness_n_m, [4.0e8, 5.0e8]);
+    assert_eq!(g.half_backlash_m, [5.0e-5, 6.0e-5]);
+    assert_eq!(g.output_torque_n_m, 400.0);
+    let rb = g.base_radii_m();
+    for (r, e) in rb.iter().zip([0.035238, 0.070477, 0.035238, 0.070477]) {
+        assert!((r - e).abs() < 1e-6, "{r} vs {e}");
+    }
+    assert!((g.omega_n_rad_s() - 22697.0).abs() < 1.0, "ωn = {}", g.omega_n_rad_s());
+    let t = g.system_period_s(6000.0);
+    assert!((t - 2.0 * 60.0 / (6000.0 * 25.0)).abs() < 1e-18, "T = {t}");
+}
+
+#[test]
+fn an_edited_file_changes_the_run() {
+    let text = with("load", "input_torque_n_m", "50.0");
+    let text = text.replace("output_torque_n_m = 400.0", "output_torque_n_m = 200.0");
+    let c = RunConfig::from_toml_str(&text).unwrap();
+    assert_eq!(c.gears.input_torque_n_m, 50.0);
+    assert_eq!(c.gears.output_torque_n_m, 200.0);
+}
+
+#[test]
+fn each_class_of_bad_value_gives_the_documented_error() {
+    let cases: [(&str, &str, &str, &str); 12] = [
+        ("gears", "mass_kg", "[1.2, -2.2, 1.0, 2.8]", "gears.mass_kg[1] = -2.2: must be finite and > 0"),
+        (
+            "gears",
+            "inertia_kg_m2",
+            "[0.0, 6.5e-3, 6.5e-4, 8.5e-3]",
+            "gears.inertia_kg_m2[0] = 0: must be finite and > 0",
+        ),
+        ("gears", "module_m", "[nan, 0.003]", "gears.module_m[0] = NaN: must be finite and > 0"),
+        (
+            "gears",
+            "pressure_angle_deg",
+            "[20.0, 50.0]",
+            "gears.pressure_angle_deg[1] = 50: must be in (0, 45) degrees",
+        ),
+        ("gears", "teeth", "[25, 50, 3, 50]", "gears.teeth[2] = 3: must be an integer ≥ 5"),
+        ("mesh", "damping_n_s_m", "[-1.0, 2570.0]", "mesh.damping_n_s_m[0] = -1: must be finite and ≥ 0"),
+        ("mesh", "half_backlash_m", "[5.0e-5, inf]", "mesh.half_backlash_m[1] = inf: must be finite and > 0"),
+        (
+            "load",
+            "output_torque_n_m",
+            "300.0",
+            "load.output_torque_n_m = 300: must equal T1 (Rb2/Rb1)(Rb4/Rb3) = 400 N m for the given input torque and teeth",
+        ),
+        (
+            "integrator",
+            "steps_per_period",
+            "0",
+            "integrator.steps_per_period = 0: must be an integer ≥ 1 or \"auto\"",
+        ),
+        ("integrator", "abstol", "0.0", "integrator.abstol = 0: must be finite and > 0"),
+        ("output", "periods", "0", "output.periods = 0: must be ≥ 1"),
+        (
+            "sweep",
+            "speed_max_rpm",
+            "1000.0",
+            "sweep.speed_max_rpm = 1000: must be ≥ sweep.speed_min_rpm = 2000",
+        ),
+    ];
+    for (section, key, value, expected) in cases {
+        assert_eq!(err(&with(section, key, value)), expected, "{section}.{key} = {value}");
+    }
+    // TVMS amplitudes that would make the stiffness negative
+    assert_eq!(
+        err(&with("mesh", "stiffness_harmonics_n_m", "[[3.0e8, 2.0e8], [1.0e8]]")
+            .replace("stiffness_phases_rad = [[0.0], [0.0]]", "stiffness_phases_rad = [[0.0, 0.0], [0.0]]")),
+        "mesh.stiffness_harmonics_n_m[0] = [300000000.0, 200000000.0] (sum 5e8): the amplitudes must sum to less than \
+         mesh.mean_stiffness_n_m[0] = 4e8, or the stiffness turns negative"
+    );
+    // a phase list that does not match its amplitudes
+    assert_eq!(
+        err(&with("mesh", "ste_phases_rad", "[[0.0, 1.0], [0.0]]")),
+        "mesh.ste_phases_rad[0] = 2 phases: must have one phase per amplitude of mesh.ste_harmonics_m[0] (1)"
+    );
+    // schema version
+    assert_eq!(
+        err(&default_text().replace("schema_version = 1", "schema_version = 7")),
+        "schema_version = 7: this build reads version 1"
+    );
+}
+
+#[test]
+fn unknown_keys_wrong_types_and_missing_keys_are_syntax_errors_naming_the_key() {
+    let typo = default_text().replace("mass_kg =", "mass_kgs =");
+    match RunConfig::from_toml_str(&typo).unwrap_err() {
+        ConfigError::Syntax(m) => assert!(m.contains("unknown field `mass_kgs`"), "{m}"),
+        e => panic!("{e}"),
+    }
+    let wrong = with("integrator", "method", "\"euler\"");
+    match RunConfig::from_toml_str(&wrong).unwrap_err() {
+        ConfigError::Syntax(m) => assert!(m.contains("euler") && m.contains("method"), "{m}"),
+        e => panic!("{e}"),
+    }
+    let missing: String =
+        default_text().lines().filter(|l| !l.starts_with("reltol")).collect::<Vec<_>>().join("\n");
+    match RunConfig::from_toml_str(&missing).unwrap_err() {
+        ConfigError::Syntax(m) => assert!(m.contains("missing field `reltol`"), "{m}"),
+        e => panic!("{e}"),
+    }
+    // not TOML at all: an error, no panic
+    assert!(matches!(RunConfig::from_toml_str("[[[").unwrap_err(), ConfigError::Syntax(_)));
+    assert!(matches!(RunConfig::from_toml_str("").unwrap_err(), ConfigError::Syntax(_)));
+}
