@@ -62,7 +62,8 @@ fn period_rk4_default_steps(b: Bencher, rpm: f64) {
 #[divan::bench(args = [4000.0, 8000.0, 16000.0])]
 fn period_dopri5_1e_8(b: Bencher, rpm: f64) {
     let (mut m, y) = model(rpm);
-    let mut dp = Dopri5::new(DIM, Tolerances { abstol: 1e-8, reltol: 1e-8 }).unwrap().with_max_step(m.period() / 8.0);
+    let mut dp =
+        Dopri5::new(DIM, Tolerances { abstol: 1e-8, reltol: 1e-8 }).unwrap().with_max_step(m.period() / 8.0);
     let mut st = State::new(0.0, y.to_vec());
     let mut k = 0.0;
     b.bench_local(|| {
