@@ -1,0 +1,162 @@
+//! Symmetric positive-definite banded Cholesky factorisation `K = L Lᵀ` in preallocated storage.
+//!
+//! Algorithm: band Cholesky, Golub & Van Loan, *Matrix Computations* (4th ed.), Alg. 4.3.5,
+//! followed by banded forward/back substitution (Alg. 4.3.2/4.3.3). Cost `O(n b²)` for the
+//! factorisation and `O(n b)` per solve; no allocation after construction.
+
+use super::SfdError;
+
+/// Lower band of a symmetric `n × n` matrix with half-bandwidth `bw`:
+/// entry `(i, j)`, `i − bw ≤ j ≤ i`, lives at `a[i * (bw + 1) + (i − j)]`.
+#[derive(Debug, Clone)]
+pub struct BandMatrix {
+    pub(crate) n: usize,
+    pub(crate) bw: usize,
+    pub(crate) a: Vec<f64>,
+}
+
+impl BandMatrix {
+    /// Zero matrix of order `n` with half-bandwidth `bw`.
+    pub fn zeros(n: usize, bw: usize) -> Self {
+        Self {
+            n,
+            bw,
+            a: vec![0.0; n * (bw + 1)],
+        }
+    }
+
+    /// Order of the matrix.
+    pub fn order(&self) -> usize {
+        self.n
+    }
+
+    /// Half-bandwidth.
+    pub fn half_bandwidth(&self) -> usize {
+        self.bw
+    }
+
+    /// Set all entries to zero.
+    pub fn clear(&mut self) {
+        self.a.iter_mut().for_each(|v| *v = 0.0);
+    }
+
+    #[inline]
+    fn idx(&self, i: usize, j: usize) -> usize {
+        debug_assert!(j <= i && i - j <= self.bw);
+        i * (self.bw + 1) + (i - j)
+    }
+
+    /// Add `v` to the symmetric pair `(i, j)`, `(j, i)`.
+    #[inline]
+    pub fn add(&mut self, i: usize, j: usize, v: f64) {
+        let (r, c) = if i >= j { (i, j) } else { (j, i) };
+        let k = self.idx(r, c);
+        self.a[k] += v;
+    }
+
+    /// Entry `(i, j)` (zero outside the band).
+    #[inline]
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        let (r, c) = if i >= j { (i, j) } else { (j, i) };
+        if r - c > self.bw {
+            0.0
+        } else {
+            self.a[self.idx(r, c)]
+        }
+    }
+
+    /// `y = K x` using the symmetric band.
+    pub fn matvec(&self, x: &[f64], y: &mut [f64]) {
+        let bw = self.bw;
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for i in 0..self.n {
+            let row = &self.a[i * (bw + 1)..(i + 1) * (bw + 1)];
+            y[i] += row[0] * x[i];
+            let jmin = i.saturating_sub(bw);
+            for j in jmin..i {
+                let v = row[i - j];
+                y[i] += v * x[j];
+                y[j] += v * x[i];
+            }
+        }
+    }
+
+    /// Replace row and column `d` by the identity row/column (Dirichlet node), keeping symmetry.
+    /// The caller must already have moved `K[:, d] g_d` to the right-hand side.
+    pub fn make_identity_row(&mut self, d: usize) {
+        let bw = self.bw;
+        let jmin = d.saturating_sub(bw);
+        for j in jmin..d {
+            let k = self.idx(d, j);
+            self.a[k] = 0.0;
+        }
+        let imax = (d + bw).min(self.n - 1);
+        for i in d + 1..=imax {
+            let k = self.idx(i, d);
+            self.a[k] = 0.0;
+        }
+        let k = self.idx(d, d);
+        self.a[k] = 1.0;
+    }
+
+    /// Copy the values of `other` (same shape) into `self`.
+    pub fn copy_from(&mut self, other: &BandMatrix) {
+        self.a.copy_from_slice(&other.a);
+    }
+
+    /// In-place band Cholesky `K = L Lᵀ` (Golub & Van Loan Alg. 4.3.5). On success the band holds `L`.
+    pub fn factor_in_place(&mut self) -> Result<(), SfdError> {
+        let n = self.n;
+        let bw = self.bw;
+        let w = bw + 1;
+        for j in 0..n {
+            // diagonal
+            let kmin = j.saturating_sub(bw);
+            let mut d = self.a[j * w];
+            for k in kmin..j {
+                let l = self.a[j * w + (j - k)];
+                d -= l * l;
+            }
+            if !(d > 0.0) || !d.is_finite() {
+                return Err(SfdError::NotPositiveDefinite { row: j, pivot: d });
+            }
+            let ljj = d.sqrt();
+            self.a[j * w] = ljj;
+            let inv = 1.0 / ljj;
+            let imax = (j + bw).min(n - 1);
+            for i in j + 1..=imax {
+                // L_ij = (K_ij - Σ_k L_ik L_jk) / L_jj, k from max(i-bw, 0) to j-1
+                let kmin2 = i.saturating_sub(bw);
+                let mut s = self.a[i * w + (i - j)];
+                for k in kmin2..j {
+                    s -= self.a[i * w + (i - k)] * self.a[j * w + (j - k)];
+                }
+                self.a[i * w + (i - j)] = s * inv;
+            }
+        }
+        Ok(())
+    }
+
+    /// Solve `L Lᵀ x = b` in place (`x` holds `b` on entry), after [`Self::factor_in_place`].
+    pub fn solve_in_place(&self, x: &mut [f64]) {
+        let n = self.n;
+        let bw = self.bw;
+        let w = bw + 1;
+        for i in 0..n {
+            let kmin = i.saturating_sub(bw);
+            let mut s = x[i];
+            for k in kmin..i {
+                s -= self.a[i * w + (i - k)] * x[k];
+            }
+            x[i] = s / self.a[i * w];
+        }
+        for i in (0..n).rev() {
+            let s = x[i] / self.a[i * w];
+            x[i] = s;
+            let kmin = i.saturating_sub(bw);
+            for k in kmin..i {
+                x[k] -= self.a[i * w + (i - k)] * s;
+            }
+        }
+    }
+}

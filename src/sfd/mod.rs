@@ -1,0 +1,503 @@
+//! Squeeze-film damper (SFD) oil-film forces: finite-element Reynolds solver, cavitation models and a
+//! fast, table-based force evaluator that is exact to FEM accuracy.
+//!
+//! Pure SI physics; knows nothing about gears, integrators or configuration files (DESIGN §2, §4).
+//!
+//! * [`mesh`] — structured periodic P1 triangulation of the unwrapped film.
+//! * [`banded`] — band Cholesky in preallocated storage.
+//! * [`fem`] — Galerkin assembly of the Reynolds equation, Dirichlet handling, the Gümbel clamp and the
+//!   Reynolds (LCP) active-set solver, exact derivatives.
+//! * [`fast`] — table over (ε, velocity direction) built from the FEM, with exact Jacobians.
+//! * [`closed_form`] — short- and long-bearing reference forces and the centred damping `C0`.
+//!
+//! Frames: journal centre `(x, y) = e (cos φ, sin φ)`, `ε = e/c`; the exact solve always uses a mesh whose
+//! θ origin is the maximum-film line `Θ = φ + π` (DESIGN §9: nodal clamping otherwise depends on the
+//! attitude angle), where the film reads `h = c(1 + ε cos θ)`, `∂h/∂t = c(ε̇ cos θ + ε φ̇ sin θ)` and the
+//! force components are `F_r = R∬ p cos θ`, `F_t = R∬ p sin θ`, `F = Rot(φ) (F_r, F_t)` (PARAMETERS.md).
+
+pub mod banded;
+pub mod closed_form;
+pub mod fast;
+pub mod fem;
+pub mod mesh;
+
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+pub use fem::{FilmSolver, LocalFilm, Solution};
+
+/// Diagnostic errors of the SFD module (codes `SFD-0xx`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SfdError {
+    /// A parameter is outside its allowed range.
+    #[error("SFD-001 invalid SFD parameter `{field}` = {value}: must be {allowed}")]
+    InvalidParameter {
+        field: &'static str,
+        value: f64,
+        allowed: &'static str,
+    },
+    /// The journal reached the eccentricity limit of the model.
+    #[error(
+        "SFD-002 eccentricity ratio {eps} reached the limit eps_max = {eps_max} at journal position x = {x_m} m, y = {y_m} m"
+    )]
+    EccentricityLimit {
+        eps: f64,
+        eps_max: f64,
+        x_m: f64,
+        y_m: f64,
+    },
+    /// An input state component is NaN or infinite.
+    #[error("SFD-003 non-finite SFD input `{name}` = {value}")]
+    NonFiniteInput { name: &'static str, value: f64 },
+    /// The Reynolds LCP active-set method exceeded its iteration bound.
+    #[error("SFD-004 Reynolds LCP active-set method did not terminate within {iterations} iterations ({n_nodes} nodes)")]
+    LcpNoConvergence { iterations: usize, n_nodes: usize },
+    /// The band Cholesky met a non-positive pivot (film thickness ≤ 0 or a singular system).
+    #[error("SFD-005 band Cholesky: non-positive pivot {pivot} at row {row}")]
+    NotPositiveDefinite { row: usize, pivot: f64 },
+}
+
+/// Axial boundary condition at `z = ±L/2`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum EndCondition {
+    /// Open ends, `p = 0` gauge (default).
+    #[default]
+    Open,
+    /// Sealed ends `∂p/∂z = 0`, with `p = 0` pinned on the maximum-film line `Θ = φ + π` (DESIGN §9).
+    ZeroFlux,
+}
+
+/// Cavitation model (DESIGN §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Cavitation {
+    /// 2π film, no clamp.
+    FullFilm,
+    /// π film: full-film solution with `p < p_cav` set to `p_cav` (default).
+    #[default]
+    Gumbel,
+    /// Reynolds condition `p ≥ p_cav` with complementarity, solved as an LCP.
+    Reynolds,
+}
+
+/// Force evaluator used by [`SfdForceModel::force`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum EvaluatorMode {
+    /// Table over (ε, velocity direction) built from the FEM at start-up (full film and Gümbel with
+    /// homogeneous data; other cases fall back to `Exact`, see [`SfdForceModel::effective_mode`]).
+    #[default]
+    Fast,
+    /// One FEM solve per call.
+    Exact,
+}
+
+/// SFD data, SI units. Defaults: PARAMETERS.md "SFD".
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SfdParams {
+    pub radius_m: f64,
+    pub length_m: f64,
+    pub clearance_m: f64,
+    pub viscosity_pa_s: f64,
+    pub ends: EndCondition,
+    pub cavitation: Cavitation,
+    pub cavitation_pressure_pa: f64,
+    pub supply_pressure_pa: f64,
+    pub n_theta: usize,
+    pub n_z: usize,
+    pub eps_max: f64,
+    pub mode: EvaluatorMode,
+}
+
+impl Default for SfdParams {
+    /// PARAMETERS.md: R = 0.040 m, L = 0.020 m, c = 1.5e-4 m, μ = 0.020 Pa s, open ends, Gümbel,
+    /// p_cav = 0 gauge, no supply, 72 × 12 cells, ε_max = 0.95, fast evaluator.
+    fn default() -> Self {
+        Self {
+            radius_m: 0.040,
+            length_m: 0.020,
+            clearance_m: 1.5e-4,
+            viscosity_pa_s: 0.020,
+            ends: EndCondition::Open,
+            cavitation: Cavitation::Gumbel,
+            cavitation_pressure_pa: 0.0,
+            supply_pressure_pa: 0.0,
+            n_theta: 72,
+            n_z: 12,
+            eps_max: 0.95,
+            mode: EvaluatorMode::Fast,
+        }
+    }
+}
+
+fn positive(field: &'static str, v: f64) -> Result<(), SfdError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(SfdError::InvalidParameter {
+            field,
+            value: v,
+            allowed: "finite and > 0",
+        })
+    }
+}
+
+impl SfdParams {
+    /// Check every field; the error names the field, its value and the allowed range.
+    pub fn validate(&self) -> Result<(), SfdError> {
+        positive("radius_m", self.radius_m)?;
+        positive("length_m", self.length_m)?;
+        positive("clearance_m", self.clearance_m)?;
+        positive("viscosity_pa_s", self.viscosity_pa_s)?;
+        if self.clearance_m >= self.radius_m {
+            return Err(SfdError::InvalidParameter {
+                field: "clearance_m",
+                value: self.clearance_m,
+                allowed: "smaller than radius_m",
+            });
+        }
+        if !self.cavitation_pressure_pa.is_finite() || self.cavitation_pressure_pa > 0.0 {
+            return Err(SfdError::InvalidParameter {
+                field: "cavitation_pressure_pa",
+                value: self.cavitation_pressure_pa,
+                allowed: "finite and <= 0 gauge (at most the end pressure)",
+            });
+        }
+        if !self.supply_pressure_pa.is_finite() || self.supply_pressure_pa < 0.0 {
+            return Err(SfdError::InvalidParameter {
+                field: "supply_pressure_pa",
+                value: self.supply_pressure_pa,
+                allowed: "finite and >= 0",
+            });
+        }
+        if self.n_theta < 8 || self.n_theta > 4096 {
+            return Err(SfdError::InvalidParameter {
+                field: "n_theta",
+                value: self.n_theta as f64,
+                allowed: "an integer in [8, 4096]",
+            });
+        }
+        if self.n_z < 2 || self.n_z > 1024 {
+            return Err(SfdError::InvalidParameter {
+                field: "n_z",
+                value: self.n_z as f64,
+                allowed: "an integer in [2, 1024]",
+            });
+        }
+        if self.supply_pressure_pa != 0.0 && self.n_z % 2 != 0 {
+            return Err(SfdError::InvalidParameter {
+                field: "n_z",
+                value: self.n_z as f64,
+                allowed: "even when supply_pressure_pa != 0 (groove on the node row z = 0)",
+            });
+        }
+        if !(self.eps_max > 0.0 && self.eps_max < 1.0) {
+            return Err(SfdError::InvalidParameter {
+                field: "eps_max",
+                value: self.eps_max,
+                allowed: "in (0, 1)",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Pressure field of one exact (aligned) FEM solve, for recording.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PressureField {
+    /// Fixed-frame angle Θ of each node column (rad), increasing, starting at the maximum-film line
+    /// `Θ = φ + π` reduced to `[0, 2π)` (values may exceed 2π; take them mod 2π).
+    pub theta_rad: Vec<f64>,
+    /// Axial coordinate of each node row (m), `−L/2 … L/2`.
+    pub z_m: Vec<f64>,
+    /// Nodal pressure (Pa), `p_pa[i * z_m.len() + k]` for column `i`, row `k`.
+    pub p_pa: Vec<f64>,
+    /// Film force on the journal in the fixed frame (N).
+    pub force_n: [f64; 2],
+    /// Largest nodal pressure (Pa).
+    pub peak_pressure_pa: f64,
+    /// Fraction of the free-node (lumped) film area with `p ≤ p_cav`.
+    pub cavitated_fraction: f64,
+}
+
+/// Journal state in the fixed frame from polar data: `(x, y, ẋ, ẏ)` (m, m/s) for eccentricity ratio
+/// `eps`, attitude `attitude_rad`, `ε̇` (1/s), `φ̇` (rad/s) and clearance `c` (m).
+pub fn film_state_from_polar(
+    eps: f64,
+    attitude_rad: f64,
+    eps_dot_1_s: f64,
+    phi_dot_rad_s: f64,
+    clearance_m: f64,
+) -> (f64, f64, f64, f64) {
+    let (s, c) = attitude_rad.sin_cos();
+    let e = eps * clearance_m;
+    let ed = eps_dot_1_s * clearance_m;
+    let et = e * phi_dot_rad_s;
+    (e * c, e * s, ed * c - et * s, ed * s + et * c)
+}
+
+/// Aligned-frame data of one evaluation: `G`, `∂G/∂e`, `∂G/∂v_r`, `∂G/∂v_t` (radial/tangential).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct AlignedForce {
+    pub g: [f64; 2],
+    pub g_e: [f64; 2],
+    pub g_vr: [f64; 2],
+    pub g_vt: [f64; 2],
+}
+
+/// Polar kinematics of a fixed-frame state.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Polar {
+    pub e: f64,
+    pub cphi: f64,
+    pub sphi: f64,
+    pub v_r: f64,
+    pub v_t: f64,
+}
+
+impl Polar {
+    fn new(x: f64, y: f64, vx: f64, vy: f64) -> Self {
+        let e = x.hypot(y);
+        let (cphi, sphi) = if e > 0.0 { (x / e, y / e) } else { (1.0, 0.0) };
+        Self {
+            e,
+            cphi,
+            sphi,
+            v_r: vx * cphi + vy * sphi,
+            v_t: -vx * sphi + vy * cphi,
+        }
+    }
+
+    #[inline]
+    fn rot(&self, v: [f64; 2]) -> [f64; 2] {
+        [
+            self.cphi * v[0] - self.sphi * v[1],
+            self.sphi * v[0] + self.cphi * v[1],
+        ]
+    }
+
+    /// Chain rule from the aligned frame `F = Rot(φ) G(e, v_r, v_t)` to fixed-frame
+    /// `∂F/∂(x, y, ẋ, ẏ)`, with `v_r = v·e_r`, `v_t = v·e_t`, `∂v_r/∂φ = v_t`, `∂v_t/∂φ = −v_r`.
+    /// Below `e = 1e-9 c` the `∂/∂φ / e` terms are dropped (the aligned force is not differentiable in
+    /// position at the centre for the clamped models; for full film the limit is 0 by symmetry).
+    fn cartesian(&self, a: &AlignedForce, e_small: f64) -> ([f64; 2], [[f64; 4]; 2]) {
+        let f = self.rot(a.g);
+        let (c, s) = (self.cphi, self.sphi);
+        let dvx = self.rot([a.g_vr[0] * c - a.g_vt[0] * s, a.g_vr[1] * c - a.g_vt[1] * s]);
+        let dvy = self.rot([a.g_vr[0] * s + a.g_vt[0] * c, a.g_vr[1] * s + a.g_vt[1] * c]);
+        let de = self.rot(a.g_e);
+        let dphi = if self.e > e_small {
+            let inner = [
+                -a.g[1] + a.g_vr[0] * self.v_t - a.g_vt[0] * self.v_r,
+                a.g[0] + a.g_vr[1] * self.v_t - a.g_vt[1] * self.v_r,
+            ];
+            let r = self.rot(inner);
+            [r[0] / self.e, r[1] / self.e]
+        } else {
+            [0.0, 0.0]
+        };
+        let mut j = [[0.0; 4]; 2];
+        for i in 0..2 {
+            j[i][0] = c * de[i] - s * dphi[i];
+            j[i][1] = s * de[i] + c * dphi[i];
+            j[i][2] = dvx[i];
+            j[i][3] = dvy[i];
+        }
+        (f, j)
+    }
+}
+
+/// SFD film-force model: built once, holds its scratch buffers; `Clone + Send`.
+#[derive(Debug, Clone)]
+pub struct SfdForceModel {
+    params: SfdParams,
+    solver: FilmSolver,
+    table: Option<Arc<fast::FastTable>>,
+    build_time_s: f64,
+}
+
+impl SfdForceModel {
+    /// Validate the parameters, build the mesh and (in `Fast` mode, when the data are homogeneous and
+    /// the cavitation model is full film or Gümbel) the fast table.
+    pub fn new(p: &SfdParams) -> Result<Self, SfdError> {
+        p.validate()?;
+        let mut solver = FilmSolver::new(p);
+        let t0 = std::time::Instant::now();
+        let table = if p.mode == EvaluatorMode::Fast
+            && p.cavitation != Cavitation::Reynolds
+            && solver.is_homogeneous()
+        {
+            Some(Arc::new(fast::FastTable::build(
+                &mut solver,
+                p.eps_max,
+                fast::DEFAULT_N_EPS,
+            )?))
+        } else {
+            None
+        };
+        Ok(Self {
+            params: p.clone(),
+            solver,
+            table,
+            build_time_s: t0.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &SfdParams {
+        &self.params
+    }
+
+    /// Evaluator actually used: `Fast` only for full film / Gümbel with zero supply pressure and
+    /// `p_cav = 0` (homogeneity, DESIGN §4); Reynolds LCP and the other cases use `Exact`.
+    pub fn effective_mode(&self) -> EvaluatorMode {
+        if self.table.is_some() {
+            EvaluatorMode::Fast
+        } else {
+            EvaluatorMode::Exact
+        }
+    }
+
+    /// Wall time spent building the fast table in [`Self::new`] (s).
+    pub fn table_build_time_s(&self) -> f64 {
+        self.build_time_s
+    }
+
+    /// Mutable access to the exact solver (tests, diagnostics).
+    pub fn solver_mut(&mut self) -> &mut FilmSolver {
+        &mut self.solver
+    }
+
+    fn check(&self, x: f64, y: f64, vx: f64, vy: f64) -> Result<Polar, SfdError> {
+        for (name, value) in [("x_m", x), ("y_m", y), ("vx_m_s", vx), ("vy_m_s", vy)] {
+            if !value.is_finite() {
+                return Err(SfdError::NonFiniteInput { name, value });
+            }
+        }
+        let pol = Polar::new(x, y, vx, vy);
+        let eps = pol.e / self.params.clearance_m;
+        if eps >= self.params.eps_max {
+            return Err(SfdError::EccentricityLimit {
+                eps,
+                eps_max: self.params.eps_max,
+                x_m: x,
+                y_m: y,
+            });
+        }
+        Ok(pol)
+    }
+
+    fn aligned_exact(&mut self, pol: &Polar, derivs: bool) -> Result<AlignedForce, SfdError> {
+        let s = self.solver.solve(
+            LocalFilm {
+                a_m: pol.e,
+                b_m: 0.0,
+                c_m_s: pol.v_r,
+                d_m_s: pol.v_t,
+            },
+            derivs,
+        )?;
+        Ok(AlignedForce {
+            g: s.g,
+            g_e: s.dg_da,
+            g_vr: s.dg_dc,
+            g_vt: s.dg_dd,
+        })
+    }
+
+    fn aligned(&mut self, pol: &Polar, derivs: bool) -> Result<AlignedForce, SfdError> {
+        match &self.table {
+            Some(t) => Ok(t.eval(pol.e / self.params.clearance_m, pol.v_r, pol.v_t, self.params.clearance_m)),
+            None => self.aligned_exact(pol, derivs),
+        }
+    }
+
+    /// Film force on the journal (N) for journal position (m) and velocity (m/s) in the fixed frame.
+    pub fn force(&mut self, x_m: f64, y_m: f64, vx_m_s: f64, vy_m_s: f64) -> Result<[f64; 2], SfdError> {
+        let pol = self.check(x_m, y_m, vx_m_s, vy_m_s)?;
+        let a = self.aligned(&pol, false)?;
+        Ok(pol.rot(a.g))
+    }
+
+    /// Force and `∂(F_x, F_y)/∂(x, y, ẋ, ẏ)` (row = force component, column = variable).
+    pub fn force_and_jacobian(
+        &mut self,
+        x_m: f64,
+        y_m: f64,
+        vx_m_s: f64,
+        vy_m_s: f64,
+    ) -> Result<([f64; 2], [[f64; 4]; 2]), SfdError> {
+        let pol = self.check(x_m, y_m, vx_m_s, vy_m_s)?;
+        let a = self.aligned(&pol, true)?;
+        Ok(pol.cartesian(&a, 1e-9 * self.params.clearance_m))
+    }
+
+    /// Exact (per-call FEM, aligned mesh) force and Jacobian, whatever the configured mode.
+    pub fn exact_force_and_jacobian(
+        &mut self,
+        x_m: f64,
+        y_m: f64,
+        vx_m_s: f64,
+        vy_m_s: f64,
+    ) -> Result<([f64; 2], [[f64; 4]; 2]), SfdError> {
+        let pol = self.check(x_m, y_m, vx_m_s, vy_m_s)?;
+        let a = self.aligned_exact(&pol, true)?;
+        Ok(pol.cartesian(&a, 1e-9 * self.params.clearance_m))
+    }
+
+    /// Exact (per-call FEM, aligned mesh) force, whatever the configured mode.
+    pub fn exact_force(&mut self, x_m: f64, y_m: f64, vx_m_s: f64, vy_m_s: f64) -> Result<[f64; 2], SfdError> {
+        let pol = self.check(x_m, y_m, vx_m_s, vy_m_s)?;
+        let a = self.aligned_exact(&pol, false)?;
+        Ok(pol.rot(a.g))
+    }
+
+    /// Exact FEM pressure field on the aligned mesh, with force, peak pressure and cavitated fraction.
+    pub fn pressure_field(&mut self, x_m: f64, y_m: f64, vx_m_s: f64, vy_m_s: f64) -> Result<PressureField, SfdError> {
+        let pol = self.check(x_m, y_m, vx_m_s, vy_m_s)?;
+        let a = self.aligned_exact(&pol, false)?;
+        let force_n = pol.rot(a.g);
+        let m = self.solver.mesh();
+        let nz1 = m.n_z + 1;
+        let theta0 = (pol.sphi.atan2(pol.cphi) + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI);
+        let theta_rad: Vec<f64> = (0..m.n_theta).map(|i| theta0 + m.theta_rad(i)).collect();
+        let z_m: Vec<f64> = (0..nz1).map(|k| m.z_m(k)).collect();
+        let p = &self.solver.sol.p;
+        let mut p_pa = Vec::with_capacity(m.n_nodes());
+        for i in 0..m.n_theta {
+            for k in 0..nz1 {
+                p_pa.push(p[m.dof(i, k)]);
+            }
+        }
+        let peak_pressure_pa = p.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+        let pmax = p.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+        let tol = 1e-12 * pmax;
+        let fixed = self.solver.fixed_mask();
+        let (mut cav, mut tot) = (0.0, 0.0);
+        for n in 0..p.len() {
+            if fixed[n] {
+                continue;
+            }
+            tot += m.area[n];
+            if p[n] <= self.params.cavitation_pressure_pa + tol {
+                cav += m.area[n];
+            }
+        }
+        Ok(PressureField {
+            theta_rad,
+            z_m,
+            p_pa,
+            force_n,
+            peak_pressure_pa,
+            cavitated_fraction: if tot > 0.0 { cav / tot } else { 0.0 },
+        })
+    }
+
+    /// Centred damping `C0` (N s/m) from the closed form for the configured L/D and cavitation model
+    /// (DESIGN §9): `(12πμR³L/c³)[1 − tanh(L/D)/(L/D)]` for open ends, halved for the π film.
+    pub fn centred_damping_n_s_m(&self) -> f64 {
+        closed_form::centred_damping_n_s_m(&self.params)
+    }
+}
