@@ -171,6 +171,11 @@ impl Mesh {
         self.pos[i] * (self.n_z + 1) + k
     }
 
+    /// Lumped nodal area `∫ φ_n dA` of degree of freedom `n` (m²).
+    pub fn lumped_area_m2(&self, n: usize) -> f64 {
+        self.area[n]
+    }
+
     /// Local angle of column `i` (rad, from the mesh origin).
     pub fn theta_rad(&self, i: usize) -> f64 {
         i as f64 * self.dtheta_rad
