@@ -20,7 +20,8 @@ fn states(n: usize, c: f64) -> Vec<[f64; 4]> {
     };
     (0..n)
         .map(|_| {
-            let (eps, phi, dir, v) = (0.9 * u(), 6.283 * u(), 6.283 * u(), 0.01 + u());
+            let (eps, phi, dir, v) =
+                (0.9 * u(), std::f64::consts::TAU * u(), std::f64::consts::TAU * u(), 0.01 + u());
             [eps * c * phi.cos(), eps * c * phi.sin(), v * dir.cos(), v * dir.sin()]
         })
         .collect()

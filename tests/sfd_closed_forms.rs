@@ -1,5 +1,6 @@
 //! FEM against the closed forms of PARAMETERS.md "SFD closed forms" (short bearing, long bearing) and
 //! the observed order of mesh convergence.
+#![allow(clippy::expect_used)] // test code: a failed expectation is a test failure
 
 mod sfd_common;
 use gearsfd::sfd::closed_form::*;
@@ -64,7 +65,11 @@ fn short_bearing_limit() {
                 let f = fem_force(&mut m, eps, ed, pd);
                 let fr = rot(reference, PHI);
                 let rel = (norm(f) - norm(fr)).abs() / norm(fr);
-                println!("short {cav:?} eps {eps} {name}: |F| fem {:.6e} ref {:.6e} rel {rel:.2e}", norm(f), norm(fr));
+                println!(
+                    "short {cav:?} eps {eps} {name}: |F| fem {:.6e} ref {:.6e} rel {rel:.2e}",
+                    norm(f),
+                    norm(fr)
+                );
                 assert!(rel < tol, "{cav:?} eps {eps} {name}: rel {rel:e}");
             }
         }
@@ -101,7 +106,11 @@ fn long_bearing_limit() {
                 let fr = rot(reference, PHI);
                 let rel = (norm(f) - norm(fr)).abs() / norm(fr);
                 let vec_rel = (f[0] - fr[0]).hypot(f[1] - fr[1]) / norm(fr);
-                println!("long {cav:?} eps {eps} {name}: |F| fem {:.6e} ref {:.6e} rel {rel:.2e} (vector {vec_rel:.2e})", norm(f), norm(fr));
+                println!(
+                    "long {cav:?} eps {eps} {name}: |F| fem {:.6e} ref {:.6e} rel {rel:.2e} (vector {vec_rel:.2e})",
+                    norm(f),
+                    norm(fr)
+                );
                 assert!(rel < 0.01, "{cav:?} eps {eps} {name}: {rel:e}");
                 assert!(vec_rel < 0.01, "{cav:?} eps {eps} {name}: vector {vec_rel:e}");
             }
@@ -138,7 +147,9 @@ fn mesh_convergence_order_is_two() {
             (4.0 * forces[n - 1][1] - forces[n - 2][1]) / 3.0,
         ];
         let e72 = d(forces[1], rich) / norm(rich);
-        println!("{cav:?}: observed orders {orders:.3?}; default-mesh (72 x 12) error vs Richardson {e72:.2e}");
+        println!(
+            "{cav:?}: observed orders {orders:.3?}; default-mesh (72 x 12) error vs Richardson {e72:.2e}"
+        );
         let last = orders[orders.len() - 1];
         assert!((1.7..=2.3).contains(&last), "{cav:?}: order {last}");
     }

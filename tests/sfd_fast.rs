@@ -1,4 +1,5 @@
 //! Fast evaluator against the exact (aligned) FEM; Jacobians against central differences; error paths.
+#![allow(clippy::expect_used)] // test code: a failed expectation is a test failure
 
 mod sfd_common;
 use gearsfd::sfd::*;
@@ -31,12 +32,7 @@ fn fast_matches_exact_fem_on_random_states() {
 }
 
 /// Central difference of the exact FEM force in variable `j` with step `step`.
-fn central_fd(
-    m: &mut SfdForceModel,
-    s: [f64; 4],
-    j: usize,
-    step: f64,
-) -> [f64; 2] {
+fn central_fd(m: &mut SfdForceModel, s: [f64; 4], j: usize, step: f64) -> [f64; 2] {
     let mut sp = s;
     let mut sm = s;
     sp[j] += step;
@@ -141,7 +137,9 @@ fn fast_jacobian_is_the_derivative_of_the_fast_force() {
         errs.sort_by(f64::total_cmp);
         let median = errs[errs.len() / 2];
         let p99 = errs[errs.len() * 99 / 100];
-        println!("{cav:?}: fast Jacobian vs FD of fast force: median {median:.2e}, 99th percentile {p99:.2e}");
+        println!(
+            "{cav:?}: fast Jacobian vs FD of fast force: median {median:.2e}, 99th percentile {p99:.2e}"
+        );
         // a central difference straddling a node-switch kink is rare but possible: judge the 99th percentile
         assert!(p99 < 1e-5, "{cav:?}: {p99:e}");
     }

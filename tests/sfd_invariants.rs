@@ -1,5 +1,6 @@
 //! Physical and discrete invariants of the SFD FEM: dissipation, linearity, scaling laws, the centred
 //! limit, frame equivalence, the Reynolds LCP, parameter validation and mesh tables.
+#![allow(clippy::expect_used)] // test code: a failed expectation is a test failure
 
 mod sfd_common;
 use gearsfd::sfd::*;
@@ -59,7 +60,8 @@ fn viscosity_and_clearance_scaling() {
         let mut mmu = SfdForceModel::new(&SfdParams { viscosity_pa_s: 0.05, ..base.clone() }).expect("valid");
         let c2 = 2.5e-4;
         let mut mc = SfdForceModel::new(&SfdParams { clearance_m: c2, ..base.clone() }).expect("valid");
-        for (eps, att, ed, pd) in [(0.3, 0.2, 20.0, 100.0), (0.8, -2.0, -30.0, 80.0), (0.6, 1.0, 50.0, -40.0)] {
+        for (eps, att, ed, pd) in [(0.3, 0.2, 20.0, 100.0), (0.8, -2.0, -30.0, 80.0), (0.6, 1.0, 50.0, -40.0)]
+        {
             let (x, y, vx, vy) = film_state_from_polar(eps, att, ed, pd, base.clearance_m);
             let f0 = m0.force(x, y, vx, vy).expect("valid");
             let fmu = mmu.force(x, y, vx, vy).expect("valid");
@@ -79,7 +81,13 @@ fn viscosity_and_clearance_scaling() {
 #[test]
 fn centred_limit_gives_c0() {
     for (cav, tol) in [(Cavitation::FullFilm, 3e-3), (Cavitation::Gumbel, 5e-3)] {
-        let p = SfdParams { cavitation: cav, n_theta: 144, n_z: 24, mode: EvaluatorMode::Exact, ..SfdParams::default() };
+        let p = SfdParams {
+            cavitation: cav,
+            n_theta: 144,
+            n_z: 24,
+            mode: EvaluatorMode::Exact,
+            ..SfdParams::default()
+        };
         let mut m = SfdForceModel::new(&p).expect("valid");
         let c0 = m.centred_damping_n_s_m();
         let short = closed_form::short_bearing_centred_damping_n_s_m(&p);
@@ -89,8 +97,10 @@ fn centred_limit_gives_c0() {
             let f = m.force(1e-6 * p.clearance_m, 0.0, vx, vy).expect("valid");
             worst = worst.max(rel_err(f, [-c0 * vx, -c0 * vy]));
         }
-        println!("{cav:?}: C0 = {c0:.6e} N s/m (short-bearing estimate {:.6e}); worst |F + C0 v|/|C0 v| = {worst:.2e}",
-            if cav == Cavitation::Gumbel { 0.5 * short } else { short });
+        println!(
+            "{cav:?}: C0 = {c0:.6e} N s/m (short-bearing estimate {:.6e}); worst |F + C0 v|/|C0 v| = {worst:.2e}",
+            if cav == Cavitation::Gumbel { 0.5 * short } else { short }
+        );
         assert!(worst < tol, "{cav:?}: {worst:e}");
     }
 }
@@ -106,12 +116,17 @@ fn fixed_and_eccentricity_frames_agree() {
         let mut s = FilmSolver::new(&p);
         let dth = s.mesh().dtheta_rad;
         let c = p.clearance_m;
-        for (m_col, generic, eps, ed, pd) in [(10usize, false, 0.6, 30.0, 90.0), (47, false, 0.85, -20.0, 60.0), (3, true, 0.5, 10.0, 100.0)] {
+        for (m_col, generic, eps, ed, pd) in
+            [(10usize, false, 0.6, 30.0, 90.0), (47, false, 0.85, -20.0, 60.0), (3, true, 0.5, 10.0, 100.0)]
+        {
             let phi = if generic { 0.123 } else { m_col as f64 * dth - std::f64::consts::PI };
             let (x, y, vx, vy) = film_state_from_polar(eps, phi, ed, pd, c);
             let g = s.solve(LocalFilm { a_m: -x, b_m: -y, c_m_s: -vx, d_m_s: -vy }, false).expect("solve").g;
             let f_fixed = [-g[0], -g[1]];
-            let g = s.solve(LocalFilm { a_m: eps * c, b_m: 0.0, c_m_s: ed * c, d_m_s: eps * pd * c }, false).expect("solve").g;
+            let g = s
+                .solve(LocalFilm { a_m: eps * c, b_m: 0.0, c_m_s: ed * c, d_m_s: eps * pd * c }, false)
+                .expect("solve")
+                .g;
             let (fr, ft) = (g[0], g[1]);
             let f_ecc = [fr * phi.cos() - ft * phi.sin(), fr * phi.sin() + ft * phi.cos()];
             let e = rel_err(f_fixed, f_ecc);
@@ -169,17 +184,50 @@ fn validate_names_field_value_and_range() {
     let d = SfdParams::default();
     assert!(d.validate().is_ok());
     let cases: Vec<(SfdParams, &str)> = vec![
-        (SfdParams { clearance_m: -1e-4, ..d.clone() }, "SFD-001 invalid SFD parameter `clearance_m` = -0.0001: must be finite and > 0"),
-        (SfdParams { radius_m: f64::NAN, ..d.clone() }, "SFD-001 invalid SFD parameter `radius_m` = NaN: must be finite and > 0"),
-        (SfdParams { length_m: 0.0, ..d.clone() }, "SFD-001 invalid SFD parameter `length_m` = 0: must be finite and > 0"),
-        (SfdParams { viscosity_pa_s: -0.02, ..d.clone() }, "SFD-001 invalid SFD parameter `viscosity_pa_s` = -0.02: must be finite and > 0"),
-        (SfdParams { eps_max: 1.0, ..d.clone() }, "SFD-001 invalid SFD parameter `eps_max` = 1: must be in (0, 1)"),
-        (SfdParams { n_theta: 4, ..d.clone() }, "SFD-001 invalid SFD parameter `n_theta` = 4: must be an integer in [8, 4096]"),
-        (SfdParams { n_z: 1, ..d.clone() }, "SFD-001 invalid SFD parameter `n_z` = 1: must be an integer in [2, 1024]"),
-        (SfdParams { cavitation_pressure_pa: 1e5, ..d.clone() }, "SFD-001 invalid SFD parameter `cavitation_pressure_pa` = 100000: must be finite and <= 0 gauge (at most the end pressure)"),
-        (SfdParams { supply_pressure_pa: -1.0, ..d.clone() }, "SFD-001 invalid SFD parameter `supply_pressure_pa` = -1: must be finite and >= 0"),
-        (SfdParams { supply_pressure_pa: 2e5, n_z: 11, ..d.clone() }, "SFD-001 invalid SFD parameter `n_z` = 11: must be even when supply_pressure_pa != 0 (groove on the node row z = 0)"),
-        (SfdParams { clearance_m: 0.05, ..d.clone() }, "SFD-001 invalid SFD parameter `clearance_m` = 0.05: must be smaller than radius_m"),
+        (
+            SfdParams { clearance_m: -1e-4, ..d.clone() },
+            "SFD-001 invalid SFD parameter `clearance_m` = -0.0001: must be finite and > 0",
+        ),
+        (
+            SfdParams { radius_m: f64::NAN, ..d.clone() },
+            "SFD-001 invalid SFD parameter `radius_m` = NaN: must be finite and > 0",
+        ),
+        (
+            SfdParams { length_m: 0.0, ..d.clone() },
+            "SFD-001 invalid SFD parameter `length_m` = 0: must be finite and > 0",
+        ),
+        (
+            SfdParams { viscosity_pa_s: -0.02, ..d.clone() },
+            "SFD-001 invalid SFD parameter `viscosity_pa_s` = -0.02: must be finite and > 0",
+        ),
+        (
+            SfdParams { eps_max: 1.0, ..d.clone() },
+            "SFD-001 invalid SFD parameter `eps_max` = 1: must be in (0, 1)",
+        ),
+        (
+            SfdParams { n_theta: 4, ..d.clone() },
+            "SFD-001 invalid SFD parameter `n_theta` = 4: must be an integer in [8, 4096]",
+        ),
+        (
+            SfdParams { n_z: 1, ..d.clone() },
+            "SFD-001 invalid SFD parameter `n_z` = 1: must be an integer in [2, 1024]",
+        ),
+        (
+            SfdParams { cavitation_pressure_pa: 1e5, ..d.clone() },
+            "SFD-001 invalid SFD parameter `cavitation_pressure_pa` = 100000: must be finite and <= 0 gauge (at most the end pressure)",
+        ),
+        (
+            SfdParams { supply_pressure_pa: -1.0, ..d.clone() },
+            "SFD-001 invalid SFD parameter `supply_pressure_pa` = -1: must be finite and >= 0",
+        ),
+        (
+            SfdParams { supply_pressure_pa: 2e5, n_z: 11, ..d.clone() },
+            "SFD-001 invalid SFD parameter `n_z` = 11: must be even when supply_pressure_pa != 0 (groove on the node row z = 0)",
+        ),
+        (
+            SfdParams { clearance_m: 0.05, ..d.clone() },
+            "SFD-001 invalid SFD parameter `clearance_m` = 0.05: must be smaller than radius_m",
+        ),
     ];
     for (p, msg) in cases {
         let e = p.validate().expect_err("invalid");

@@ -18,11 +18,7 @@ pub struct BandMatrix {
 impl BandMatrix {
     /// Zero matrix of order `n` with half-bandwidth `bw`.
     pub fn zeros(n: usize, bw: usize) -> Self {
-        Self {
-            n,
-            bw,
-            a: vec![0.0; n * (bw + 1)],
-        }
+        Self { n, bw, a: vec![0.0; n * (bw + 1)] }
     }
 
     /// Order of the matrix.
@@ -58,11 +54,7 @@ impl BandMatrix {
     #[inline]
     pub fn get(&self, i: usize, j: usize) -> f64 {
         let (r, c) = if i >= j { (i, j) } else { (j, i) };
-        if r - c > self.bw {
-            0.0
-        } else {
-            self.a[self.idx(r, c)]
-        }
+        if r - c > self.bw { 0.0 } else { self.a[self.idx(r, c)] }
     }
 
     /// `y = K x` using the symmetric band.
@@ -117,7 +109,7 @@ impl BandMatrix {
                 let l = self.a[j * w + (j - k)];
                 d -= l * l;
             }
-            if !(d > 0.0) || !d.is_finite() {
+            if d.is_nan() || d <= 0.0 || !d.is_finite() {
                 return Err(SfdError::NotPositiveDefinite { row: j, pivot: d });
             }
             let ljj = d.sqrt();

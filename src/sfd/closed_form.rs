@@ -18,18 +18,10 @@ use std::f64::consts::PI;
 /// Booker's integral `J_n^{ij}(ε) = ∫_{θ1}^{θ2} sinⁱθ cosʲθ (1 + ε cos θ)⁻ⁿ dθ` by composite 8-point
 /// Gauss–Legendre on 512 panels (relative accuracy ≈ 1e-13 for ε ≤ 0.95).
 pub fn booker_j(n: i32, i: i32, j: i32, eps: f64, theta1: f64, theta2: f64) -> f64 {
-    const X: [f64; 4] = [
-        0.183_434_642_495_649_8,
-        0.525_532_409_916_329_0,
-        0.796_666_477_413_626_7,
-        0.960_289_856_497_536_3,
-    ];
-    const W: [f64; 4] = [
-        0.362_683_783_378_362_0,
-        0.313_706_645_877_887_3,
-        0.222_381_034_453_374_5,
-        0.101_228_536_290_376_3,
-    ];
+    const X: [f64; 4] =
+        [0.183_434_642_495_649_8, 0.525_532_409_916_329, 0.796_666_477_413_626_7, 0.960_289_856_497_536_3];
+    const W: [f64; 4] =
+        [0.362_683_783_378_362, 0.313_706_645_877_887_3, 0.222_381_034_453_374_5, 0.101_228_536_290_376_3];
     let panels = 512;
     let hp = (theta2 - theta1) / panels as f64;
     let f = |t: f64| {
@@ -67,10 +59,7 @@ pub fn short_bearing_forces(p: &SfdParams, eps: f64, eps_dot: f64, phi_dot: f64,
 pub fn short_bearing_pi_circular(p: &SfdParams, eps: f64, phi_dot: f64) -> [f64; 2] {
     let k = p.viscosity_pa_s * p.radius_m * p.length_m.powi(3) / p.clearance_m.powi(2);
     let q = 1.0 - eps * eps;
-    [
-        -2.0 * k * eps * eps * phi_dot.abs() / (q * q),
-        -PI * k * eps * phi_dot / (2.0 * q.powf(1.5)),
-    ]
+    [-2.0 * k * eps * eps * phi_dot.abs() / (q * q), -PI * k * eps * phi_dot / (2.0 * q.powf(1.5))]
 }
 
 /// Short-bearing 2π-film circular orbit, analytic.
@@ -89,10 +78,7 @@ pub fn short_bearing_2pi_squeeze(p: &SfdParams, eps: f64, eps_dot: f64) -> [f64;
 pub fn long_bearing_2pi(p: &SfdParams, eps: f64, eps_dot: f64, phi_dot: f64) -> [f64; 2] {
     let k = p.viscosity_pa_s * p.radius_m.powi(3) * p.length_m / p.clearance_m.powi(2);
     let q = 1.0 - eps * eps;
-    [
-        -12.0 * PI * k * eps_dot / q.powf(1.5),
-        -24.0 * PI * k * eps * phi_dot / ((2.0 + eps * eps) * q.sqrt()),
-    ]
+    [-12.0 * PI * k * eps_dot / q.powf(1.5), -24.0 * PI * k * eps * phi_dot / ((2.0 + eps * eps) * q.sqrt())]
 }
 
 /// Long-bearing π film, circular centred orbits only (`ε̇ = 0`).

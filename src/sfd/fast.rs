@@ -200,12 +200,7 @@ impl FastTable {
         let d11 = 3.0 * t2 - 2.0 * t;
         let h = self.dxi;
         let (w, dw) = weight(eps);
-        let mut out = AlignedForce {
-            g: [0.0; 2],
-            g_e: [0.0; 2],
-            g_vr: [0.0; 2],
-            g_vt: [0.0; 2],
-        };
+        let mut out = AlignedForce { g: [0.0; 2], g_e: [0.0; 2], g_vr: [0.0; 2], g_vt: [0.0; 2] };
         for k in 0..2 {
             let fv = h00 * f[0][k] + h10 * h * fx[0][k] + h01 * f[1][k] + h11 * h * fx[1][k];
             let fd = (d00 * f[0][k] + d10 * h * fx[0][k] + d01 * f[1][k] + d11 * h * fx[1][k]) / h;

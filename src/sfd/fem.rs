@@ -251,11 +251,7 @@ impl FilmSolver {
             }
             self.k.matvec(&self.tmp2, &mut self.tmp);
             for n in 0..x.len() {
-                x[n] = if self.dir[n] {
-                    self.dir_val[n]
-                } else {
-                    x[n] - self.tmp[n]
-                };
+                x[n] = if self.dir[n] { self.dir_val[n] } else { x[n] - self.tmp[n] };
             }
         } else {
             for n in 0..x.len() {
@@ -412,10 +408,7 @@ impl FilmSolver {
             it += 1;
             if it > max_iter {
                 self.sol.p = p;
-                return Err(SfdError::LcpNoConvergence {
-                    iterations: it - 1,
-                    n_nodes: n,
-                });
+                return Err(SfdError::LcpNoConvergence { iterations: it - 1, n_nodes: n });
             }
             self.factor_current()?;
             p.copy_from_slice(&self.b);

@@ -131,12 +131,7 @@ impl Mesh {
             }
             let ip = (i + 1) % n_theta;
             for k in 0..n_z {
-                let nodes = [
-                    mesh.dof(i, k),
-                    mesh.dof(i, k + 1),
-                    mesh.dof(ip, k),
-                    mesh.dof(ip, k + 1),
-                ];
+                let nodes = [mesh.dof(i, k), mesh.dof(i, k + 1), mesh.dof(ip, k), mesh.dof(ip, k + 1)];
                 for r in 0..4 {
                     wc[nodes[r]] += lc[r];
                     ws[nodes[r]] += ls[r];

@@ -32,26 +32,19 @@ pub use fem::{FilmSolver, LocalFilm, Solution};
 pub enum SfdError {
     /// A parameter is outside its allowed range.
     #[error("SFD-001 invalid SFD parameter `{field}` = {value}: must be {allowed}")]
-    InvalidParameter {
-        field: &'static str,
-        value: f64,
-        allowed: &'static str,
-    },
+    InvalidParameter { field: &'static str, value: f64, allowed: &'static str },
     /// The journal reached the eccentricity limit of the model.
     #[error(
         "SFD-002 eccentricity ratio {eps} reached the limit eps_max = {eps_max} at journal position x = {x_m} m, y = {y_m} m"
     )]
-    EccentricityLimit {
-        eps: f64,
-        eps_max: f64,
-        x_m: f64,
-        y_m: f64,
-    },
+    EccentricityLimit { eps: f64, eps_max: f64, x_m: f64, y_m: f64 },
     /// An input state component is NaN or infinite.
     #[error("SFD-003 non-finite SFD input `{name}` = {value}")]
     NonFiniteInput { name: &'static str, value: f64 },
     /// The Reynolds LCP active-set method exceeded its iteration bound.
-    #[error("SFD-004 Reynolds LCP active-set method did not terminate within {iterations} iterations ({n_nodes} nodes)")]
+    #[error(
+        "SFD-004 Reynolds LCP active-set method did not terminate within {iterations} iterations ({n_nodes} nodes)"
+    )]
     LcpNoConvergence { iterations: usize, n_nodes: usize },
     /// The band Cholesky met a non-positive pivot (film thickness ≤ 0 or a singular system).
     #[error("SFD-005 band Cholesky: non-positive pivot {pivot} at row {row}")]
@@ -136,11 +129,7 @@ fn positive(field: &'static str, v: f64) -> Result<(), SfdError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(SfdError::InvalidParameter {
-            field,
-            value: v,
-            allowed: "finite and > 0",
-        })
+        Err(SfdError::InvalidParameter { field, value: v, allowed: "finite and > 0" })
     }
 }
 
@@ -186,7 +175,7 @@ impl SfdParams {
                 allowed: "an integer in [2, 1024]",
             });
         }
-        if self.supply_pressure_pa != 0.0 && self.n_z % 2 != 0 {
+        if self.supply_pressure_pa != 0.0 && !self.n_z.is_multiple_of(2) {
             return Err(SfdError::InvalidParameter {
                 field: "n_z",
                 value: self.n_z as f64,
@@ -261,21 +250,12 @@ impl Polar {
     fn new(x: f64, y: f64, vx: f64, vy: f64) -> Self {
         let e = x.hypot(y);
         let (cphi, sphi) = if e > 0.0 { (x / e, y / e) } else { (1.0, 0.0) };
-        Self {
-            e,
-            cphi,
-            sphi,
-            v_r: vx * cphi + vy * sphi,
-            v_t: -vx * sphi + vy * cphi,
-        }
+        Self { e, cphi, sphi, v_r: vx * cphi + vy * sphi, v_t: -vx * sphi + vy * cphi }
     }
 
     #[inline]
     fn rot(&self, v: [f64; 2]) -> [f64; 2] {
-        [
-            self.cphi * v[0] - self.sphi * v[1],
-            self.sphi * v[0] + self.cphi * v[1],
-        ]
+        [self.cphi * v[0] - self.sphi * v[1], self.sphi * v[0] + self.cphi * v[1]]
     }
 
     /// Chain rule from the aligned frame `F = Rot(φ) G(e, v_r, v_t)` to fixed-frame
@@ -329,20 +309,11 @@ impl SfdForceModel {
             && p.cavitation != Cavitation::Reynolds
             && solver.is_homogeneous()
         {
-            Some(Arc::new(fast::FastTable::build(
-                &mut solver,
-                p.eps_max,
-                fast::DEFAULT_N_EPS,
-            )?))
+            Some(Arc::new(fast::FastTable::build(&mut solver, p.eps_max, fast::DEFAULT_N_EPS)?))
         } else {
             None
         };
-        Ok(Self {
-            params: p.clone(),
-            solver,
-            table,
-            build_time_s: t0.elapsed().as_secs_f64(),
-        })
+        Ok(Self { params: p.clone(), solver, table, build_time_s: t0.elapsed().as_secs_f64() })
     }
 
     /// The parameters.
@@ -353,11 +324,7 @@ impl SfdForceModel {
     /// Evaluator actually used: `Fast` only for full film / Gümbel with zero supply pressure and
     /// `p_cav = 0` (homogeneity, DESIGN §4); Reynolds LCP and the other cases use `Exact`.
     pub fn effective_mode(&self) -> EvaluatorMode {
-        if self.table.is_some() {
-            EvaluatorMode::Fast
-        } else {
-            EvaluatorMode::Exact
-        }
+        if self.table.is_some() { EvaluatorMode::Fast } else { EvaluatorMode::Exact }
     }
 
     /// Wall time spent building the fast table in [`Self::new`] (s).
@@ -379,32 +346,15 @@ impl SfdForceModel {
         let pol = Polar::new(x, y, vx, vy);
         let eps = pol.e / self.params.clearance_m;
         if eps >= self.params.eps_max {
-            return Err(SfdError::EccentricityLimit {
-                eps,
-                eps_max: self.params.eps_max,
-                x_m: x,
-                y_m: y,
-            });
+            return Err(SfdError::EccentricityLimit { eps, eps_max: self.params.eps_max, x_m: x, y_m: y });
         }
         Ok(pol)
     }
 
     fn aligned_exact(&mut self, pol: &Polar, derivs: bool) -> Result<AlignedForce, SfdError> {
-        let s = self.solver.solve(
-            LocalFilm {
-                a_m: pol.e,
-                b_m: 0.0,
-                c_m_s: pol.v_r,
-                d_m_s: pol.v_t,
-            },
-            derivs,
-        )?;
-        Ok(AlignedForce {
-            g: s.g,
-            g_e: s.dg_da,
-            g_vr: s.dg_dc,
-            g_vt: s.dg_dd,
-        })
+        let s =
+            self.solver.solve(LocalFilm { a_m: pol.e, b_m: 0.0, c_m_s: pol.v_r, d_m_s: pol.v_t }, derivs)?;
+        Ok(AlignedForce { g: s.g, g_e: s.dg_da, g_vr: s.dg_dc, g_vt: s.dg_dd })
     }
 
     fn aligned(&mut self, pol: &Polar, derivs: bool) -> Result<AlignedForce, SfdError> {
@@ -448,14 +398,26 @@ impl SfdForceModel {
     }
 
     /// Exact (per-call FEM, aligned mesh) force, whatever the configured mode.
-    pub fn exact_force(&mut self, x_m: f64, y_m: f64, vx_m_s: f64, vy_m_s: f64) -> Result<[f64; 2], SfdError> {
+    pub fn exact_force(
+        &mut self,
+        x_m: f64,
+        y_m: f64,
+        vx_m_s: f64,
+        vy_m_s: f64,
+    ) -> Result<[f64; 2], SfdError> {
         let pol = self.check(x_m, y_m, vx_m_s, vy_m_s)?;
         let a = self.aligned_exact(&pol, false)?;
         Ok(pol.rot(a.g))
     }
 
     /// Exact FEM pressure field on the aligned mesh, with force, peak pressure and cavitated fraction.
-    pub fn pressure_field(&mut self, x_m: f64, y_m: f64, vx_m_s: f64, vy_m_s: f64) -> Result<PressureField, SfdError> {
+    pub fn pressure_field(
+        &mut self,
+        x_m: f64,
+        y_m: f64,
+        vx_m_s: f64,
+        vy_m_s: f64,
+    ) -> Result<PressureField, SfdError> {
         let pol = self.check(x_m, y_m, vx_m_s, vy_m_s)?;
         let a = self.aligned_exact(&pol, false)?;
         let force_n = pol.rot(a.g);
