@@ -152,3 +152,68 @@ impl BandMatrix {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Band Cholesky against a dense Gaussian elimination on a random SPD band matrix.
+    #[test]
+    fn band_cholesky_solves_spd_system() -> Result<(), SfdError> {
+        let (n, bw) = (40, 5);
+        let mut state: u64 = 12345;
+        let mut rnd = move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        let mut k = BandMatrix::zeros(n, bw);
+        for i in 0..n {
+            for j in i.saturating_sub(bw)..i {
+                k.add(i, j, rnd());
+            }
+            k.add(i, i, 4.0 + rnd());
+        }
+        let b: Vec<f64> = (0..n).map(|_| rnd()).collect();
+        // dense reference
+        let mut a = vec![vec![0.0; n + 1]; n];
+        for i in 0..n {
+            for j in 0..n {
+                a[i][j] = k.get(i, j);
+            }
+            a[i][n] = b[i];
+        }
+        for c in 0..n {
+            for r in c + 1..n {
+                let f = a[r][c] / a[c][c];
+                for j in c..=n {
+                    a[r][j] -= f * a[c][j];
+                }
+            }
+        }
+        let mut xr = vec![0.0; n];
+        for i in (0..n).rev() {
+            let s: f64 = (i + 1..n).map(|j| a[i][j] * xr[j]).sum();
+            xr[i] = (a[i][n] - s) / a[i][i];
+        }
+        let mut y = vec![0.0; n];
+        k.matvec(&xr, &mut y);
+        let mut x = b.clone();
+        k.factor_in_place()?;
+        k.solve_in_place(&mut x);
+        for i in 0..n {
+            assert!((x[i] - xr[i]).abs() < 1e-12, "{i}: {} vs {}", x[i], xr[i]);
+            assert!((y[i] - b[i]).abs() < 1e-12);
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn non_positive_pivot_is_an_error() {
+        let mut k = BandMatrix::zeros(3, 1);
+        k.add(0, 0, 1.0);
+        k.add(1, 0, 2.0);
+        k.add(1, 1, 1.0);
+        k.add(2, 2, 1.0);
+        assert!(matches!(k.factor_in_place(), Err(SfdError::NotPositiveDefinite { row: 1, .. })));
+    }
+}

@@ -27,6 +27,16 @@ use std::f64::consts::PI;
 
 /// Default number of ε nodes of the table.
 pub const DEFAULT_N_EPS: usize = 64;
+/// ε nodes used for `ends`: zero-flux ends switch whole θ columns at once (no axial variation), whose
+/// kinks the ε interpolation resolves only on a denser grid (Gümbel accuracy ≈1.3e-3 with 256 nodes,
+/// versus ≈3e-5 with 64 nodes for open ends; tests/sfd_fast.rs).
+pub fn n_eps_for(ends: super::EndCondition) -> usize {
+    match ends {
+        super::EndCondition::Open => DEFAULT_N_EPS,
+        super::EndCondition::ZeroFlux => 256,
+    }
+}
+
 /// Exponent of the factored singular weight `(1 − ε²)^κ`.
 const KAPPA: f64 = 2.0;
 

@@ -62,7 +62,6 @@ pub struct FilmSolver {
     pub(crate) mesh: Mesh,
     mu: f64,
     clearance_m: f64,
-    ends: EndCondition,
     pub(crate) cavitation: Cavitation,
     pub(crate) p_cav: f64,
     p_supply: f64,
@@ -129,7 +128,6 @@ impl FilmSolver {
         Self {
             mu: p.viscosity_pa_s,
             clearance_m: p.clearance_m,
-            ends: p.ends,
             cavitation: p.cavitation,
             p_cav: p.cavitation_pressure_pa,
             p_supply: p.supply_pressure_pa,
@@ -162,9 +160,7 @@ impl FilmSolver {
     /// Whether the solution is positively homogeneous of degree 1 in the velocity (DESIGN §4):
     /// no supply pressure and (for the clamping models) `p_cav` equal to the end pressure 0.
     pub fn is_homogeneous(&self) -> bool {
-        self.p_supply == 0.0
-            && (self.cavitation == Cavitation::FullFilm || self.p_cav == 0.0)
-            && (self.ends == EndCondition::Open || self.ends == EndCondition::ZeroFlux)
+        self.p_supply == 0.0 && (self.cavitation == Cavitation::FullFilm || self.p_cav == 0.0)
     }
 
     /// Assemble `K(a, b)` and, if `with_dk`, `∂K/∂a` (Zienkiewicz–Taylor–Zhu §3.5; element weights
@@ -315,14 +311,14 @@ impl FilmSolver {
         self.sol.dirichlet.copy_from_slice(&self.dir);
         self.sol.g = self.moments(&self.sol.p);
         if derivs {
-            self.derivatives(f)?;
+            self.derivatives();
         }
         Ok(&self.sol)
     }
 
     /// Derivative fields at the final cavitation set (fixed locally): velocity derivatives are exact by
     /// linearity of the solve; `∂/∂a` by differentiating the assembled system.
-    fn derivatives(&mut self, _f: LocalFilm) -> Result<(), SfdError> {
+    fn derivatives(&mut self) {
         let mut dc = std::mem::take(&mut self.sol.dp_dc);
         let mut dd = std::mem::take(&mut self.sol.dp_dd);
         let mut da = std::mem::take(&mut self.sol.dp_da);
@@ -355,7 +351,6 @@ impl FilmSolver {
         self.sol.dp_dc = dc;
         self.sol.dp_dd = dd;
         self.sol.dp_da = da;
-        Ok(())
     }
 
     /// Full-film unit-velocity fields at `h = c + a cos θ` with homogeneous Dirichlet data:
@@ -438,8 +433,8 @@ impl FilmSolver {
                 continue;
             }
         }
-        // Refactor if the last change pass modified nothing: the factor matches `dir` already unless
-        // the loop never ran (then it is the full-film factor, also matching).
+        // The factor in `fac` matches the final `dir` (the last pass changed nothing; if the loop never
+        // ran it is the full-film factor), so the derivative solves can reuse it.
         self.sol.p = p;
         self.sol.lcp_iterations = it;
         Ok(())
@@ -458,5 +453,32 @@ impl FilmSolver {
     /// Permanent Dirichlet mask (ends, pinned line, groove).
     pub fn fixed_mask(&self) -> &[bool] {
         &self.fixed
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The assembled matrix is a Stieltjes matrix (symmetric, non-positive off-diagonals, weakly
+    /// diagonally dominant rows with zero row sums before the Dirichlet conditions): the discrete
+    /// maximum principle behind the LCP bound (Ciarlet & Raviart 1973).
+    #[test]
+    fn stiffness_is_a_stieltjes_matrix() {
+        let p = SfdParams::default();
+        let mut s = FilmSolver::new(&p);
+        s.assemble(0.7 * p.clearance_m, 0.2 * p.clearance_m, false);
+        let n = s.k.order();
+        for i in 0..n {
+            let mut row = 0.0;
+            for j in 0..n {
+                let v = s.k.get(i, j);
+                if i != j {
+                    assert!(v <= 0.0, "positive off-diagonal ({i}, {j}) = {v}");
+                }
+                row += v;
+            }
+            assert!(row.abs() <= 1e-9 * s.k.get(i, i), "row sum {row}");
+        }
     }
 }

@@ -88,7 +88,11 @@ pub enum EvaluatorMode {
 }
 
 /// SFD data, SI units. Defaults: PARAMETERS.md "SFD".
+///
+/// `supply_pressure_pa ≠ 0` adds a central circumferential groove (node row `z = 0`, `n_z` even) held at
+/// the supply pressure; with a zero supply pressure there is no groove.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SfdParams {
     pub radius_m: f64,
     pub length_m: f64,
@@ -309,7 +313,7 @@ impl SfdForceModel {
             && p.cavitation != Cavitation::Reynolds
             && solver.is_homogeneous()
         {
-            Some(Arc::new(fast::FastTable::build(&mut solver, p.eps_max, fast::DEFAULT_N_EPS)?))
+            Some(Arc::new(fast::FastTable::build(&mut solver, p.eps_max, fast::n_eps_for(p.ends))?))
         } else {
             None
         };
