@@ -290,3 +290,33 @@ fn pressure_field_and_supply_groove() {
     }
     assert!(pf.force_n[0].abs() < 1e-9 && pf.force_n[1].abs() < 1e-9);
 }
+
+/// Why the exact solve is aligned with the attitude (DESIGN §9): on a *fixed* mesh the nodal Gümbel
+/// clamp makes |F| depend on the journal's angle relative to the mesh — ≈1.3 % at ε = 0.9 on 72 θ cells
+/// for a circular orbit, falling as h² (ratio ≈ 4 per refinement).
+#[test]
+fn gumbel_mesh_angle_dependence_falls_as_h_squared() {
+    let mut spread = Vec::new();
+    for (nt, nz) in [(72, 12), (144, 24)] {
+        let p = SfdParams { n_theta: nt, n_z: nz, ..SfdParams::default() };
+        let mut s = FilmSolver::new(&p);
+        let dth = s.mesh().dtheta_rad;
+        let (mut lo, mut hi) = (f64::MAX, 0.0f64);
+        for k in 0..40 {
+            let phi = 1.0 + dth * k as f64 / 40.0;
+            let (x, y, vx, vy) = film_state_from_polar(0.9, phi, 0.0, 100.0, p.clearance_m);
+            let g = s.solve(LocalFilm { a_m: -x, b_m: -y, c_m_s: -vx, d_m_s: -vy }, false).expect("solve").g;
+            let n = g[0].hypot(g[1]);
+            lo = lo.min(n);
+            hi = hi.max(n);
+        }
+        spread.push((hi - lo) / hi);
+    }
+    println!(
+        "fixed-mesh Gümbel |F| spread over one cell of attitude: 72x12 {:.3e}, 144x24 {:.3e}",
+        spread[0], spread[1]
+    );
+    assert!((5e-3..2e-2).contains(&spread[0]), "{spread:?}");
+    let ratio = spread[0] / spread[1];
+    assert!((3.0..5.5).contains(&ratio), "ratio {ratio}");
+}
