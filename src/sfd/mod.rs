@@ -14,6 +14,15 @@
 //! θ origin is the maximum-film line `Θ = φ + π` (DESIGN §9: nodal clamping otherwise depends on the
 //! attitude angle), where the film reads `h = c(1 + ε cos θ)`, `∂h/∂t = c(ε̇ cos θ + ε φ̇ sin θ)` and the
 //! force components are `F_r = R∬ p cos θ`, `F_t = R∬ p sin θ`, `F = Rot(φ) (F_r, F_t)` (PARAMETERS.md).
+//!
+//! Accuracy and limits (measured by the `sfd_*` tests):
+//! * O(h²) mesh convergence; at the default 72 × 12 cells the force is ≈1 % from the Richardson limit
+//!   (≈0.25 % at 144 × 24).
+//! * The fast table reproduces the aligned exact FEM to ≈3e-5 (Gümbel) / 1e-6 (full film), open ends.
+//! * The discrete Gümbel force is continuous but only piecewise smooth: its derivatives jump where FEM
+//!   nodes switch between cavitated and uncavitated (inherent to the nodal clamp, up to tens of percent
+//!   at ε = 0.9 on 72 θ cells). Exact and fast Jacobians are the derivatives at the current clamp set;
+//!   full film is smooth. Reynolds (LCP) is always evaluated per call (`Exact`).
 
 pub mod banded;
 pub mod closed_form;
