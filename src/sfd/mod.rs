@@ -3,12 +3,12 @@
 //!
 //! Pure SI physics; knows nothing about gears, integrators or configuration files (DESIGN §2, §4).
 //!
-//! * [`mesh`] — structured periodic P1 triangulation of the unwrapped film.
-//! * [`banded`] — band Cholesky in preallocated storage.
-//! * [`fem`] — Galerkin assembly of the Reynolds equation, Dirichlet handling, the Gümbel clamp and the
+//! * [`mesh`](crate::sfd::mesh) — structured periodic P1 triangulation of the unwrapped film.
+//! * [`banded`](crate::sfd::banded) — band Cholesky in preallocated storage.
+//! * [`fem`](crate::sfd::fem) — Galerkin assembly of the Reynolds equation, Dirichlet handling, the Gümbel clamp and the
 //!   Reynolds (LCP) active-set solver, exact derivatives.
-//! * [`fast`] — table over (ε, velocity direction) built from the FEM, with exact Jacobians.
-//! * [`closed_form`] — short- and long-bearing reference forces and the centred damping `C0`.
+//! * [`fast`](crate::sfd::fast) — table over (ε, velocity direction) built from the FEM, with exact Jacobians.
+//! * [`closed_form`](crate::sfd::closed_form) — short- and long-bearing reference forces and the centred damping `C0`.
 //!
 //! Frames: journal centre `(x, y) = e (cos φ, sin φ)`, `ε = e/c`; the exact solve always uses a mesh whose
 //! θ origin is the maximum-film line `Θ = φ + π` (DESIGN §9: nodal clamping otherwise depends on the
