@@ -2,4 +2,5 @@
 pub mod config;
 pub mod integrate;
 pub mod model;
+pub mod sfd;
 pub mod sweep;
