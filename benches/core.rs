@@ -5,7 +5,7 @@ use divan::{Bencher, black_box};
 use gearsfd::config::RunConfig;
 use gearsfd::integrate::{Dopri5, Limits, OdeSystem, Rk4, State, Tolerances, integrate};
 use gearsfd::model::{DIM, GearRotor};
-use gearsfd::sweep::case::rk4_steps_per_period;
+use gearsfd::sweep::case::Setup;
 
 fn main() {
     divan::main();
@@ -48,7 +48,7 @@ fn rhs_and_jacobian(b: Bencher) {
 fn period_rk4_default_steps(b: Bencher, rpm: f64) {
     let cfg = RunConfig::default();
     let (mut m, y) = model(rpm);
-    let n = rk4_steps_per_period(&cfg, rpm).unwrap();
+    let n = Setup::new(&cfg).unwrap().rk4_steps_per_period(&cfg, rpm);
     let mut rk = Rk4::with_steps_per_period(DIM, m.period(), n).unwrap();
     let mut st = State::new(0.0, y.to_vec());
     let mut k = 0.0;

@@ -6,6 +6,7 @@
 //! `RunConfig::default().to_toml()` is what `gearsfd params` prints, and parsing it back gives the same run.
 
 use crate::model::{Equations, GearParams, Harmonics};
+use crate::sfd::{Cavitation, EndCondition, EvaluatorMode, SfdError, SfdParams};
 use serde::{Deserialize, Serialize};
 
 /// The configuration format version this build reads and writes.
@@ -69,6 +70,8 @@ pub enum DamperKind {
     None,
     /// Linear viscous damper F = −c v with `supports.linear_damping_n_s_m`.
     Linear,
+    /// The finite-element squeeze-film damper of `[sfd]` (the default).
+    Sfd,
 }
 
 /// Integration method.
@@ -143,10 +146,61 @@ pub struct SupportsToml {
     pub gear4_stiffness_n_m: f64,
     /// Gear-4 bearing damping (N s/m).
     pub gear4_damping_n_s_m: f64,
-    /// Damper model: `"none"` or `"linear"`.
+    /// Damper model: `"sfd"` (default), `"linear"` or `"none"`.
     pub damper: DamperKind,
     /// Linear damper coefficient at each location (N s/m), used when `damper = "linear"`.
     pub linear_damping_n_s_m: [f64; 2],
+}
+
+/// `[sfd]`: the squeeze-film damper at gear 1 and at the intermediate shaft (same design at both).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SfdToml {
+    /// Journal radius R (m).
+    pub radius_m: f64,
+    /// Land length L (m).
+    pub length_m: f64,
+    /// Radial clearance c (m).
+    pub clearance_m: f64,
+    /// Oil viscosity μ (Pa s).
+    pub viscosity_pa_s: f64,
+    /// Oil density ρ (kg/m³), for the squeeze-film Reynolds number ρωc²/μ only (inertia is neglected).
+    pub density_kg_m3: f64,
+    /// `"open"` (p = 0 at z = ±L/2) or `"zero_flux"`.
+    pub ends: EndCondition,
+    /// `"gumbel"` (π film), `"full_film"` (2π) or `"reynolds"` (LCP).
+    pub cavitation: Cavitation,
+    /// Cavitation pressure (Pa gauge, ≤ 0).
+    pub cavitation_pressure_pa: f64,
+    /// Supply pressure at a central groove (Pa gauge; 0 = no groove).
+    pub supply_pressure_pa: f64,
+    /// FEM cells around the circumference.
+    pub n_theta: usize,
+    /// FEM cells along the land.
+    pub n_z: usize,
+    /// Largest eccentricity ratio the model accepts; beyond it a run stops with an error.
+    pub eps_max: f64,
+    /// `"fast"` (tables built from the FEM at start-up) or `"exact"` (one FEM solve per call).
+    pub mode: EvaluatorMode,
+}
+
+impl SfdToml {
+    fn params(&self) -> SfdParams {
+        SfdParams {
+            radius_m: self.radius_m,
+            length_m: self.length_m,
+            clearance_m: self.clearance_m,
+            viscosity_pa_s: self.viscosity_pa_s,
+            ends: self.ends,
+            cavitation: self.cavitation,
+            cavitation_pressure_pa: self.cavitation_pressure_pa,
+            supply_pressure_pa: self.supply_pressure_pa,
+            n_theta: self.n_theta,
+            n_z: self.n_z,
+            eps_max: self.eps_max,
+            mode: self.mode,
+        }
+    }
 }
 
 /// `[load]`.
@@ -219,6 +273,8 @@ pub struct ConfigToml {
     #[allow(missing_docs)]
     pub supports: SupportsToml,
     #[allow(missing_docs)]
+    pub sfd: SfdToml,
+    #[allow(missing_docs)]
     pub load: LoadToml,
     #[allow(missing_docs)]
     pub integrator: IntegratorToml,
@@ -257,9 +313,27 @@ impl Default for ConfigToml {
                 cage_damping_n_s_m: g.cage_damping_n_s_m,
                 gear4_stiffness_n_m: g.gear4_stiffness_n_m,
                 gear4_damping_n_s_m: g.gear4_damping_n_s_m,
-                damper: DamperKind::None,
+                damper: DamperKind::Sfd,
                 // the centred π-film damping of the default SFD in the short-bearing estimate πμRL³/(2c³)
                 linear_damping_n_s_m: [2980.0, 2980.0],
+            },
+            sfd: {
+                let d = SfdParams::default();
+                SfdToml {
+                    radius_m: d.radius_m,
+                    length_m: d.length_m,
+                    clearance_m: d.clearance_m,
+                    viscosity_pa_s: d.viscosity_pa_s,
+                    density_kg_m3: 860.0,
+                    ends: d.ends,
+                    cavitation: d.cavitation,
+                    cavitation_pressure_pa: d.cavitation_pressure_pa,
+                    supply_pressure_pa: d.supply_pressure_pa,
+                    n_theta: d.n_theta,
+                    n_z: d.n_z,
+                    eps_max: d.eps_max,
+                    mode: d.mode,
+                }
             },
             load: LoadToml { input_torque_n_m: g.input_torque_n_m, output_torque_n_m: g.output_torque_n_m },
             integrator: IntegratorToml {
@@ -313,6 +387,10 @@ pub struct RunConfig {
     pub damper: DamperKind,
     /// Linear damper coefficients (N s/m).
     pub linear_damping_n_s_m: [f64; 2],
+    /// The squeeze-film damper design.
+    pub sfd: SfdParams,
+    /// Oil density (kg/m³).
+    pub oil_density_kg_m3: f64,
     /// Integrator.
     pub integrator: IntegratorSettings,
     /// Output.
@@ -450,6 +528,11 @@ impl RunConfig {
         c.positive("supports.gear4_stiffness_n_m", s.gear4_stiffness_n_m);
         c.non_negative("supports.gear4_damping_n_s_m", s.gear4_damping_n_s_m);
         c.non_negative_all("supports.linear_damping_n_s_m", &s.linear_damping_n_s_m);
+        c.positive("sfd.density_kg_m3", t.sfd.density_kg_m3);
+        let sfd = t.sfd.params();
+        if let Err(SfdError::InvalidParameter { field, value, allowed }) = sfd.validate() {
+            c.errors.push(invalid(format!("sfd.{field}"), value, format!("must be {allowed}")));
+        }
         c.positive("load.input_torque_n_m", t.load.input_torque_n_m);
         c.positive("load.output_torque_n_m", t.load.output_torque_n_m);
         let i = &t.integrator;
@@ -529,6 +612,26 @@ impl RunConfig {
                 format!("must equal T1 (Rb2/Rb1)(Rb4/Rb3) = {t2} N m for the given input torque and teeth"),
             ));
         }
+        // Cross-field: with the film, the static load through the squirrel cage must leave the film open.
+        if s.damper == DamperKind::Sfd {
+            for (k, load) in gears.static_support_loads_n().iter().enumerate() {
+                let f = load[0].hypot(load[1]);
+                let eps = f / gears.cage_stiffness_n_m[k] / sfd.clearance_m;
+                if eps >= 0.9 {
+                    return Err(invalid(
+                        "sfd.clearance_m",
+                        sfd.clearance_m,
+                        format!(
+                            "the static load would close the film at damper {}: static eccentricity ratio {eps:.3} \
+                             (load {f:.1} N / cage stiffness {:e} N/m) must be < 0.9, i.e. clearance_m > {:.4e} m",
+                            k + 1,
+                            gears.cage_stiffness_n_m[k],
+                            f / gears.cage_stiffness_n_m[k] / 0.9
+                        ),
+                    ));
+                }
+            }
+        }
         let integrator = IntegratorSettings {
             method: i.method,
             steps_per_period: i.steps_per_period.value(),
@@ -543,6 +646,8 @@ impl RunConfig {
         Ok(Self {
             damper: s.damper,
             linear_damping_n_s_m: s.linear_damping_n_s_m,
+            sfd,
+            oil_density_kg_m3: t.sfd.density_kg_m3,
             output: t.output.clone(),
             sweep: t.sweep.clone(),
             integrator,

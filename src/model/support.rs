@@ -63,3 +63,35 @@ impl SupportForce for LinearDamper {
         Box::new(*self)
     }
 }
+
+/// The finite-element squeeze-film damper (DESIGN §4) as a support force.
+impl SupportForce for crate::sfd::SfdForceModel {
+    fn describe(&self) -> String {
+        let p = self.params();
+        let cav = match p.cavitation {
+            crate::sfd::Cavitation::FullFilm => "full_film",
+            crate::sfd::Cavitation::Gumbel => "gumbel",
+            crate::sfd::Cavitation::Reynolds => "reynolds",
+        };
+        let mode = match self.effective_mode() {
+            crate::sfd::EvaluatorMode::Fast => "fast",
+            crate::sfd::EvaluatorMode::Exact => "exact",
+        };
+        format!("sfd {cav} {mode} {}x{}", p.n_theta, p.n_z)
+    }
+
+    fn evaluate(&mut self, j: &Journal, with_jacobian: bool) -> Result<SupportForceValue, String> {
+        if with_jacobian {
+            let (force_n, jac) =
+                self.force_and_jacobian(j.x_m, j.y_m, j.vx_m_s, j.vy_m_s).map_err(|e| e.to_string())?;
+            Ok(SupportForceValue { force_n, jac })
+        } else {
+            let force_n = self.force(j.x_m, j.y_m, j.vx_m_s, j.vy_m_s).map_err(|e| e.to_string())?;
+            Ok(SupportForceValue { force_n, jac: [[0.0; 4]; 2] })
+        }
+    }
+
+    fn box_clone(&self) -> Box<dyn SupportForce> {
+        Box::new(self.clone())
+    }
+}

@@ -6,7 +6,8 @@ use crate::integrate::{
     Tolerances, integrate,
 };
 use crate::model::reduced::Coefficients;
-use crate::model::{DIM, GearRotor, LinearDamper, SupportForce, modes};
+use crate::model::{DIM, GearRotor, Journal, LinearDamper, SupportForce, modes};
+use crate::sfd::SfdForceModel;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::ops::ControlFlow;
@@ -22,6 +23,9 @@ pub enum CaseError {
         /// The integrator's error.
         source: IntegrateError,
     },
+    /// The damper could not be built.
+    #[error("damper: {0}")]
+    Damper(String),
     /// The linearised model could not be analysed.
     #[error("linearised model at {speed_rpm} rpm: {message}")]
     Modes {
@@ -45,30 +49,57 @@ pub trait CaseSink {
 pub struct NoSink;
 impl CaseSink for NoSink {}
 
-/// Which damper a case uses.
-pub fn dampers(cfg: &RunConfig, with_damper: bool) -> [Option<Box<dyn SupportForce>>; 2] {
-    if !with_damper {
-        return [None, None];
-    }
-    match cfg.damper {
-        DamperKind::None => [None, None],
-        DamperKind::Linear => cfg
-            .linear_damping_n_s_m
-            .map(|c| Some(Box::new(LinearDamper { damping_n_s_m: c }) as Box<dyn SupportForce>)),
-    }
+/// What a configuration needs once, before any case: the dampers (the SFD's fast tables are built here)
+/// and the linearised model's extreme frequencies.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    /// Film-force providers at gear 1 and the intermediate shaft (`None` = no film).
+    pub dampers: [Option<Box<dyn SupportForce>>; 2],
+    /// Highest linearised natural frequency (Hz), for the automatic RK4 step.
+    pub f_max_hz: f64,
+    /// Slowest linearised decay rate without film (1/s), for the automatic transient.
+    pub slowest_decay_rate_1_s: f64,
+    /// Time spent building the dampers (s).
+    pub damper_build_s: f64,
 }
 
-/// RK4 steps per system period: the configured number, or at least `steps_per_mode_period` steps per period
-/// of the highest linearised natural frequency, rounded up to an integer per system period (DESIGN §9).
-pub fn rk4_steps_per_period(cfg: &RunConfig, speed_rpm: f64) -> Result<u32, CaseError> {
-    if let Some(n) = cfg.integrator.steps_per_period {
-        return Ok(n);
+impl Setup {
+    /// Prepare `cfg`.
+    pub fn new(cfg: &RunConfig) -> Result<Self, CaseError> {
+        let start = std::time::Instant::now();
+        let dampers: [Option<Box<dyn SupportForce>>; 2] = match cfg.damper {
+            DamperKind::None => [None, None],
+            DamperKind::Linear => cfg
+                .linear_damping_n_s_m
+                .map(|c| Some(Box::new(LinearDamper { damping_n_s_m: c }) as Box<dyn SupportForce>)),
+            DamperKind::Sfd => {
+                // Same design at both locations: build once, share the tables.
+                let m = SfdForceModel::new(&cfg.sfd).map_err(|e| CaseError::Damper(e.to_string()))?;
+                [Some(Box::new(m.clone())), Some(Box::new(m))]
+            }
+        };
+        let damper_build_s = start.elapsed().as_secs_f64();
+        let modes_err = |message| CaseError::Modes { speed_rpm: 0.0, message };
+        let f = modes::natural_frequencies_hz(&cfg.gears).map_err(modes_err)?;
+        let rate = modes::slowest_decay_rate_1_s(&cfg.gears).map_err(modes_err)?;
+        Ok(Self {
+            dampers,
+            f_max_hz: f.last().copied().unwrap_or(0.0),
+            slowest_decay_rate_1_s: rate,
+            damper_build_s,
+        })
     }
-    let f = modes::natural_frequencies_hz(&cfg.gears)
-        .map_err(|message| CaseError::Modes { speed_rpm, message })?;
-    let f_max = f.last().copied().unwrap_or(0.0);
-    let t = cfg.gears.system_period_s(speed_rpm);
-    Ok(((f64::from(cfg.integrator.steps_per_mode_period) * f_max * t).ceil() as u32).max(1))
+
+    /// RK4 steps per system period: the configured number, or at least `steps_per_mode_period` steps per
+    /// period of the highest linearised natural frequency, rounded up to an integer per system period
+    /// (DESIGN §9).
+    pub fn rk4_steps_per_period(&self, cfg: &RunConfig, speed_rpm: f64) -> u32 {
+        if let Some(n) = cfg.integrator.steps_per_period {
+            return n;
+        }
+        let t = cfg.gears.system_period_s(speed_rpm);
+        ((f64::from(cfg.integrator.steps_per_mode_period) * self.f_max_hz * t).ceil() as u32).max(1)
+    }
 }
 
 /// Min/max/mean accumulator.
@@ -146,6 +177,19 @@ pub struct StepSummary {
     pub rhs_evals: u64,
 }
 
+/// Film results at one damper.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FilmSummary {
+    /// Largest eccentricity ratio e/c over the window (SFD only).
+    pub max_eccentricity_ratio: Option<f64>,
+    /// Largest film force magnitude (N).
+    pub max_force_n: f64,
+    /// Mean power dissipated by the film, −⟨F·v⟩ (W); ≥ 0 for a passive film.
+    pub dissipated_power_w: f64,
+    /// Energy dissipated per system period (J).
+    pub work_per_period_j: f64,
+}
+
 /// Summary of one case (printed as JSON by `gearsfd run`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CaseSummary {
@@ -171,6 +215,11 @@ pub struct CaseSummary {
     pub ppv_um: BTreeMap<&'static str, f64>,
     /// Stage 1 and stage 2 mesh results.
     pub stages: [StageSummary; 2],
+    /// Film results at gear 1 and the intermediate shaft (absent without dampers).
+    pub film: Option<[FilmSummary; 2]>,
+    /// Squeeze-film Reynolds number ρ ω_m1 c²/μ with the stage-1 mesh frequency (SFD only; the inertia-free
+    /// Reynolds equation is optimistic when it is not small, DESIGN §9).
+    pub squeeze_reynolds_number: Option<f64>,
     /// Integration work (transient + analysis).
     pub steps: StepSummary,
 }
@@ -203,6 +252,12 @@ struct WindowObserver<'a> {
     period: f64,
     next_period: u64,
     buf: [f64; DIM],
+    dampers: [Option<Box<dyn SupportForce>>; 2],
+    clearance_m: Option<f64>,
+    film_eps: [f64; 2],
+    film_force: [f64; 2],
+    film_work_j: [f64; 2],
+    film_power: [Option<f64>; 2],
 }
 
 impl WindowObserver<'_> {
@@ -233,6 +288,30 @@ impl WindowObserver<'_> {
     }
 }
 
+impl WindowObserver<'_> {
+    /// Film power F·v at the end of each step, integrated by the trapezoidal rule.
+    fn film(&mut self, h_tau: f64, y: &[f64]) {
+        let (lb, vb) = (self.c.b1, self.c.b1 * self.c.omega_n);
+        for k in 0..2 {
+            let Some(d) = self.dampers[k].as_mut() else { continue };
+            let b = 4 * k;
+            let j =
+                Journal { x_m: y[b] * lb, y_m: y[b + 2] * lb, vx_m_s: y[b + 1] * vb, vy_m_s: y[b + 3] * vb };
+            // The integrator has just evaluated this state successfully, so the film accepts it.
+            let Ok(v) = d.evaluate(&j, false) else { continue };
+            let power = v.force_n[0] * j.vx_m_s + v.force_n[1] * j.vy_m_s;
+            if let Some(p0) = self.film_power[k] {
+                self.film_work_j[k] -= 0.5 * (p0 + power) * h_tau / self.c.omega_n;
+            }
+            self.film_power[k] = Some(power);
+            self.film_force[k] = self.film_force[k].max(v.force_n[0].hypot(v.force_n[1]));
+            if let Some(c) = self.clearance_m {
+                self.film_eps[k] = self.film_eps[k].max(j.x_m.hypot(j.y_m) / c);
+            }
+        }
+    }
+}
+
 impl Observer for WindowObserver<'_> {
     fn on_step(&mut self, info: &StepInfo, state: &State, dense: &dyn DenseOutput) -> ControlFlow<()> {
         let h = info.t_new - info.t_old;
@@ -243,6 +322,7 @@ impl Observer for WindowObserver<'_> {
             self.point(tau, &buf, h / 4.0);
         }
         self.point(state.t, &state.y, h / 4.0);
+        self.film(h, &state.y);
         let eps = 1e-9 * h;
         loop {
             let ts = self.t0 + self.next_sample as f64 * self.dt_sample;
@@ -305,14 +385,16 @@ impl AnyStepper {
 /// through the transient, then `cfg.output.periods` system periods analysed and streamed to `sink`.
 pub fn run_case(
     cfg: &RunConfig,
+    setup: &Setup,
     speed_rpm: f64,
     with_damper: bool,
     initial: Option<(f64, [f64; DIM])>,
     sink: &mut dyn CaseSink,
 ) -> Result<CaseResult, CaseError> {
     let fail = |source| CaseError::Integrate { speed_rpm, source };
-    let ds = dampers(cfg, with_damper);
+    let ds = if with_damper { setup.dampers.clone() } else { [None, None] };
     let damper = ds[0].as_ref().map_or_else(|| "none".to_string(), |d| d.describe());
+    let observer_dampers = ds.clone();
     let mut m = GearRotor::new(&cfg.gears, speed_rpm, ds);
     let period = m.period();
     let wn = m.c.omega_n;
@@ -328,7 +410,7 @@ pub fn run_case(
     let mut n_steps = 0;
     let mut stepper = match ig.method {
         Method::Rk4 => {
-            n_steps = rk4_steps_per_period(cfg, speed_rpm)?;
+            n_steps = setup.rk4_steps_per_period(cfg, speed_rpm);
             AnyStepper::Rk4(Rk4::with_steps_per_period(DIM, period, n_steps).map_err(fail)?)
         }
         Method::Dopri5 => AnyStepper::Dopri5(
@@ -341,13 +423,7 @@ pub fn run_case(
     let mut steps = StepSummary::default();
     // Transient: 5 time constants of the slowest linearised mode without film (a conservative bound, DESIGN §9)
     // unless configured, ended early once successive stroboscopic points agree.
-    let transient_s = match ig.transient_s {
-        Some(t) => t,
-        None => {
-            5.0 / modes::slowest_decay_rate_1_s(&cfg.gears)
-                .map_err(|message| CaseError::Modes { speed_rpm, message })?
-        }
-    };
+    let transient_s = ig.transient_s.unwrap_or(5.0 / setup.slowest_decay_rate_1_s);
     let n_transient = (transient_s / period_s).ceil() as u64;
     let mut st = State::new(tau0, y0.to_vec());
     let mut prev = y0;
@@ -381,7 +457,15 @@ pub fn run_case(
         period,
         next_period: 1,
         buf: [0.0; DIM],
+        dampers: observer_dampers,
+        clearance_m: (cfg.damper == DamperKind::Sfd).then_some(cfg.sfd.clearance_m),
+        film_eps: [0.0; 2],
+        film_force: [0.0; 2],
+        film_work_j: [0.0; 2],
+        film_power: [None; 2],
     };
+    let y_start = st.y.clone();
+    obs.film(0.0, &y_start);
     // the first sample is the window's initial state
     let x0 = obs.physical(&st.y);
     obs.sink.state_sample(t_start / wn, &x0);
@@ -405,6 +489,20 @@ pub fn run_case(
             back_side_fraction: obs.back[s] / obs.total,
         }
     });
+    let has_film = obs.dampers.iter().any(Option::is_some);
+    let window_s = f64::from(periods) * period_s;
+    let film = has_film.then(|| {
+        [0, 1].map(|k| FilmSummary {
+            max_eccentricity_ratio: obs.clearance_m.map(|_| obs.film_eps[k]),
+            max_force_n: obs.film_force[k],
+            dissipated_power_w: obs.film_work_j[k] / window_s,
+            work_per_period_j: obs.film_work_j[k] / f64::from(periods),
+        })
+    });
+    let squeeze_reynolds_number = (has_film && cfg.damper == DamperKind::Sfd).then(|| {
+        let wm = cfg.gears.mesh_frequencies_rad_s(speed_rpm)[0];
+        cfg.oil_density_kg_m3 * wm * cfg.sfd.clearance_m.powi(2) / cfg.sfd.viscosity_pa_s
+    });
     let mut final_state = [0.0; DIM];
     final_state.copy_from_slice(&st.y);
     let summary = CaseSummary {
@@ -422,6 +520,8 @@ pub fn run_case(
         analysis_periods: periods,
         ppv_um,
         stages,
+        film,
+        squeeze_reynolds_number,
         steps,
     };
     debug_assert_eq!(m.dim(), DIM);

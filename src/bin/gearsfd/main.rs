@@ -5,6 +5,7 @@
 
 mod params;
 mod run;
+mod sfd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -23,6 +24,8 @@ enum Command {
     Params(params::Args),
     /// Simulate one input speed and print a JSON summary.
     Run(run::Args),
+    /// Squeeze-film damper helper: film force, peak pressure and cavitated fraction at one journal state.
+    Sfd(sfd::Args),
 }
 
 fn main() -> ExitCode {
@@ -30,6 +33,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Params(a) => params::main(a),
         Command::Run(a) => run::main(a),
+        Command::Sfd(a) => sfd::main(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,6 +1,7 @@
 //! `gearsfd run`.
 use anyhow::Context;
 use gearsfd::config::{InitialState, RunConfig, check_speed_rpm};
+use gearsfd::sweep::case::Setup;
 use gearsfd::sweep::{NoSink, run_case};
 use std::path::PathBuf;
 
@@ -44,7 +45,8 @@ pub fn main(a: Args) -> anyhow::Result<()> {
     if a.seed_initial {
         cfg.integrator.initial_state = InitialState::Seed;
     }
-    let r = run_case(&cfg, speed, !a.no_sfd, None, &mut NoSink)?;
+    let setup = Setup::new(&cfg)?;
+    let r = run_case(&cfg, &setup, speed, !a.no_sfd, None, &mut NoSink)?;
     println!("{}", serde_json::to_string_pretty(&r.summary)?);
     Ok(())
 }
