@@ -209,7 +209,8 @@ impl<S: OdeSystem + ?Sized> Stepper<S> for Dopri5 {
             if last {
                 h = t_end - t;
             }
-            if !(h > h_min) && !last {
+            // `h <= h_min` or NaN: the step cannot make progress.
+            if !last && h.partial_cmp(&h_min) != Some(std::cmp::Ordering::Greater) {
                 return Err(IntegrateError::StepSizeUnderflow { t, h, h_min });
             }
             // Stages 2..7 (stage 1 is FSAL from the previous step).
