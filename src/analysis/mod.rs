@@ -89,20 +89,22 @@ pub enum Integrator {
         /// Steps per period (≥ 1).
         steps_per_period: u32,
     },
-    /// Adaptive Dormand–Prince 5(4). The error is measured on the base state only (the first `n`
-    /// components), as in the seed's tolerances (seed §3.1: abstol = reltol = 1e-8).
+    /// Adaptive Dormand–Prince 5(4) (seed §3.1: abstol = reltol = 1e-8).
     Dopri5 {
-        /// Tolerances on the base state.
+        /// Tolerances (applied to the base state and, unless `base_error_only`, to the tangent frame).
         tol: Tolerances,
         /// Largest step (`f64::INFINITY` for none).
         max_step: f64,
+        /// Measure the local error on the base state only (cheaper). Then nothing controls the accuracy of
+        /// Φ: e.g. a linear system integrated from the zero state takes huge steps and a wrong monodromy.
+        base_error_only: bool,
     },
 }
 
 impl Default for Integrator {
     /// Dormand–Prince with the seed's tolerances (seed §3.1).
     fn default() -> Self {
-        Self::Dopri5 { tol: Tolerances::default(), max_step: f64::INFINITY }
+        Self::Dopri5 { tol: Tolerances::default(), max_step: f64::INFINITY, base_error_only: false }
     }
 }
 
@@ -114,7 +116,8 @@ pub(crate) enum AnyStepper {
 }
 
 impl AnyStepper {
-    /// A stepper of dimension `dim`; `period` fixes RK4's step; `n_err` components enter Dopri5's error norm.
+    /// A stepper of dimension `dim`; `period` fixes RK4's step; with `base_error_only`, the first `n_err`
+    /// components enter Dopri5's error norm.
     pub(crate) fn new(
         integrator: &Integrator,
         dim: usize,
@@ -125,7 +128,7 @@ impl AnyStepper {
             Integrator::Rk4 { steps_per_period } => {
                 Self::Rk4(Rk4::with_steps_per_period(dim, period, steps_per_period)?)
             }
-            Integrator::Dopri5 { tol, max_step } => {
+            Integrator::Dopri5 { tol, max_step, base_error_only } => {
                 if max_step.is_nan() || max_step <= 0.0 {
                     return Err(AnalysisError::InvalidSetting {
                         field: "max_step",
@@ -133,6 +136,7 @@ impl AnyStepper {
                         allowed: "> 0 (INFINITY for none)",
                     });
                 }
+                let n_err = if base_error_only { n_err } else { dim };
                 Self::Dopri5(Dopri5::new(dim, tol)?.with_max_step(max_step).with_error_components(n_err))
             }
         })
