@@ -21,7 +21,8 @@ pub struct SectionPoint {
     pub y: Vec<f64>,
 }
 
-/// Observer collecting the state at `t0 + k·T`, `k = 0, 1, …` (only samples inside integrated steps).
+/// Observer collecting the state at `t0 + k·T`, `k = 0, 1, …`: every sample time inside an integrated step
+/// (including `t0` itself when the integration starts there).
 #[derive(Debug, Clone)]
 pub struct Stroboscopic {
     t0: f64,
