@@ -6,7 +6,8 @@
 //! 1. **Period-n** (`n = 1 … max_period`): `‖p_{i+n} − p_i‖ ≤ tol` for all `i`, with
 //!    `tol = rel_tol · scale + abs_tol`, `scale = max(spread, mean ‖p_i‖)`, `spread` = Euclidean norm of the
 //!    per-component range of the points. Defaults `rel_tol = 1e-6`, `abs_tol = 1e-10`. The smallest `n` wins.
-//! 2. **Chaotic**: `λmax > max(confidence, lambda_floor)` when `λmax` is given; otherwise the
+//! 2. **Chaotic**: `λmax > max(confidence, lambda_floor)` when `λmax` is given; otherwise (and unless the points
+//!    form at most `K/2` distinct clusters, which is a finite set: unresolved) the
 //!    nearest-neighbour divergence rate of the points (Rosenstein, Collins & De Luca, Physica D 65 (1993)
 //!    117–134: mean of `ln(d_i(m)/d_i(0))/m` over nearest-neighbour pairs, `m = divergence_steps`, default 5)
 //!    exceeds `divergence_threshold` (default 0.05 per section point; a rotation on an invariant circle gives 0,
@@ -178,15 +179,12 @@ pub fn classify_motion<P: AsRef<[f64]>>(
     let rate = divergence_rate(g, settings.divergence_steps, tolerance);
     let d2 = correlation_dimension(g);
 
-    // 2. Chaotic.
-    if let Some(l) = lambda {
-        if l.value > l.confidence.max(settings.lambda_floor) {
-            return Ok(report(MotionClass::Chaotic, "λmax > 0 beyond its confidence", rate, d2));
-        }
-    } else if rate.is_some_and(|r| r > settings.divergence_threshold) {
-        return Ok(report(MotionClass::Chaotic, "nearest neighbours diverge exponentially", rate, d2));
+    // 2. Chaotic by λmax; a finite set of clusters is not a continuum.
+    if let Some(l) = lambda
+        && l.value > l.confidence.max(settings.lambda_floor)
+    {
+        return Ok(report(MotionClass::Chaotic, "λmax > 0 beyond its confidence", rate, d2));
     }
-    // 3. Quasi-periodic.
     if clusters <= k / 2 {
         return Ok(report(
             MotionClass::Unresolved,
@@ -195,6 +193,10 @@ pub fn classify_motion<P: AsRef<[f64]>>(
             d2,
         ));
     }
+    if lambda.is_none() && rate.is_some_and(|r| r > settings.divergence_threshold) {
+        return Ok(report(MotionClass::Chaotic, "nearest neighbours diverge exponentially", rate, d2));
+    }
+    // 3. Quasi-periodic.
     if let Some(l) = lambda
         && l.value < -l.confidence
     {
@@ -255,9 +257,10 @@ fn divergence_rate<P: AsRef<[f64]>>(points: &[P], m: usize, tol: f64) -> Option<
     (count > 0).then(|| sum / (count as f64 * m as f64))
 }
 
-/// Correlation dimension from the pair-distance quantiles `q1 = 1e-3`, `q2 = 1e-2` of the correlation sum
-/// `C(r)`: `D2 = ln(q2/q1) / ln(r(q2)/r(q1))` (Grassberger & Procaccia 1983). `None` with fewer than 100
-/// points or coincident quantiles.
+/// Correlation dimension from two quantiles of the pair distances, i.e. two levels of the correlation sum
+/// `C(r)`: `D2 = ln(q2/q1) / ln(r(q2)/r(q1))` (Grassberger & Procaccia 1983), `q1 = max(1e-3, 10/K)` (each
+/// point has ≳ 5 neighbours within `r(q1)`, so low-discrepancy sets such as a golden-ratio rotation do not
+/// bias it), `q2 = 10·q1`. `None` with fewer than 100 points or coincident quantiles.
 fn correlation_dimension<P: AsRef<[f64]>>(points: &[P]) -> Option<f64> {
     let k = points.len();
     if k < 100 {
@@ -270,7 +273,8 @@ fn correlation_dimension<P: AsRef<[f64]>>(points: &[P]) -> Option<f64> {
         }
     }
     d.sort_by(f64::total_cmp);
-    let (q1, q2) = (1e-3, 1e-2);
+    let q1 = (10.0 / k as f64).max(1e-3);
+    let q2 = 10.0 * q1;
     let r1 = d[((q1 * d.len() as f64) as usize).min(d.len() - 1)];
     let r2 = d[((q2 * d.len() as f64) as usize).min(d.len() - 1)];
     (r1 > 0.0 && r2 > r1).then(|| (q2 / q1).ln() / (r2 / r1).ln())
