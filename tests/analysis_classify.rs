@@ -1,5 +1,8 @@
 //! Motion classification from synthetic stroboscopic point sets with known answers.
 
+// In tests a panic is the failure report.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use gearsfd::analysis::reference::{Henon, Logistic};
 use gearsfd::analysis::{ClassifySettings, DiscreteMap, LambdaEstimate, MotionClass, classify_motion};
 
@@ -37,7 +40,8 @@ fn torus_points(count: usize) -> Vec<Vec<f64>> {
 fn period_one_and_period_three() {
     let mut seed = 1;
     let s = ClassifySettings::default();
-    let p1: Vec<Vec<f64>> = (0..200).map(|_| vec![0.4 + 1e-10 * lcg(&mut seed), -1.2 + 1e-10 * lcg(&mut seed)]).collect();
+    let p1: Vec<Vec<f64>> =
+        (0..200).map(|_| vec![0.4 + 1e-10 * lcg(&mut seed), -1.2 + 1e-10 * lcg(&mut seed)]).collect();
     let r = classify_motion(&p1, None, &s).unwrap();
     println!("period-1: {r:?}");
     assert_eq!(r.class, MotionClass::Periodic { n: 1 });

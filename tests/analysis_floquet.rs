@@ -1,9 +1,14 @@
 //! Monodromy matrices and Floquet multipliers against analytic values (DESIGN §8, §9; seed §3.2).
 
+// In tests a panic is the failure report.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::f64::consts::PI;
 
 use gearsfd::analysis::reference::{Linear, Mathieu, StuartLandau};
-use gearsfd::analysis::{Integrator, MultiplierOptions, Multipliers, Stability, classify_multipliers, monodromy};
+use gearsfd::analysis::{
+    Integrator, MultiplierOptions, Multipliers, Stability, classify_multipliers, monodromy,
+};
 use gearsfd::integrate::{Limits, Tolerances};
 use nalgebra::{Complex, DMatrix};
 
@@ -40,13 +45,20 @@ fn mathieu_determinant_and_first_tongue() {
         let det = m.phi.determinant();
         let exact = (-4.0 * PI * zeta).exp();
         let mu = Multipliers::of(&m, &MultiplierOptions::default()).unwrap();
-        println!("Mathieu δ={delta} ε={eps} ζ={zeta}: det M = {det:.12} (exact {exact:.12}), μ = {:?}, {:?}", mu.values, mu.stability);
+        println!(
+            "Mathieu δ={delta} ε={eps} ζ={zeta}: det M = {det:.12} (exact {exact:.12}), μ = {:?}, {:?}",
+            mu.values, mu.stability
+        );
         assert!((det - exact).abs() < 1e-9, "det M = {det}, exp(−4πζ) = {exact}");
         assert!(mu.liouville_error < 1e-9);
     }
     // Inside the first instability tongue (δ ≈ 1/4): a real multiplier < −1, period-doubling.
     let mut sys = Mathieu { delta: 0.25, epsilon: 0.2, zeta: 0.01 };
-    let integ = Integrator::Dopri5 { tol: Tolerances { abstol: 1e-12, reltol: 1e-12 }, max_step: f64::INFINITY, base_error_only: false };
+    let integ = Integrator::Dopri5 {
+        tol: Tolerances { abstol: 1e-12, reltol: 1e-12 },
+        max_step: f64::INFINITY,
+        base_error_only: false,
+    };
     let m = monodromy(&mut sys, 0.0, &[0.0, 0.0], 2.0 * PI, 1, &integ, &Limits::default()).unwrap();
     let mu = Multipliers::of(&m, &MultiplierOptions::default()).unwrap();
     assert_eq!(mu.stability, Stability::PeriodDoubling);

@@ -1,5 +1,8 @@
 //! Lyapunov spectra against published and analytic values (DESIGN §8, §9).
 
+// In tests a panic is the failure report.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use gearsfd::analysis::reference::{Henon, Linear, Logistic, Lorenz, StuartLandau};
 use gearsfd::analysis::{Integrator, LyapunovSettings, MapLyapunovSettings, lyapunov_map, lyapunov_spectrum};
 use nalgebra::DMatrix;
@@ -15,7 +18,10 @@ fn lorenz_spectrum_matches_sprott() {
     s.integrator = Integrator::Rk4 { steps_per_period: 500 };
     let l = lyapunov_spectrum(&mut sys, 0.0, &[1.0, 1.0, 1.0], &s).unwrap();
     let exact_sum = -(10.0 + 1.0 + 8.0 / 3.0);
-    println!("Lorenz λ = {:?}, Σ = {:.9}, ⟨tr J⟩ = {:.9}, spread = {:?}", l.exponents, l.sum, l.mean_trace, l.spread);
+    println!(
+        "Lorenz λ = {:?}, Σ = {:.9}, ⟨tr J⟩ = {:.9}, spread = {:?}",
+        l.exponents, l.sum, l.mean_trace, l.spread
+    );
     assert!((l.exponents[0] - 0.9056).abs() < 0.02 * 0.9056, "λ1 = {}", l.exponents[0]);
     assert!(l.exponents[1].abs() < 0.01, "λ2 = {}", l.exponents[1]);
     assert!((l.exponents[2] + 14.5723).abs() < 0.02 * 14.5723, "λ3 = {}", l.exponents[2]);
@@ -71,12 +77,16 @@ fn linear_real_eigenvalues_stable_and_unstable() {
 /// With a complex pair α ± iβ only the pair's sum converges fast (DESIGN §9): λ1 + λ2 = 2α to 1e-6.
 #[test]
 fn linear_complex_pair_sum() {
-    let b = DMatrix::from_row_slice(4, 4, &[
-        -0.3, 2.0, 0.0, 0.0, //
-        -2.0, -0.3, 0.0, 0.0, //
-        0.0, 0.0, -1.2, 0.0, //
-        0.0, 0.0, 0.0, 0.2,
-    ]);
+    let b = DMatrix::from_row_slice(
+        4,
+        4,
+        &[
+            -0.3, 2.0, 0.0, 0.0, //
+            -2.0, -0.3, 0.0, 0.0, //
+            0.0, 0.0, -1.2, 0.0, //
+            0.0, 0.0, 0.0, 0.2,
+        ],
+    );
     let mut sys = Linear::similar_to(&b, 3).unwrap();
     let mut s = LyapunovSettings::new(1.0, 400);
     s.settle_intervals = 60;

@@ -1,5 +1,8 @@
 //! Stroboscopic and hyperplane Poincaré sections.
 
+// In tests a panic is the failure report.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::f64::consts::PI;
 
 use gearsfd::analysis::reference::{Duffing, Linear};

@@ -1,17 +1,26 @@
 //! Shooting for periodic orbits, Floquet multipliers on the converged orbit, and non-periodic inputs.
 
+// In tests a panic is the failure report.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::f64::consts::PI;
 
 use gearsfd::analysis::reference::{Duffing, Lorenz, StuartLandau};
 use gearsfd::analysis::{
-    FloquetResult, Integrator, LyapunovSettings, ShootingSettings, Stability, find_periodic_orbit, lyapunov_spectrum,
+    FloquetResult, Integrator, LyapunovSettings, ShootingSettings, Stability, find_periodic_orbit,
+    lyapunov_spectrum,
 };
 use gearsfd::integrate::{Limits, Rk4, State, integrate};
 
 const DUFFING: Duffing = Duffing { zeta: 0.05, beta: 0.2, force: 0.3, omega: 1.3 };
 const STEPS: u32 = 400;
 
-fn after_transient<S: gearsfd::integrate::OdeSystem>(sys: &mut S, y0: &[f64], period: f64, periods: u32) -> Vec<f64> {
+fn after_transient<S: gearsfd::integrate::OdeSystem>(
+    sys: &mut S,
+    y0: &[f64],
+    period: f64,
+    periods: u32,
+) -> Vec<f64> {
     let mut rk4 = Rk4::with_steps_per_period(y0.len(), period, STEPS).unwrap();
     let mut state = State::new(0.0, y0.to_vec());
     integrate(sys, &mut rk4, &mut state, f64::from(periods) * period, &Limits::default(), &mut ()).unwrap();
@@ -78,7 +87,11 @@ fn duffing_half_period_needs_two_periods() {
     s.integrator = Integrator::Rk4 { steps_per_period: STEPS / 2 };
     let result = find_periodic_orbit(&mut sys, 40.0 * t, &y, &s).unwrap();
     let orbit = result.orbit().unwrap_or_else(|| panic!("not periodic: {result:?}"));
-    println!("half period: n = {}, attempts {:?}", orbit.n, orbit.attempts.iter().map(|a| a.stop).collect::<Vec<_>>());
+    println!(
+        "half period: n = {}, attempts {:?}",
+        orbit.n,
+        orbit.attempts.iter().map(|a| a.stop).collect::<Vec<_>>()
+    );
     assert_eq!(orbit.n, 2);
 }
 
@@ -102,7 +115,9 @@ fn quasi_periodic_input_is_not_periodic() {
             assert_eq!(tried_periods, &(1..=8).collect::<Vec<_>>());
             assert!(*best_relative_residual > 1e-6);
         }
-        FloquetResult::Periodic(o) => panic!("quasi-periodic motion reported periodic: n = {}, y0 = {:?}", o.n, o.y0),
+        FloquetResult::Periodic(o) => {
+            panic!("quasi-periodic motion reported periodic: n = {}, y0 = {:?}", o.n, o.y0)
+        }
     }
 }
 
@@ -116,8 +131,13 @@ fn chaotic_input_is_not_periodic() {
     let result = find_periodic_orbit(&mut sys, 30.0, &y, &s).unwrap();
     match &result {
         FloquetResult::NotPeriodic { best_residual, attempts, .. } => {
-            println!("Lorenz: best residual {best_residual:e}, stops {:?}", attempts.iter().map(|a| a.stop).collect::<Vec<_>>());
+            println!(
+                "Lorenz: best residual {best_residual:e}, stops {:?}",
+                attempts.iter().map(|a| a.stop).collect::<Vec<_>>()
+            );
         }
-        FloquetResult::Periodic(o) => panic!("chaotic motion reported periodic: n = {}, y0 = {:?}", o.n, o.y0),
+        FloquetResult::Periodic(o) => {
+            panic!("chaotic motion reported periodic: n = {}, y0 = {:?}", o.n, o.y0)
+        }
     }
 }

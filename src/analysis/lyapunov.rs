@@ -338,6 +338,7 @@ fn ln_abs_det(a: &mut [f64], n: usize) -> f64 {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::ln_abs_det;
 
