@@ -148,7 +148,9 @@ impl FloquetResult {
     }
 }
 
-/// Try `n = 1 … max_periods` from `y_guess` at `t0`; return the smallest `n` that converges.
+/// Try `n = 1 … max_periods` from `y_guess` at `t0`; return the smallest `n` that converges. A converged orbit
+/// whose stroboscopic points already close after a divisor `d` of `n` is reported with its minimal period `d`
+/// (and the monodromy over `dT`).
 pub fn find_periodic_orbit<S: Jacobian + ?Sized>(
     sys: &mut S,
     t0: f64,
@@ -162,15 +164,33 @@ pub fn find_periodic_orbit<S: Jacobian + ?Sized>(
     for n in 1..=settings.max_periods {
         let (attempt, mono) = shoot_period(sys, t0, y_guess, n, settings)?;
         attempts.push(attempt.clone());
-        if let (true, Some(mono)) = (attempt.converged, mono) {
+        if let (true, Some(mut mono)) = (attempt.converged, mono) {
+            // The orbit may have a smaller period d | n that Newton missed from this guess for d itself.
+            let tol = settings.abs_tol + settings.rel_tol * mono.extent;
+            let mut n = n;
+            if let Some(d) =
+                (1..n).find(|d| n % d == 0 && norm_diff(&mono.strobe[*d as usize], &mono.strobe[0]) <= tol)
+            {
+                mono = monodromy(
+                    sys,
+                    t0,
+                    &attempt.y,
+                    settings.period,
+                    d,
+                    &settings.integrator,
+                    &settings.limits,
+                )?;
+                n = d;
+            }
             let multipliers = Multipliers::of(&mono, &settings.multipliers)?;
             let extent = mono.extent.max(f64::MIN_POSITIVE);
+            let residual = norm_diff(&mono.y_end, &attempt.y);
             return Ok(FloquetResult::Periodic(Box::new(PeriodicOrbit {
                 n,
                 t0,
                 y0: attempt.y.clone(),
-                residual: attempt.residual,
-                relative_residual: attempt.residual / extent,
+                residual,
+                relative_residual: residual / extent,
                 iterations: attempt.iterations,
                 monodromy: mono,
                 multipliers,
@@ -185,6 +205,10 @@ pub fn find_periodic_orbit<S: Jacobian + ?Sized>(
         tried_periods: (1..=settings.max_periods).collect(),
         attempts,
     })
+}
+
+fn norm_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
 }
 
 /// Damped Newton shooting for period `nT` from `y_guess` at `t0`. Returns the attempt and, when converged,
