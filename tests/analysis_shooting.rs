@@ -7,8 +7,8 @@ use std::f64::consts::PI;
 
 use gearsfd::analysis::reference::{Duffing, Lorenz, StuartLandau};
 use gearsfd::analysis::{
-    FloquetResult, Integrator, LyapunovSettings, ShootingSettings, Stability, find_periodic_orbit,
-    lyapunov_spectrum,
+    FloquetResult, Integrator, LyapunovSettings, MultiplierOptions, Multipliers, ShootingSettings, Stability,
+    find_periodic_orbit, lyapunov_spectrum, shoot_period,
 };
 use gearsfd::integrate::{Limits, Rk4, State, integrate};
 
@@ -139,5 +139,28 @@ fn chaotic_input_is_not_periodic() {
         FloquetResult::Periodic(o) => {
             panic!("chaotic motion reported periodic: n = {}, y0 = {:?}", o.n, o.y0)
         }
+    }
+}
+
+/// Shooting over 2T on the period-1 orbit converges to the same orbit, and its multipliers are the squares of
+/// the period-1 multipliers (M_2T = M_T²).
+#[test]
+fn two_period_shooting_squares_the_multipliers() {
+    let mut sys = DUFFING;
+    let t = sys.period();
+    let y = after_transient(&mut sys, &[0.0, 0.0], t, 20);
+    let mut s = ShootingSettings::new(t);
+    s.integrator = Integrator::Rk4 { steps_per_period: STEPS };
+    let (a1, m1) = shoot_period(&mut sys, 20.0 * t, &y, 1, &s).unwrap();
+    let (a2, m2) = shoot_period(&mut sys, 20.0 * t, &y, 2, &s).unwrap();
+    assert!(a1.converged && a2.converged);
+    let d = (a1.y[0] - a2.y[0]).hypot(a1.y[1] - a2.y[1]);
+    assert!(d < 1e-9, "orbits differ by {d}");
+    let mu1 = Multipliers::of(&m1.unwrap(), &MultiplierOptions::default()).unwrap();
+    let mu2 = Multipliers::of(&m2.unwrap(), &MultiplierOptions::default()).unwrap();
+    println!("μ(T) = {:?}, μ(2T) = {:?}", mu1.values, mu2.values);
+    for m in &mu1.values {
+        let sq = m * m;
+        assert!(mu2.values.iter().any(|v| (v - sq).norm() < 1e-9), "μ² = {sq} not among {:?}", mu2.values);
     }
 }

@@ -35,6 +35,8 @@ pub struct LyapunovSettings {
     pub integrator: Integrator,
     /// Step limit of each integration call.
     pub limits: Limits,
+    /// Record the running estimate every `history_every` re-orthonormalisations (≥ 1; default 1).
+    pub history_every: u32,
 }
 
 impl LyapunovSettings {
@@ -49,6 +51,7 @@ impl LyapunovSettings {
             intervals,
             integrator: Integrator::default(),
             limits: Limits::default(),
+            history_every: 1,
         }
     }
 }
@@ -91,6 +94,17 @@ impl LyapunovSpectrum {
         self.exponents.iter().copied().fold(f64::NEG_INFINITY, f64::max)
     }
 
+    /// `λmax` with the convergence spread of that exponent as its confidence, for [`super::classify_motion`].
+    pub fn max_estimate(&self) -> super::LambdaEstimate {
+        let i = (0..self.exponents.len())
+            .max_by(|&a, &b| self.exponents[a].total_cmp(&self.exponents[b]))
+            .unwrap_or(0);
+        super::LambdaEstimate {
+            value: self.exponents.get(i).copied().unwrap_or(f64::NAN),
+            confidence: self.spread.get(i).copied().unwrap_or(f64::INFINITY),
+        }
+    }
+
     /// Exponents multiplied by `factor` (e.g. `ωn` for 1/s when time is `τ = ωn t`, or `T` for per period).
     pub fn scaled(&self, factor: f64) -> Vec<f64> {
         self.exponents.iter().map(|l| l * factor).collect()
@@ -129,8 +143,12 @@ pub fn lyapunov_spectrum<S: Jacobian + ?Sized>(
     settings: &LyapunovSettings,
 ) -> Result<LyapunovSpectrum, AnalysisError> {
     let dt = positive("interval", settings.interval)?;
-    if settings.intervals == 0 {
-        return Err(AnalysisError::InvalidSetting { field: "intervals", value: 0.0, allowed: "≥ 1" });
+    if settings.intervals == 0 || settings.history_every == 0 {
+        return Err(AnalysisError::InvalidSetting {
+            field: "intervals / history_every",
+            value: 0.0,
+            allowed: "≥ 1",
+        });
     }
     if !(settings.transient.is_finite() && settings.transient >= 0.0) {
         return Err(AnalysisError::InvalidSetting {
@@ -181,11 +199,14 @@ pub fn lyapunov_spectrum<S: Jacobian + ?Sized>(
             for (s, d) in sum_log.iter_mut().zip(&r_diag) {
                 *s += d.ln();
             }
-            let elapsed = state.t - t_acc;
-            history.push(LyapunovSample {
-                t: state.t,
-                exponents: sum_log.iter().map(|s| s / elapsed).collect(),
-            });
+            let done = m - settings.settle_intervals as u64;
+            if done.is_multiple_of(u64::from(settings.history_every)) {
+                let elapsed = state.t - t_acc;
+                history.push(LyapunovSample {
+                    t: state.t,
+                    exponents: sum_log.iter().map(|s| s / elapsed).collect(),
+                });
+            }
         }
     }
     let elapsed = state.t - t_acc;
