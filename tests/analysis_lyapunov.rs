@@ -129,3 +129,24 @@ fn settling_removes_initial_frame_bias() {
     assert!((settled + 0.05).abs() < 1e-8);
     assert!((raw + 0.05).abs() > 100.0 * (settled + 0.05).abs());
 }
+
+/// The adaptive path: Lorenz with Dormand–Prince (error controlled on the frame too) keeps Σλ = −41/3.
+#[test]
+fn lorenz_sum_with_dopri5() {
+    let mut sys = Lorenz::default();
+    let mut s = LyapunovSettings::new(1.0, 200);
+    s.transient = 20.0;
+    s.settle_intervals = 10;
+    s.integrator = Integrator::Dopri5 {
+        tol: gearsfd::integrate::Tolerances { abstol: 1e-10, reltol: 1e-10 },
+        max_step: f64::INFINITY,
+        base_error_only: false,
+    };
+    let l = lyapunov_spectrum(&mut sys, 0.0, &[1.0, 1.0, 1.0], &s).unwrap();
+    println!(
+        "Lorenz (Dopri5, 200 time units): λ = {:?}, Σ = {:.9}, steps {}",
+        l.exponents, l.sum, l.stats.accepted
+    );
+    assert!((l.sum + 41.0 / 3.0).abs() < 1e-6, "Σλ = {}", l.sum);
+    assert!((l.exponents[0] - 0.9056).abs() < 0.05 * 0.9056, "λ1 = {}", l.exponents[0]);
+}
