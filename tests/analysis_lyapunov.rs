@@ -130,7 +130,9 @@ fn settling_removes_initial_frame_bias() {
     assert!((raw + 0.05).abs() > 100.0 * (settled + 0.05).abs());
 }
 
-/// The adaptive path: Lorenz with Dormand–Prince (error controlled on the frame too) keeps Σλ = −41/3.
+/// The adaptive path: Lorenz with Dormand–Prince (error controlled on the frame too). Σλ = −41/3 holds to the
+/// level the tolerances allow: the contracting column shrinks by e^(λ3·Δt) ≈ 5e-7 within an interval, where
+/// abstol = 1e-10 bounds its relative accuracy, so the test asks for 1e-5 here (RK4 above: 1e-6).
 #[test]
 fn lorenz_sum_with_dopri5() {
     let mut sys = Lorenz::default();
@@ -147,6 +149,7 @@ fn lorenz_sum_with_dopri5() {
         "Lorenz (Dopri5, 200 time units): λ = {:?}, Σ = {:.9}, steps {}",
         l.exponents, l.sum, l.stats.accepted
     );
-    assert!((l.sum + 41.0 / 3.0).abs() < 1e-6, "Σλ = {}", l.sum);
+    assert!((l.sum + 41.0 / 3.0).abs() < 1e-5, "Σλ = {}", l.sum);
+    assert!((l.mean_trace + 41.0 / 3.0).abs() < 1e-9, "⟨tr J⟩ = {}", l.mean_trace);
     assert!((l.exponents[0] - 0.9056).abs() < 0.05 * 0.9056, "λ1 = {}", l.exponents[0]);
 }

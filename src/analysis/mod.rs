@@ -92,6 +92,8 @@ pub enum Integrator {
     /// Adaptive Dormand–Prince 5(4) (seed §3.1: abstol = reltol = 1e-8).
     Dopri5 {
         /// Tolerances (applied to the base state and, unless `base_error_only`, to the tangent frame).
+        /// The frame is orthonormal at the start of each Lyapunov interval, but a contracting column shrinks
+        /// by `e^(λΔt)` within it; `abstol` then bounds its relative accuracy (choose `abstol ≪ e^(λ_min Δt)`).
         tol: Tolerances,
         /// Largest step (`f64::INFINITY` for none).
         max_step: f64,
@@ -112,7 +114,8 @@ impl Default for Integrator {
 #[derive(Debug, Clone)]
 pub(crate) enum AnyStepper {
     Rk4(Rk4),
-    Dopri5(Dopri5),
+    /// The stepper, its tolerances, and whether a previous call proposed a step size to start from.
+    Dopri5(Dopri5, Tolerances, bool),
 }
 
 impl AnyStepper {
@@ -137,12 +140,18 @@ impl AnyStepper {
                     });
                 }
                 let n_err = if base_error_only { n_err } else { dim };
-                Self::Dopri5(Dopri5::new(dim, tol)?.with_max_step(max_step).with_error_components(n_err))
+                Self::Dopri5(
+                    Dopri5::new(dim, tol)?.with_max_step(max_step).with_error_components(n_err),
+                    tol,
+                    false,
+                )
             }
         })
     }
 
-    /// Integrate to `t_end` with the driver loop.
+    /// Integrate to `t_end` with the driver loop. Dormand–Prince restarts from the step size its controller
+    /// proposed at the end of the previous call (analyses integrate interval by interval), instead of
+    /// re-running the initial-step heuristic every interval.
     pub(crate) fn advance<S, O>(
         &mut self,
         sys: &mut S,
@@ -157,7 +166,16 @@ impl AnyStepper {
     {
         match self {
             Self::Rk4(s) => integrate(sys, s, state, t_end, limits, observer),
-            Self::Dopri5(s) => integrate(sys, s, state, t_end, limits, observer),
+            Self::Dopri5(s, tol, started) => {
+                let h = s.next_step();
+                if *started && h.is_finite() && h > 0.0 {
+                    // Dopri5::new(0, …) holds only empty vectors: no allocation.
+                    let old = std::mem::replace(s, Dopri5::new(0, *tol)?);
+                    *s = old.with_initial_step(h);
+                }
+                *started = true;
+                integrate(sys, s, state, t_end, limits, observer)
+            }
         }
     }
 }
