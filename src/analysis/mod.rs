@@ -111,6 +111,8 @@ impl Default for Integrator {
 }
 
 /// A concrete stepper built from an [`Integrator`].
+// One stepper per analysis call, never stored in bulk: the size difference does not matter.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub(crate) enum AnyStepper {
     Rk4(Rk4),
