@@ -88,3 +88,43 @@ fn hyperplane_crossings_of_harmonic_oscillator() {
         assert!((a - b).abs() < 1e-8);
     }
 }
+
+/// A transient ends when the stroboscopic points repeat (period 1 for the Duffing orbit, period 2 when half the
+/// forcing period is declared as the period) or at the maximum duration for quasi-periodic motion.
+#[test]
+fn transient_ends_when_points_repeat() {
+    use gearsfd::analysis::reference::StuartLandau;
+    use gearsfd::analysis::{TransientEnd, TransientSettings, run_transient};
+    let t = DUFFING.period();
+    for (period, steps, n) in [(t, 200, 1), (t / 2.0, 100, 2)] {
+        let mut sys = DUFFING;
+        let mut rk4 = Rk4::with_steps_per_period(2, period, steps).unwrap();
+        let mut state = State::new(0.0, vec![0.0, 0.0]);
+        let r = run_transient(
+            &mut sys,
+            &mut rk4,
+            &mut state,
+            &TransientSettings::new(period, 2000),
+            &Limits::default(),
+        )
+        .unwrap();
+        println!("Duffing transient (period {period:.4}): {r:?}");
+        assert_eq!(r.end, TransientEnd::Settled { n });
+        assert!(r.periods < 2000);
+    }
+    let omega_f = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut sys = StuartLandau { mu: 0.5, omega: 1.0, force: 0.05, force_omega: omega_f };
+    let period = 2.0 * PI / omega_f;
+    let mut rk4 = Rk4::with_steps_per_period(2, period, 100).unwrap();
+    let mut state = State::new(0.0, vec![0.7, 0.0]);
+    let r = run_transient(
+        &mut sys,
+        &mut rk4,
+        &mut state,
+        &TransientSettings::new(period, 300),
+        &Limits::default(),
+    )
+    .unwrap();
+    println!("quasi-periodic transient: {r:?}");
+    assert_eq!((r.end, r.periods), (TransientEnd::MaxDuration, 300));
+}

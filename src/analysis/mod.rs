@@ -33,7 +33,10 @@ pub use lyapunov::{
     DiscreteMap, LyapunovSample, LyapunovSettings, LyapunovSpectrum, MapLyapunovSettings, lyapunov_map,
     lyapunov_spectrum,
 };
-pub use poincare::{Direction, Hyperplane, SectionPoint, Stroboscopic, stroboscopic_points};
+pub use poincare::{
+    Direction, Hyperplane, SectionPoint, Stroboscopic, TransientEnd, TransientReport, TransientSettings,
+    run_transient, stroboscopic_points,
+};
 pub use qr::HouseholderQr;
 pub use shooting::{
     FloquetResult, PeriodicOrbit, ShootingAttempt, ShootingSettings, ShootingStop, find_periodic_orbit,

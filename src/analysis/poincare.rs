@@ -6,6 +6,9 @@
 //! step is interpolated with the dense output (Hairer–Nørsett–Wanner I, §II.6). Hyperplane crossings are
 //! located by the Illinois variant of regula falsi (Dowell & Jarratt, BIT 11 (1971) 168–174) on the dense
 //! output, as in Hénon's and ChaosTools' `poincaresos`.
+//!
+//! [`run_transient`] ends a transient when successive stroboscopic points repeat, or after a maximum duration —
+//! whichever comes first, and says which (DESIGN §9).
 
 use std::ops::ControlFlow;
 
@@ -242,4 +245,96 @@ impl AsRef<[f64]> for SectionPoint {
     fn as_ref(&self) -> &[f64] {
         &self.y
     }
+}
+
+/// Settings of [`run_transient`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TransientSettings {
+    /// System period `T` (the stroboscopic sampling period).
+    pub period: f64,
+    /// Longest transient, in periods (e.g. 5 time constants of the slowest mode, DESIGN §9).
+    pub max_periods: u64,
+    /// Shortest transient, in periods, before the settling test is applied.
+    pub min_periods: u64,
+    /// Settled when `‖p_k − p_{k−n}‖ ≤ abs_tol + rel_tol·‖p_k‖` (defaults 1e-10, 1e-8) …
+    pub rel_tol: f64,
+    /// … (see `rel_tol`) …
+    pub abs_tol: f64,
+    /// … for one whole cycle of some `n ≤ max_n` (default 8): `n` consecutive points repeat.
+    pub max_n: usize,
+}
+
+impl TransientSettings {
+    /// Defaults for period `period` and at most `max_periods` periods (see the field docs; `min_periods` = 2).
+    pub fn new(period: f64, max_periods: u64) -> Self {
+        Self { period, max_periods, min_periods: 2, rel_tol: 1e-8, abs_tol: 1e-10, max_n: 8 }
+    }
+}
+
+/// How a transient ended (DESIGN §9: "whichever comes first; report which").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum TransientEnd {
+    /// The stroboscopic points repeated with period `n` to tolerance.
+    Settled {
+        /// Period multiple of the repetition.
+        n: usize,
+    },
+    /// `max_periods` elapsed without the points repeating (quasi-periodic, chaotic or slow decay).
+    MaxDuration,
+}
+
+/// Outcome of [`run_transient`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TransientReport {
+    /// Periods integrated.
+    pub periods: u64,
+    /// Why the transient ended.
+    pub end: TransientEnd,
+    /// Last relative change `min_n ‖p_k − p_{k−n}‖ / ‖p_k‖`.
+    pub change: f64,
+}
+
+/// Integrate period by period from `state` until successive stroboscopic points repeat (period `n ≤ max_n`,
+/// `n` consecutive points within tolerance) or `max_periods` have elapsed, whichever comes first.
+pub fn run_transient<S, M>(
+    sys: &mut S,
+    stepper: &mut M,
+    state: &mut State,
+    settings: &TransientSettings,
+    limits: &Limits,
+) -> Result<TransientReport, AnalysisError>
+where
+    S: OdeSystem + ?Sized,
+    M: Stepper<S>,
+{
+    let period = positive("period", settings.period)?;
+    check_finite("initial state", &state.y)?;
+    let keep = 2 * settings.max_n.max(1) + 1;
+    // Ring buffer of the last `keep` points, preallocated.
+    let mut ring = vec![state.y.clone(); keep];
+    let t0 = state.t;
+    let mut change = f64::INFINITY;
+    for k in 1..=settings.max_periods {
+        integrate(sys, stepper, state, t0 + k as f64 * period, limits, &mut ())?;
+        let slot = (k as usize) % keep;
+        ring[slot].copy_from_slice(&state.y);
+        if k < settings.min_periods {
+            continue;
+        }
+        let scale = state.y.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let tol = settings.abs_tol + settings.rel_tol * scale;
+        let at = |back: usize| &ring[(k as usize + keep - back % keep) % keep];
+        let d = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt();
+        change = f64::INFINITY;
+        for n in 1..=settings.max_n.max(1) {
+            if (k as usize) < 2 * n {
+                break;
+            }
+            change = change.min(d(at(0), at(n)) / scale.max(f64::MIN_POSITIVE));
+            if (0..n).all(|j| d(at(j), at(j + n)) <= tol) {
+                return Ok(TransientReport { periods: k, end: TransientEnd::Settled { n }, change });
+            }
+        }
+    }
+    Ok(TransientReport { periods: settings.max_periods, end: TransientEnd::MaxDuration, change })
 }
