@@ -2,7 +2,7 @@
 //!
 //! Layers follow the house style (problem, method, state, driver, observer separate):
 //! - [`tangent`]: the variational system `y' = f(t, y)`, `Φ' = J(t, y) Φ` (seed Eqs. (29)–(31)) as an
-//!   [`OdeSystem`](crate::integrate::OdeSystem) any stepper can integrate, and the flow map `(y(T), Φ(T))`;
+//!   `OdeSystem` any stepper can integrate, and the flow map `(y(T), Φ(T))`;
 //! - [`qr`]: Householder QR with a positive diagonal (Golub–Van Loan, *Matrix Computations*, 4th ed., §5.2);
 //! - [`lyapunov`]: the Lyapunov spectrum by repeated QR re-orthonormalisation (Benettin et al., Meccanica 15
 //!   (1980) 9–30; seed §3.1, Eqs. (24)–(34)) for flows and for discrete maps;
@@ -11,7 +11,7 @@
 //! - [`poincare`]: stroboscopic and hyperplane Poincaré sections as integration observers;
 //! - [`classify`]: motion classification (period-n, quasi-periodic, chaotic) from section points;
 //! - [`spectrum`]: peak-to-peak values, FFT (Cooley–Tukey radix-2 + Bluestein) and amplitude spectra;
-//! - [`reference`]: systems with known answers (Lorenz, Hénon, linear, damped Mathieu, Stuart–Landau,
+//! - [`reference`](mod@reference): systems with known answers (Lorenz, Hénon, linear, damped Mathieu, Stuart–Landau,
 //!   Duffing, logistic map) shared by tests and benchmarks.
 //!
 //! Nothing here names a particular model: every function takes an `OdeSystem`/`Jacobian` implementation.
