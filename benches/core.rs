@@ -3,7 +3,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 use divan::{Bencher, black_box};
 use gearsfd::config::RunConfig;
-use gearsfd::integrate::{Dopri5, Limits, OdeSystem, Rk4, State, Tolerances, integrate};
+use gearsfd::integrate::{Dopri5, Jacobian, Limits, OdeSystem, Rk4, State, Tolerances, integrate};
 use gearsfd::model::{DIM, GearRotor};
 use gearsfd::sweep::case::Setup;
 

@@ -111,3 +111,56 @@ fn bad_values_exit_with_code_1_and_name_the_value() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("reading /nonexistent/gearsfd.toml"));
 }
+
+#[test]
+fn sfd_helper_prints_forces_that_match_the_centred_damping_and_writes_the_field() {
+    // A nearly centred journal in pure squeeze: F → −C0 v, with the π-film C0 of the finite-length closed form
+    // (DESIGN §9): C0 = (12πμR³L/c³)[1 − tanh(L/D)/(L/D)] / 2.
+    let dir = std::env::temp_dir().join(format!("gearsfd-sfd-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("field.csv");
+    let out = gearsfd(&["sfd", "--x-m", "1e-9", "--vx-m-s", "0.01", "--csv", csv.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (mu, r, l, c) = (0.020f64, 0.040f64, 0.020f64, 1.5e-4f64);
+    let ld = l / (2.0 * r);
+    let c0 = 12.0 * std::f64::consts::PI * mu * r.powi(3) * l / c.powi(3) * (1.0 - ld.tanh() / ld) / 2.0;
+    let fx = v["force_n"][0].as_f64().unwrap();
+    // the default 72×12 mesh is ≈ 1 % from the converged force
+    assert!((fx + c0 * 0.01).abs() < 0.02 * c0 * 0.01, "Fx = {fx} vs −C0 v = {}", -c0 * 0.01);
+    assert!(v["power_w"].as_f64().unwrap() < 0.0);
+    assert!((v["cavitated_fraction"].as_f64().unwrap() - 0.5).abs() < 0.05);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().next(), Some("theta_rad,z_m,p_pa"));
+    assert_eq!(text.lines().count(), 1 + 72 * 13);
+    std::fs::remove_dir_all(&dir).ok();
+    // polar and Cartesian inputs exclude each other
+    assert_eq!(gearsfd(&["sfd", "--eps", "0.3", "--x-m", "1e-6"]).status.code(), Some(2));
+    let bad = gearsfd(&["sfd", "--eps", "1.2"]);
+    assert_eq!(bad.status.code(), Some(1));
+    assert_eq!(String::from_utf8_lossy(&bad.stderr).trim(), "gearsfd: error: --eps = 1.2: must be in [0, 1)");
+}
+
+#[test]
+fn stability_prints_motion_lyapunov_and_floquet() {
+    let out =
+        gearsfd(&["stability", "--rpm", "6000", "--no-sfd", "--lyapunov-periods", "50", "--exponents", "4"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["motion"]["class"], "periodic");
+    assert_eq!(v["motion"]["period_n"], 1);
+    assert_eq!(v["lyapunov"]["exponents_1_s"].as_array().unwrap().len(), 4);
+    assert!(v["lyapunov"]["lambda_max_1_s"].as_f64().unwrap() < 0.0);
+    let f = &v["floquet"];
+    assert_eq!(f["method"], "shooting");
+    assert_eq!(f["bifurcation"], "stable");
+    assert_eq!(f["multipliers"].as_array().unwrap().len(), 16);
+    assert!(f["max_modulus"].as_f64().unwrap() < 1.0);
+    assert!(f["relative_residual"].as_f64().unwrap() < 1e-8);
+    let bad = gearsfd(&["stability", "--rpm", "6000", "--exponents", "17"]);
+    assert_eq!(bad.status.code(), Some(1));
+    assert_eq!(
+        String::from_utf8_lossy(&bad.stderr).trim(),
+        "gearsfd: error: --exponents = 17: must be in 1…16"
+    );
+}

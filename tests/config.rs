@@ -147,3 +147,27 @@ fn unknown_keys_wrong_types_and_missing_keys_are_syntax_errors_naming_the_key() 
     assert!(matches!(RunConfig::from_toml_str("[[[").unwrap_err(), ConfigError::Syntax(_)));
     assert!(matches!(RunConfig::from_toml_str("").unwrap_err(), ConfigError::Syntax(_)));
 }
+
+#[test]
+fn sfd_section_errors_name_the_key() {
+    // a clearance the static load would close: static ε = |F|/k_e/c ≥ 0.9 (PARAMETERS.md: ε ≈ 0.38 by default)
+    assert_eq!(
+        err(&with("sfd", "clearance_m", "6.0e-5")),
+        "sfd.clearance_m = 0.00006: the static load would close the film at damper 1: static eccentricity ratio \
+         0.946 (load 2837.8 N / cage stiffness 5e7 N/m) must be < 0.9, i.e. clearance_m > 6.3062e-5 m"
+    );
+    // …but the same clearance is fine without the film
+    let text = with("sfd", "clearance_m", "6.0e-5").replace("damper = \"sfd\"", "damper = \"none\"");
+    assert!(RunConfig::from_toml_str(&text).is_ok());
+    assert_eq!(
+        err(&with("sfd", "viscosity_pa_s", "-0.02")),
+        "sfd.viscosity_pa_s = -0.02: must be finite and > 0"
+    );
+    assert_eq!(err(&with("sfd", "n_theta", "4")), "sfd.n_theta = 4: must be an integer in [8, 4096]");
+    assert_eq!(err(&with("sfd", "density_kg_m3", "0.0")), "sfd.density_kg_m3 = 0: must be finite and > 0");
+    // the default set's static eccentricity is the documented ≈ 0.38
+    let g = RunConfig::default().gears;
+    let load = g.static_support_loads_n()[0];
+    let eps = load[0].hypot(load[1]) / g.cage_stiffness_n_m[0] / 1.5e-4;
+    assert!((eps - 0.378).abs() < 0.002, "{eps}");
+}

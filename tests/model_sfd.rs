@@ -2,7 +2,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 use gearsfd::config::{DamperKind, RunConfig};
 use gearsfd::integrate::{DenseOutput, Limits, Rk4, State, StepInfo, integrate};
-use gearsfd::model::{DIM, GearRotor, Journal, SupportForce as _};
+use gearsfd::model::{DIM, GearRotor, Journal};
 use gearsfd::sweep::case::Setup;
 use gearsfd::sweep::{NoSink, run_case};
 use std::ops::ControlFlow;

@@ -87,8 +87,7 @@ impl<S: Jacobian + ?Sized> OdeSystem for Tangent<'_, S> {
         let n = self.n;
         let (base, rest) = y.split_at(n);
         let (dbase, drest) = dydt.split_at_mut(n);
-        self.sys.rhs(t, base, dbase)?;
-        self.sys.jacobian(t, base, &mut self.jac)?;
+        self.sys.rhs_and_jacobian(t, base, dbase, &mut self.jac)?;
         for j in 0..self.k {
             let col = &rest[j * n..(j + 1) * n];
             let out = &mut drest[j * n..(j + 1) * n];

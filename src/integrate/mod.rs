@@ -44,6 +44,18 @@ pub trait OdeSystem {
 pub trait Jacobian: OdeSystem {
     /// Evaluate `∂f/∂y` at `(t, y)` into `jac` (length `dim²`, row-major).
     fn jacobian(&mut self, t: f64, y: &[f64], jac: &mut [f64]) -> Result<(), EvalError>;
+
+    /// Evaluate `f` and `∂f/∂y` together; systems that share work between them override this.
+    fn rhs_and_jacobian(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        dydt: &mut [f64],
+        jac: &mut [f64],
+    ) -> Result<(), EvalError> {
+        self.rhs(t, y, dydt)?;
+        self.jacobian(t, y, jac)
+    }
 }
 
 /// The integration state, owned by the caller: time and state vector.

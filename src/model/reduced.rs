@@ -456,11 +456,9 @@ impl Jacobian for GearRotor {
         let mut dy = [0.0; DIM];
         self.eval(t, y, &mut dy, Some(jac))
     }
-}
 
-impl GearRotor {
-    /// Right-hand side and Jacobian in one evaluation (shares the film evaluation).
-    pub fn rhs_and_jacobian(
+    /// One evaluation shares the excitation and film evaluations between f and J.
+    fn rhs_and_jacobian(
         &mut self,
         t: f64,
         y: &[f64],

@@ -6,6 +6,7 @@
 mod params;
 mod run;
 mod sfd;
+mod stability;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -26,6 +27,8 @@ enum Command {
     Run(run::Args),
     /// Squeeze-film damper helper: film force, peak pressure and cavitated fraction at one journal state.
     Sfd(sfd::Args),
+    /// Stability of one input speed: motion class, Lyapunov spectrum, Floquet multipliers (JSON).
+    Stability(stability::Args),
 }
 
 fn main() -> ExitCode {
@@ -34,6 +37,7 @@ fn main() -> ExitCode {
         Command::Params(a) => params::main(a),
         Command::Run(a) => run::main(a),
         Command::Sfd(a) => sfd::main(a),
+        Command::Stability(a) => stability::main(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
