@@ -12,6 +12,7 @@ pub mod params;
 pub mod physical;
 pub mod reduced;
 pub mod support;
+mod trig;
 
 pub use params::{Equations, GearParams, Harmonics};
 pub use reduced::{DIM, GearRotor, MeshState, STATE_NAMES};

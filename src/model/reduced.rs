@@ -91,6 +91,8 @@ pub struct Coefficients {
     pub damping_in_backlash: bool,
     /// System period in τ.
     pub period: f64,
+    /// Mesh periods per system period of each stage: z2/gcd(z2, z3) and z3/gcd(z2, z3).
+    pub multiple: [u32; 2],
 }
 
 impl Coefficients {
@@ -142,14 +144,31 @@ impl Coefficients {
             w: wm.map(|w| w / wn),
             damping_in_backlash: p.damping_in_backlash,
             period: p.system_period_s(speed_rpm) * wn,
+            multiple: {
+                let n1 = p.mesh_periods_per_system_period();
+                [n1, n1 * p.teeth[2] / p.teeth[1]]
+            },
         }
     }
 
     /// Mesh stiffness κ_s(τ) = k_ms/ωn² and the STE terms (E_s, E_s', E_s'') of both stages at τ.
+    #[inline]
     pub fn excitation(&self, tau: f64) -> Excitation {
         let mut ex = Excitation::default();
+        // Both mesh phases are integer multiples of the system phase θ0 = 2πτ/T (ω_m1 = (z2/g) 2π/T,
+        // ω_m2 = (z3/g) 2π/T, DESIGN §3 erratum 5): one sin_cos of θ0 and angle additions give both.
+        let (s0, c0) = super::trig::sin_cos_turns(tau / self.period);
         for s in 0..2 {
-            let (s1, c1) = (self.w[s] * tau).sin_cos();
+            let m = self.multiple[s];
+            let (s1, c1) = if m <= 16 {
+                let (mut a, mut b) = (s0, c0);
+                for _ in 1..m {
+                    (a, b) = (a * c0 + b * s0, b * c0 - a * s0);
+                }
+                (a, b)
+            } else {
+                (self.w[s] * tau).sin_cos()
+            };
             // sin(jθ), cos(jθ) by the angle-addition recurrence: one sin_cos per stage and call.
             let (mut sj, mut cj) = (s1, c1);
             let n = self.kappa_h[s].len().max(self.ste_h[s].len());
@@ -297,6 +316,7 @@ impl GearRotor {
         self.c.mesh_state(tau, y)
     }
 
+    #[inline(always)]
     fn excitation(&mut self, tau: f64) -> Excitation {
         // RK4 evaluates twice at t + h/2 and the end slope doubles as the next first stage: cache by τ.
         if tau != self.cache_tau {
@@ -359,8 +379,14 @@ impl GearRotor {
     ) -> Result<(), EvalError> {
         let with_jac = jac.is_some();
         let ex = self.excitation(tau);
-        let (f1, fj1) = self.film(0, tau, y, with_jac)?;
-        let (f2, fj2) = self.film(1, tau, y, with_jac)?;
+        let (mut f1, mut fj1) = ([0.0; 2], [[0.0; 4]; 2]);
+        let (mut f2, mut fj2) = ([0.0; 2], [[0.0; 4]; 2]);
+        if self.dampers[0].is_some() {
+            (f1, fj1) = self.film(0, tau, y, with_jac)?;
+        }
+        if self.dampers[1].is_some() {
+            (f2, fj2) = self.film(1, tau, y, with_jac)?;
+        }
         let c = &self.c;
         let (s1, c1, s2, c2) = (c.sin_a[0], c.cos_a[0], c.sin_a[1], c.cos_a[1]);
         let (fx1, dfx1) = backlash(y[XR1], c.beta[0]);
