@@ -5,6 +5,8 @@
 //! Elementary Functions*, 1980, with the two-part π/2 of fdlibm `e_rem_pio2.c`), and evaluated with the
 //! minimax kernels of fdlibm `k_sin.c` / `k_cos.c` (Sun Microsystems, 1993; error < 1 ulp on [−π/4, π/4]).
 
+#![allow(clippy::excessive_precision)] // the constants as printed in fdlibm
+
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17; // first 33 bits of π/2
 const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11; // π/2 − PIO2_1
 const S: [f64; 6] = [
