@@ -1,0 +1,623 @@
+//! Message types of a gearsfd recording. Each struct mirrors one JSON Schema in `schemas/`
+//! field for field (`tests/record_schema.rs` checks both directions); the schemas are the
+//! contract, these structs are their Rust spelling.
+//!
+//! Every struct is read with `deny_unknown_fields`, so a file written by a newer, incompatible
+//! producer fails loudly instead of silently losing data. Optional fields are omitted from the
+//! JSON when absent (never written as `null`): a `null` in an encoded message can therefore only
+//! come from a non-finite float, which the writer turns into [`RecordError::NonFinite`].
+//!
+//! [`RecordError::NonFinite`]: super::RecordError::NonFinite
+
+use std::collections::BTreeMap;
+
+use serde::de::{self, DeserializeOwned, Deserializer, SeqAccess, Visitor};
+use serde::ser::{SerializeSeq, Serializer};
+use serde::{Deserialize, Serialize};
+
+/// Number of state coordinates (seed Eq. 23).
+pub const STATE_DIM: usize = 16;
+
+/// The 16 physical state names, in the order of the state vector (seed Eq. 23 order, SI units in
+/// the names). Every `/state` row and Poincaré point is ordered like this.
+pub const STATE_NAMES: [&str; STATE_DIM] = [
+    "x1_m", "vx1_m_s", "y1_m", "vy1_m_s", "x2_m", "vx2_m_s", "y2_m", "vy2_m_s", "x4_m", "vx4_m_s", "y4_m",
+    "vy4_m_s", "xr1_m", "vxr1_m_s", "xr2_m", "vxr2_m_s",
+];
+
+/// One physical state vector, ordered as [`STATE_NAMES`] (m and m/s).
+pub type StateRow = [f64; STATE_DIM];
+
+/// A message type of the recording: its topic, its schema (embedded from `schemas/` at compile
+/// time) and what the writer needs for the log_time convention.
+pub trait RecordMessage: Serialize + DeserializeOwned + std::fmt::Debug {
+    /// MCAP topic of the channel carrying this message type.
+    const TOPIC: &'static str;
+    /// MCAP schema name (the schema's `title`), e.g. `gearsfd.StateBlock`.
+    const SCHEMA_NAME: &'static str;
+    /// The JSON Schema text, as in `schemas/`.
+    const SCHEMA_JSON: &'static str;
+    /// The case this message belongs to; `None` for sweep-level messages.
+    fn case_id(&self) -> Option<u32>;
+    /// Simulated time in s the message refers to, used for log_time; `None` for results that
+    /// describe the whole case (they are placed after the case's last timed message).
+    fn time_s(&self) -> Option<f64>;
+    /// Cross-field invariants the schema cannot express (lengths that must agree). Returns a
+    /// description of the first violation.
+    fn invariant_violation(&self) -> Option<String> {
+        None
+    }
+}
+
+/// The fixed `state_names` field: serialises as the 16 [`STATE_NAMES`] and refuses any other
+/// list on reading (parse, don't validate).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct StateNames;
+
+impl Serialize for StateNames {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut seq = serializer.serialize_seq(Some(STATE_DIM))?;
+        for name in STATE_NAMES {
+            seq.serialize_element(name)?;
+        }
+        seq.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for StateNames {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct NamesVisitor;
+        impl<'de> Visitor<'de> for NamesVisitor {
+            type Value = StateNames;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                write!(f, "the 16 gearsfd state names {STATE_NAMES:?}")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<StateNames, A::Error> {
+                let mut i = 0;
+                while let Some(name) = seq.next_element::<String>()? {
+                    if STATE_NAMES.get(i) != Some(&name.as_str()) {
+                        return Err(de::Error::custom(format!(
+                            "state_names[{i}] is {name:?}, expected the fixed order {STATE_NAMES:?}"
+                        )));
+                    }
+                    i += 1;
+                }
+                if i != STATE_DIM {
+                    return Err(de::Error::invalid_length(i, &self));
+                }
+                Ok(StateNames)
+            }
+        }
+        deserializer.deserialize_seq(NamesVisitor)
+    }
+}
+
+/// Sweep direction of a case (`/case.sweep_direction`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SweepDirection {
+    /// Increasing speed, each case starting from the previous end state.
+    Forward,
+    /// Decreasing speed.
+    Backward,
+    /// A single-speed run.
+    None,
+}
+
+/// Direction in which a sweep-level event is seen (`/sweep` jumps and events).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Direction {
+    /// Increasing speed.
+    Forward,
+    /// Decreasing speed.
+    Backward,
+}
+
+/// `/case`: one simulated case. Written before every other message of the case.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseInfo {
+    /// Case identifier, unique within the recording.
+    pub case_id: u32,
+    /// Support variant, e.g. `"with_sfd"` / `"without_sfd"`.
+    pub label: String,
+    /// Sweep direction the case belongs to.
+    pub sweep_direction: SweepDirection,
+    /// Input shaft speed in rpm.
+    pub speed_rpm: f64,
+    /// Stage-1 mesh frequency in Hz.
+    pub mesh_frequency_stage1_hz: f64,
+    /// Stage-2 mesh frequency in Hz.
+    pub mesh_frequency_stage2_hz: f64,
+    /// System period T in s (DESIGN §3 erratum 5).
+    pub system_period_s: f64,
+    /// Length scale b1 (half backlash of stage 1) in m.
+    pub length_scale_b1_m: f64,
+    /// Time scale 1/ωn in s.
+    pub time_scale_s: f64,
+    /// Integrator name, e.g. `"rk4"`, `"dopri5"`.
+    pub integrator: String,
+    /// Integrator steps per system period (0 for adaptive integrators).
+    pub steps_per_period: u32,
+    /// Samples per system period in this case's `/state` history.
+    pub state_samples_per_period: u32,
+    /// System periods recorded in `/state`.
+    pub state_recorded_periods: u32,
+}
+
+/// `/state`: a block of equally spaced samples; row i is at `t0_s + i·dt_s`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StateBlock {
+    /// Case identifier.
+    pub case_id: u32,
+    /// Time of the first row in s.
+    pub t0_s: f64,
+    /// Sampling interval in s.
+    pub dt_s: f64,
+    /// Always [`STATE_NAMES`].
+    pub state_names: StateNames,
+    /// Physical state rows (m, m/s), ordered as [`STATE_NAMES`].
+    pub rows: Vec<StateRow>,
+}
+
+/// `/poincare`: stroboscopic points of one case.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoincareSet {
+    /// Case identifier.
+    pub case_id: u32,
+    /// Strobe interval in s (the system period).
+    pub strobe_period_s: f64,
+    /// Always [`STATE_NAMES`].
+    pub state_names: StateNames,
+    /// Time of each point in s.
+    pub t_s: Vec<f64>,
+    /// One full physical state per strobe time.
+    pub points: Vec<StateRow>,
+}
+
+/// Squeeze-film damper identifier.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum DamperId {
+    /// Damper 1: gear-1 journal.
+    First,
+    /// Damper 2: intermediate shaft journal.
+    Second,
+}
+
+impl Serialize for DamperId {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_u8(match self {
+            DamperId::First => 1,
+            DamperId::Second => 2,
+        })
+    }
+}
+
+impl<'de> Deserialize<'de> for DamperId {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        match u8::deserialize(deserializer)? {
+            1 => Ok(DamperId::First),
+            2 => Ok(DamperId::Second),
+            other => Err(de::Error::custom(format!("damper_id is {other}, expected 1 or 2"))),
+        }
+    }
+}
+
+/// Cavitation model of an SFD solve (DESIGN §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CavitationModel {
+    /// 2π film, no clamp.
+    FullFilm,
+    /// π film: p < p_cav set to p_cav after solving.
+    Gumbel,
+    /// Reynolds (LCP) conditions.
+    Reynolds,
+}
+
+/// `/sfd/pressure`: one damper's film pressure field at one instant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SfdPressure {
+    /// Case identifier.
+    pub case_id: u32,
+    /// Which damper.
+    pub damper_id: DamperId,
+    /// Time of the instant in s.
+    pub t_s: f64,
+    /// Cavitation model of the solve.
+    pub cavitation_model: CavitationModel,
+    /// Circumferential grid in rad (n_theta nodes, 2π not repeated).
+    pub theta_rad: Vec<f64>,
+    /// Axial grid in m (n_z nodes).
+    pub z_m: Vec<f64>,
+    /// Gauge pressure in Pa, row-major n_theta × n_z.
+    pub pressure_pa: Vec<f64>,
+    /// Eccentricity ratio e/c.
+    pub eps: f64,
+    /// Attitude angle of the journal displacement in rad.
+    pub attitude_rad: f64,
+    /// Film force on the journal [fx, fy] in N.
+    pub force_n: [f64; 2],
+    /// Peak gauge pressure in Pa.
+    pub peak_pa: f64,
+    /// Fraction of film nodes at or below the cavitation pressure.
+    pub cavitated_fraction: f64,
+}
+
+impl SfdPressure {
+    /// Pressure at grid node (i_theta, j_z), if inside the grid.
+    pub fn pressure_at_pa(&self, i_theta: usize, j_z: usize) -> Option<f64> {
+        if i_theta >= self.theta_rad.len() || j_z >= self.z_m.len() {
+            return None;
+        }
+        self.pressure_pa.get(i_theta * self.z_m.len() + j_z).copied()
+    }
+}
+
+/// Floquet classification (seed §3.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Bifurcation {
+    /// All |μ| < 1: stable.
+    None,
+    /// A real μ > 1 (fold).
+    SaddleNode,
+    /// A real μ < −1.
+    PeriodDoubling,
+    /// A complex pair outside the unit circle (the seed's "Hopf").
+    NeimarkSacker,
+}
+
+/// A bifurcation located between two speeds of a sweep (never [`Bifurcation::None`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BifurcationKind {
+    /// Fold.
+    SaddleNode,
+    /// Flip.
+    PeriodDoubling,
+    /// Secondary Hopf.
+    NeimarkSacker,
+}
+
+/// Source of the monodromy matrix.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FloquetMethod {
+    /// Φ(nT) along the settled trajectory (the seed's method).
+    SteadyState,
+    /// At the Newton-converged periodic orbit.
+    Shooting,
+}
+
+/// `/stability/floquet`: Floquet multipliers of one case.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FloquetResult {
+    /// Case identifier.
+    pub case_id: u32,
+    /// Source of the monodromy matrix.
+    pub method: FloquetMethod,
+    /// Orbit period in system periods.
+    pub period_n: u32,
+    /// Real parts of the multipliers, by decreasing modulus.
+    pub multipliers_re: Vec<f64>,
+    /// Imaginary parts, same order.
+    pub multipliers_im: Vec<f64>,
+    /// Largest |μ|.
+    pub max_modulus: f64,
+    /// Classification.
+    pub bifurcation: Bifurcation,
+    /// The seed paper's wording of the classification.
+    pub seed_wording: String,
+    /// Shooting (or return) residual of the dimensionless state.
+    pub orbit_residual: f64,
+    /// Newton iterations (0 for the steady-state method).
+    pub newton_iterations: u32,
+    /// Relative check |∏μ − exp(∫tr J)| / exp(∫tr J).
+    pub precision: f64,
+}
+
+/// Running exponents of a Lyapunov computation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LyapunovHistory {
+    /// Accumulated time of each row in s.
+    pub time_s: Vec<f64>,
+    /// Running exponents in 1/s at each time.
+    pub exponents_1_s: Vec<Vec<f64>>,
+}
+
+/// `/stability/lyapunov`: Lyapunov spectrum of one case.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LyapunovResult {
+    /// Case identifier.
+    pub case_id: u32,
+    /// Exponents in 1/s, decreasing.
+    pub exponents_1_s: Vec<f64>,
+    /// Exponents per system period (λ·T).
+    pub exponents_per_period: Vec<f64>,
+    /// Sum of the exponents in 1/s.
+    pub sum_1_s: f64,
+    /// Time average of tr J in 1/s.
+    pub mean_trace_1_s: f64,
+    /// Periods of tangent-frame settling before accumulation.
+    pub settle_periods: u32,
+    /// Periods of accumulation.
+    pub accumulated_periods: u32,
+    /// Convergence estimate of the leading exponent in 1/s.
+    pub convergence_1_s: f64,
+    /// Convergence history.
+    pub history: LyapunovHistory,
+}
+
+/// Motion class of a case (DESIGN §5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MotionClass {
+    /// Period-n motion (see `period_n`).
+    Periodic,
+    /// Quasi-periodic motion.
+    QuasiPeriodic,
+    /// Chaotic motion.
+    Chaotic,
+    /// Could not be classified.
+    Unclassified,
+}
+
+/// Dynamic mesh force statistics of one stage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshForceStats {
+    /// Mean mesh force in N.
+    pub mean_n: f64,
+    /// Maximum mesh force in N.
+    pub max_n: f64,
+    /// Max / static mesh force.
+    pub dynamic_factor: f64,
+    /// Fraction of time with separated teeth.
+    pub separated_fraction: f64,
+    /// Fraction of time in back-side contact.
+    pub back_contact_fraction: f64,
+}
+
+/// `/summary`: scalar results of one case.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseSummary {
+    /// Case identifier.
+    pub case_id: u32,
+    /// Peak-to-peak value in µm per lateral displacement, keyed by state name.
+    pub ppv_um: BTreeMap<String, f64>,
+    /// Motion class.
+    pub motion_class: MotionClass,
+    /// Period multiple, present only for periodic motion.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub period_n: Option<u32>,
+    /// Leading Lyapunov exponent in 1/s, if computed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lambda_max_1_s: Option<f64>,
+    /// Stage-1 mesh force statistics.
+    pub mesh_force_stage1: MeshForceStats,
+    /// Stage-2 mesh force statistics.
+    pub mesh_force_stage2: MeshForceStats,
+    /// Squeeze-film Reynolds number ρωc²/μ, absent without SFD.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub squeeze_reynolds_number: Option<f64>,
+    /// Integrator steps of the case.
+    pub steps: u64,
+}
+
+/// A jump of the response seen in a sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Jump {
+    /// Speed in rpm of the first case after the jump.
+    pub speed_rpm: f64,
+    /// Sweep direction.
+    pub direction: Direction,
+    /// State name of the coordinate whose PPV jumps.
+    pub coordinate: String,
+    /// PPV before the jump in µm.
+    pub from_ppv_um: f64,
+    /// PPV after the jump in µm.
+    pub to_ppv_um: f64,
+}
+
+/// A bifurcation located between two consecutive speeds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BifurcationEvent {
+    /// Lower end of the speed interval in rpm.
+    pub speed_lo_rpm: f64,
+    /// Upper end of the speed interval in rpm.
+    pub speed_hi_rpm: f64,
+    /// Sweep direction.
+    pub direction: Direction,
+    /// Bifurcation type.
+    pub bifurcation: BifurcationKind,
+}
+
+/// `/sweep`: sweep-level results of one support variant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepResult {
+    /// Support variant (matches the `/case` label).
+    pub label: String,
+    /// Speeds in rpm, increasing.
+    pub speeds_rpm: Vec<f64>,
+    /// Cases of the sweep (both directions).
+    pub case_ids: Vec<u32>,
+    /// Bistable speed ranges [lo, hi] in rpm.
+    pub bistable_ranges_rpm: Vec<[f64; 2]>,
+    /// Jumps of the response.
+    pub jumps: Vec<Jump>,
+    /// Bifurcations between consecutive speeds.
+    pub bifurcation_events: Vec<BifurcationEvent>,
+}
+
+macro_rules! record_message {
+    ($ty:ty, $topic:literal, $name:literal, $file:literal,
+     case = |$m:ident| $case:expr, time = |$t:ident| $time:expr) => {
+        impl RecordMessage for $ty {
+            const TOPIC: &'static str = $topic;
+            const SCHEMA_NAME: &'static str = $name;
+            const SCHEMA_JSON: &'static str = include_str!(concat!("../../schemas/", $file));
+            fn case_id(&self) -> Option<u32> {
+                let $m = self;
+                $case
+            }
+            fn time_s(&self) -> Option<f64> {
+                let $t = self;
+                $time
+            }
+            fn invariant_violation(&self) -> Option<String> {
+                invariant_violation_of(self)
+            }
+        }
+    };
+}
+
+record_message!(
+    CaseInfo,
+    "/case",
+    "gearsfd.Case",
+    "case.json",
+    case = |m| Some(m.case_id),
+    time = |_m| Some(0.0)
+);
+record_message!(
+    StateBlock,
+    "/state",
+    "gearsfd.StateBlock",
+    "state_block.json",
+    case = |m| Some(m.case_id),
+    time = |m| Some(m.t0_s)
+);
+record_message!(
+    PoincareSet,
+    "/poincare",
+    "gearsfd.PoincareSet",
+    "poincare.json",
+    case = |m| Some(m.case_id),
+    time = |m| m.t_s.last().copied()
+);
+record_message!(
+    SfdPressure,
+    "/sfd/pressure",
+    "gearsfd.SfdPressure",
+    "sfd_pressure.json",
+    case = |m| Some(m.case_id),
+    time = |m| Some(m.t_s)
+);
+record_message!(
+    FloquetResult,
+    "/stability/floquet",
+    "gearsfd.FloquetResult",
+    "floquet.json",
+    case = |m| Some(m.case_id),
+    time = |_m| None
+);
+record_message!(
+    LyapunovResult,
+    "/stability/lyapunov",
+    "gearsfd.LyapunovResult",
+    "lyapunov.json",
+    case = |m| Some(m.case_id),
+    time = |_m| None
+);
+record_message!(
+    CaseSummary,
+    "/summary",
+    "gearsfd.CaseSummary",
+    "summary.json",
+    case = |m| Some(m.case_id),
+    time = |_m| None
+);
+record_message!(
+    SweepResult,
+    "/sweep",
+    "gearsfd.SweepResult",
+    "sweep.json",
+    case = |_m| None,
+    time = |_m| None
+);
+
+/// Cross-field checks per message type (lengths the schemas cannot tie together).
+trait Invariants {
+    fn violation(&self) -> Option<String> {
+        None
+    }
+}
+
+fn invariant_violation_of<T: Invariants>(m: &T) -> Option<String> {
+    m.violation()
+}
+
+impl Invariants for CaseInfo {}
+impl Invariants for StateBlock {
+    fn violation(&self) -> Option<String> {
+        self.rows.is_empty().then(|| "rows is empty".to_owned())
+    }
+}
+impl Invariants for PoincareSet {
+    fn violation(&self) -> Option<String> {
+        (self.t_s.len() != self.points.len())
+            .then(|| format!("t_s has {} entries but points has {}", self.t_s.len(), self.points.len()))
+    }
+}
+impl Invariants for SfdPressure {
+    fn violation(&self) -> Option<String> {
+        let expected = self.theta_rad.len() * self.z_m.len();
+        (self.pressure_pa.len() != expected || expected == 0).then(|| {
+            format!(
+                "pressure_pa has {} entries, expected n_theta·n_z = {}·{} = {expected} (> 0)",
+                self.pressure_pa.len(),
+                self.theta_rad.len(),
+                self.z_m.len()
+            )
+        })
+    }
+}
+impl Invariants for FloquetResult {
+    fn violation(&self) -> Option<String> {
+        (self.multipliers_re.len() != self.multipliers_im.len() || self.multipliers_re.is_empty()).then(
+            || {
+                format!(
+                    "multipliers_re has {} entries and multipliers_im {} (must agree, > 0)",
+                    self.multipliers_re.len(),
+                    self.multipliers_im.len()
+                )
+            },
+        )
+    }
+}
+impl Invariants for LyapunovResult {
+    fn violation(&self) -> Option<String> {
+        let k = self.exponents_1_s.len();
+        if k == 0 || k > STATE_DIM || self.exponents_per_period.len() != k {
+            return Some(format!(
+                "exponents_1_s has {k} entries and exponents_per_period {} (must agree, 1..=16)",
+                self.exponents_per_period.len()
+            ));
+        }
+        let h = &self.history;
+        if h.time_s.len() != h.exponents_1_s.len() {
+            return Some(format!(
+                "history.time_s has {} entries but history.exponents_1_s {}",
+                h.time_s.len(),
+                h.exponents_1_s.len()
+            ));
+        }
+        h.exponents_1_s.iter().position(|row| row.len() != k).map(|i| {
+            format!("history.exponents_1_s[{i}] has {} entries, expected {k}", h.exponents_1_s[i].len())
+        })
+    }
+}
+impl Invariants for CaseSummary {}
+impl Invariants for SweepResult {}

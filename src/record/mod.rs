@@ -1,0 +1,238 @@
+//! Recording layer: MCAP files with JSON messages described by the JSON Schemas in `schemas/`.
+//!
+//! `record` knows message types, not physics: it depends on no other module of the crate.
+//!
+//! * [`Writer`] streams messages into an MCAP file with zstd-compressed chunks, the schemas
+//!   embedded at compile time, a `gearsfd` metadata record (software and schema version, command
+//!   line, full resolved config as TOML) and a documented log_time convention (below).
+//! * [`Reader`] opens a recording, checks that gearsfd wrote it with a supported schema version,
+//!   and gives typed access per case. A truncated file yields every message of its complete
+//!   chunks plus a warning.
+//!
+//! # log_time convention
+//!
+//! Each case gets a window of 10¹² ns (1000 s) on the MCAP timeline, in the order in which the
+//! cases' `/case` messages are written (slot k = k-th case announced):
+//!
+//! `log_time_ns = slot × 10¹² + round(t_s × 10⁹)` (t_s clamped to [0, 1000 s)),
+//!
+//! where t_s is the message's own simulated time: 0 for `/case`, `t0_s` for `/state`, `t_s` for
+//! `/sfd/pressure`, the last point's time for `/poincare`. Messages that describe a whole case
+//! (`/stability/*`, `/summary`) and sweep-level messages (`/sweep`) carry no time of their own and
+//! take the next free nanosecond. Finally log_time is made strictly increasing in file order:
+//! `log_time = max(candidate, previous + 1)`. So log_time is always strictly monotonic; it equals
+//! the formula above whenever the producer writes the cases one after another in time order.
+//! publish_time = log_time; sequence = 1-based message count in the file. Physical time always
+//! comes from the message fields, never from log_time.
+
+mod json;
+pub mod messages;
+pub mod reader;
+pub mod writer;
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+pub use messages::{
+    Bifurcation, BifurcationEvent, BifurcationKind, CaseInfo, CaseSummary, CavitationModel, DamperId,
+    Direction, FloquetMethod, FloquetResult, Jump, LyapunovHistory, LyapunovResult, MeshForceStats,
+    MotionClass, PoincareSet, RecordMessage, STATE_DIM, STATE_NAMES, SfdPressure, StateBlock, StateNames,
+    StateRow, SweepDirection, SweepResult,
+};
+pub use reader::{RawMessage, Reader, StateHistory};
+pub use writer::{WriteSummary, Writer, WriterOptions};
+
+/// Version of the message schemas in `schemas/`, stored in the `gearsfd` metadata record.
+/// Bump it on any incompatible schema change.
+pub const SCHEMA_VERSION: &str = "1";
+
+/// Schema versions this reader understands.
+pub const SUPPORTED_SCHEMA_VERSIONS: &[&str] = &[SCHEMA_VERSION];
+
+/// Name of the MCAP metadata record describing the run.
+pub const METADATA_NAME: &str = "gearsfd";
+
+/// Name of the MCAP metadata record written by [`Writer::finish`] (key `status`: `complete` or
+/// `interrupted`). Its absence means the producer did not finish the file.
+pub const END_METADATA_NAME: &str = "gearsfd.end";
+
+/// Message encoding of every channel.
+pub const MESSAGE_ENCODING: &str = "json";
+
+/// Schema encoding of every schema.
+pub const SCHEMA_ENCODING: &str = "jsonschema";
+
+/// All topics with their schema names and schema text, in documentation order.
+pub const TOPICS: [(&str, &str, &str); 8] = [
+    (CaseInfo::TOPIC, CaseInfo::SCHEMA_NAME, CaseInfo::SCHEMA_JSON),
+    (StateBlock::TOPIC, StateBlock::SCHEMA_NAME, StateBlock::SCHEMA_JSON),
+    (PoincareSet::TOPIC, PoincareSet::SCHEMA_NAME, PoincareSet::SCHEMA_JSON),
+    (SfdPressure::TOPIC, SfdPressure::SCHEMA_NAME, SfdPressure::SCHEMA_JSON),
+    (FloquetResult::TOPIC, FloquetResult::SCHEMA_NAME, FloquetResult::SCHEMA_JSON),
+    (LyapunovResult::TOPIC, LyapunovResult::SCHEMA_NAME, LyapunovResult::SCHEMA_JSON),
+    (CaseSummary::TOPIC, CaseSummary::SCHEMA_NAME, CaseSummary::SCHEMA_JSON),
+    (SweepResult::TOPIC, SweepResult::SCHEMA_NAME, SweepResult::SCHEMA_JSON),
+];
+
+/// What the producer tells the writer about the run; stored in the `gearsfd` metadata record.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunInfo {
+    /// The command line of the run, as one string.
+    pub command_line: String,
+    /// The full resolved run configuration as TOML text.
+    pub config_toml: String,
+}
+
+/// The `gearsfd` metadata record of a recording.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RecordingMetadata {
+    /// Version of the producer (`CARGO_PKG_VERSION`).
+    pub software_version: String,
+    /// Schema version of the messages.
+    pub schema_version: String,
+    /// Command line of the run.
+    pub command_line: String,
+    /// Full resolved run configuration as TOML text.
+    pub config_toml: String,
+}
+
+/// How the producer ended the file (the `gearsfd.end` metadata record).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EndStatus {
+    /// The run completed.
+    Complete,
+    /// The run was interrupted (e.g. Ctrl-C) and the file was finished cleanly.
+    Interrupted,
+}
+
+/// Errors of the recording layer.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// File system error.
+    #[error("{path}: {source}")]
+    Io {
+        /// File concerned.
+        path: PathBuf,
+        /// Underlying error.
+        source: std::io::Error,
+    },
+    /// Error from the MCAP library while writing.
+    #[error("{path}: MCAP write failed: {source}")]
+    Mcap {
+        /// File concerned.
+        path: PathBuf,
+        /// Underlying error.
+        source: mcap::McapError,
+    },
+    /// The file does not start with the MCAP magic bytes.
+    #[error("{path}: not an MCAP file (missing MCAP magic bytes at the start)")]
+    NotMcap {
+        /// File concerned.
+        path: PathBuf,
+    },
+    /// An MCAP file without the `gearsfd` metadata record.
+    #[error("{path}: not a gearsfd recording (no `gearsfd` metadata record; header library {library:?})")]
+    ForeignProducer {
+        /// File concerned.
+        path: PathBuf,
+        /// The MCAP header's library field.
+        library: String,
+    },
+    /// A gearsfd recording with a schema version this reader does not know.
+    #[error("unsupported recording schema_version {found:?} (this gearsfd reads {supported:?})")]
+    SchemaVersion {
+        /// Version in the file.
+        found: String,
+        /// Versions this build reads.
+        supported: Vec<String>,
+    },
+    /// The `gearsfd` metadata record lacks a key.
+    #[error("{path}: `gearsfd` metadata record has no key {key:?}")]
+    MetadataKey {
+        /// File concerned.
+        path: PathBuf,
+        /// Missing key.
+        key: &'static str,
+    },
+    /// A non-finite number in a message about to be written. Nothing was written.
+    #[error("non-finite number in {topic} message at field `{field}`; message not written")]
+    NonFinite {
+        /// Topic of the message.
+        topic: &'static str,
+        /// Path of the field, e.g. `rows[3][7]`.
+        field: String,
+    },
+    /// A message breaks an invariant that its schema cannot express. Nothing was written.
+    #[error("invalid {topic} message: {reason}; message not written")]
+    Invalid {
+        /// Topic of the message.
+        topic: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A per-case message for a case whose `/case` message was not written first.
+    #[error("{topic} message for case {case_id} before its /case message")]
+    UnknownCase {
+        /// Topic of the message.
+        topic: &'static str,
+        /// The unknown case.
+        case_id: u32,
+    },
+    /// serde_json failed to encode a message (not expected for the message structs).
+    #[error("cannot encode {topic} message: {source}")]
+    Encode {
+        /// Topic of the message.
+        topic: &'static str,
+        /// Underlying error.
+        source: serde_json::Error,
+    },
+    /// A message in the file does not decode as its type.
+    #[error("{topic} message #{sequence} (log_time {log_time_ns} ns) does not decode: {source}")]
+    Decode {
+        /// Topic of the message.
+        topic: String,
+        /// MCAP sequence number of the message.
+        sequence: u32,
+        /// log_time of the message in ns.
+        log_time_ns: u64,
+        /// Underlying error.
+        source: serde_json::Error,
+    },
+    /// A topic in the file carries a different schema than this build expects.
+    #[error("topic {topic} has schema {found:?}, expected {expected:?}")]
+    WrongSchema {
+        /// Topic concerned.
+        topic: String,
+        /// Schema name in the file.
+        found: String,
+        /// Schema name this build expects.
+        expected: &'static str,
+    },
+    /// The writer was already finished, or a previous write failed.
+    #[error("{path}: writer is finished or failed earlier; nothing more can be written")]
+    Finished {
+        /// File concerned.
+        path: PathBuf,
+    },
+    /// Installing the Ctrl-C handler failed (e.g. one is installed already).
+    #[error("cannot install the Ctrl-C handler: {source}")]
+    Signal {
+        /// Underlying error.
+        source: ctrlc::Error,
+    },
+}
+
+/// Install a Ctrl-C (SIGINT) handler that sets the returned flag. The producer checks the flag
+/// between cases or blocks, stops computing, and calls [`Writer::finish`]; a writer given the flag
+/// with [`Writer::with_interrupt`] then records the end status `interrupted`. Can be installed
+/// once per process.
+pub fn install_ctrl_c() -> Result<Arc<AtomicBool>, RecordError> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let handler_flag = Arc::clone(&flag);
+    ctrlc::set_handler(move || {
+        handler_flag.store(true, std::sync::atomic::Ordering::SeqCst);
+    })
+    .map_err(|source| RecordError::Signal { source })?;
+    Ok(flag)
+}
