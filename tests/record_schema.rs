@@ -1,0 +1,185 @@
+//! Each message struct serialises to JSON that validates against its schema in `schemas/`,
+//! the schemas are valid draft 2020-12 schemas, struct and schema name the same fields, and
+//! broken messages fail validation.
+
+mod record_support;
+
+use gearsfd::record::{
+    CaseInfo, CaseSummary, DamperId, FloquetResult, LyapunovResult, PoincareSet, RecordMessage,
+    SfdPressure, StateBlock, SweepResult,
+};
+use record_support as s;
+use serde_json::{Value, json};
+
+fn schema_of<M: RecordMessage>() -> Value {
+    serde_json::from_str(M::SCHEMA_JSON).unwrap()
+}
+
+fn errors<M: RecordMessage>(instance: &Value) -> Vec<String> {
+    let schema = schema_of::<M>();
+    let validator = jsonschema::validator_for(&schema).unwrap();
+    validator.iter_errors(instance).map(|e| format!("{e} at {}", e.instance_path())).collect()
+}
+
+fn assert_valid<M: RecordMessage>(msg: &M) -> Value {
+    let value = serde_json::to_value(msg).unwrap();
+    let errs = errors::<M>(&value);
+    assert!(errs.is_empty(), "{} does not validate: {errs:?}", M::SCHEMA_NAME);
+    value
+}
+
+fn assert_invalid<M: RecordMessage>(value: Value, what: &str) {
+    assert!(!errors::<M>(&value).is_empty(), "{}: {what} should fail validation", M::SCHEMA_NAME);
+}
+
+/// The schema's own checks, the struct-vs-schema field mirror, and three generic breakages.
+fn check_type<M: RecordMessage>(full: &M) -> Value {
+    let schema = schema_of::<M>();
+    assert!(jsonschema::meta::is_valid(&schema), "{} is not a valid JSON Schema", M::SCHEMA_NAME);
+    assert_eq!(schema["$schema"], "https://json-schema.org/draft/2020-12/schema");
+    assert_eq!(schema["title"], M::SCHEMA_NAME);
+    assert!(schema["$id"].as_str().unwrap().starts_with("urn:gearsfd:schema:1:"));
+    assert_eq!(schema["additionalProperties"], false);
+
+    let value = assert_valid(full);
+    // Struct fields (with every optional field present) are exactly the schema's properties.
+    let mut fields: Vec<&String> = value.as_object().unwrap().keys().collect();
+    let mut props: Vec<&String> = schema["properties"].as_object().unwrap().keys().collect();
+    fields.sort();
+    props.sort();
+    assert_eq!(fields, props, "{} fields differ from its schema", M::SCHEMA_NAME);
+    // Every property is documented.
+    for (name, prop) in schema["properties"].as_object().unwrap() {
+        let documented = prop.get("description").is_some() || prop.get("$ref").is_some();
+        assert!(documented, "{}.{name} has no description", M::SCHEMA_NAME);
+    }
+
+    for required in schema["required"].as_array().unwrap() {
+        let mut broken = value.clone();
+        broken.as_object_mut().unwrap().remove(required.as_str().unwrap());
+        assert_invalid::<M>(broken, &format!("missing {required}"));
+    }
+    let mut broken = value.clone();
+    broken["unexpected_field"] = json!(1);
+    assert_invalid::<M>(broken, "unknown field");
+    // Reading refuses the unknown field too (deny_unknown_fields).
+    let mut broken = value.clone();
+    broken["unexpected_field"] = json!(1);
+    assert!(serde_json::from_value::<M>(broken).is_err());
+    value
+}
+
+#[test]
+fn case_validates_and_breaks() {
+    let v = check_type(&s::case(1, 1000.0));
+    let mut b = v.clone();
+    b["sweep_direction"] = json!("sideways");
+    assert_invalid::<CaseInfo>(b, "unknown sweep direction");
+    let mut b = v;
+    b["system_period_s"] = json!(-1.0);
+    assert_invalid::<CaseInfo>(b, "negative period");
+}
+
+#[test]
+fn state_block_validates_and_breaks() {
+    let v = check_type(&s::state_block_awkward(1));
+    let mut b = v.clone();
+    b["rows"][0].as_array_mut().unwrap().pop();
+    assert_invalid::<StateBlock>(b, "15-value row");
+    let mut b = v.clone();
+    b["rows"][1][3] = json!("1.0");
+    assert_invalid::<StateBlock>(b, "string in a row");
+    let mut b = v.clone();
+    b["state_names"][0] = json!("y1_m");
+    assert_invalid::<StateBlock>(b.clone(), "state names out of order");
+    let err = serde_json::from_value::<StateBlock>(b).unwrap_err().to_string();
+    assert!(err.contains("state_names[0] is \"y1_m\""), "{err}");
+    let mut b = v;
+    b["rows"] = json!([]);
+    assert_invalid::<StateBlock>(b, "empty block");
+}
+
+#[test]
+fn poincare_validates_and_breaks() {
+    let v = check_type(&s::poincare(1));
+    let mut b = v;
+    b["points"][2] = json!([1.0, 2.0]);
+    assert_invalid::<PoincareSet>(b, "short point");
+}
+
+#[test]
+fn sfd_pressure_validates_and_breaks() {
+    let v = check_type(&s::pressure(1, DamperId::Second, 0.5));
+    assert_eq!(v["damper_id"], 2);
+    let mut b = v.clone();
+    b["damper_id"] = json!(3);
+    assert_invalid::<SfdPressure>(b.clone(), "damper 3");
+    assert!(serde_json::from_value::<SfdPressure>(b).is_err());
+    let mut b = v.clone();
+    b["force_n"] = json!([1.0, 2.0, 3.0]);
+    assert_invalid::<SfdPressure>(b, "3-component force");
+    let mut b = v;
+    b["cavitated_fraction"] = json!(1.5);
+    assert_invalid::<SfdPressure>(b, "fraction above 1");
+}
+
+#[test]
+fn floquet_validates_and_breaks() {
+    let v = check_type(&s::floquet(1));
+    let mut b = v;
+    b["bifurcation"] = json!("hopf");
+    assert_invalid::<FloquetResult>(b, "unknown bifurcation type");
+}
+
+#[test]
+fn lyapunov_validates_and_breaks() {
+    let v = check_type(&s::lyapunov(1));
+    let mut b = v.clone();
+    b["history"]["extra"] = json!(0);
+    assert_invalid::<LyapunovResult>(b, "unknown history field");
+    let mut b = v;
+    b["exponents_1_s"] = json!(vec![0.0; 17]);
+    assert_invalid::<LyapunovResult>(b, "17 exponents");
+}
+
+#[test]
+fn summary_validates_and_breaks() {
+    let v = check_type(&s::summary(1));
+    assert_valid(&s::summary_minimal(1));
+    let mut b = v.clone();
+    b["ppv_um"]["x1_m"] = json!(-1.0);
+    assert_invalid::<CaseSummary>(b, "negative PPV");
+    let mut b = v.clone();
+    b["mesh_force_stage1"].as_object_mut().unwrap().remove("max_n");
+    assert_invalid::<CaseSummary>(b, "mesh force without max_n");
+    let mut b = v;
+    b["lambda_max_1_s"] = Value::Null;
+    assert_invalid::<CaseSummary>(b, "null exponent");
+}
+
+#[test]
+fn sweep_validates_and_breaks() {
+    let v = check_type(&s::sweep(vec![1, 2]));
+    let mut b = v.clone();
+    b["bistable_ranges_rpm"][0] = json!([1.0]);
+    assert_invalid::<SweepResult>(b, "range with one end");
+    let mut b = v;
+    b["bifurcation_events"][0]["bifurcation"] = json!("none");
+    assert_invalid::<SweepResult>(b, "event without a bifurcation");
+}
+
+#[test]
+fn schema_files_are_the_embedded_schemas() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("schemas");
+    let mut on_disk: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .map(|p| std::fs::read_to_string(p).unwrap())
+        .collect();
+    let mut embedded: Vec<String> =
+        gearsfd::record::TOPICS.iter().map(|t| t.2.to_owned()).collect();
+    on_disk.sort();
+    embedded.sort();
+    assert_eq!(on_disk, embedded, "every schema file is embedded, and only those");
+}
