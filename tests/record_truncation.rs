@@ -1,0 +1,123 @@
+//! A recording cut at any byte offset reads back every message of its complete chunks, with a
+//! warning, never a panic or an error.
+
+mod record_support;
+
+use gearsfd::record::{Reader, Writer, WriterOptions};
+use record_support as s;
+
+fn recording() -> (Vec<u8>, u64) {
+    let mut w = Writer::new(
+        std::io::Cursor::new(Vec::new()),
+        "mem",
+        &s::run_info(),
+        WriterOptions { chunk_size_bytes: 16 * 1024, ..WriterOptions::default() },
+    )
+    .unwrap();
+    let n = s::write_recording(&mut w, 3, 12, 32).unwrap();
+    let (bytes, summary) = w.finish_into_inner().unwrap();
+    assert!(summary.chunk_count >= 8, "want several chunks, got {}", summary.chunk_count);
+    (bytes.into_inner(), n)
+}
+
+/// (end offset, message count) of every chunk, from the complete file's index.
+fn chunk_ends(bytes: &[u8]) -> Vec<(u64, usize)> {
+    let summary = mcap::Summary::read(bytes).unwrap().unwrap();
+    summary
+        .chunk_indexes
+        .iter()
+        .map(|idx| {
+            let n = summary
+                .stream_chunk(bytes, idx)
+                .unwrap()
+                .filter(|m| m.is_ok())
+                .count();
+            (idx.chunk_start_offset + idx.chunk_length, n)
+        })
+        .collect()
+}
+
+fn header_end(bytes: &[u8]) -> usize {
+    // magic (8), opcode (1), length (8), header body
+    let len = u64::from_le_bytes(bytes[9..17].try_into().unwrap()) as usize;
+    17 + len
+}
+
+#[test]
+fn cut_recordings_read_back_to_the_last_complete_chunk() {
+    let (bytes, n_full) = recording();
+    let full = Reader::from_bytes(&bytes, "full.mcap").unwrap();
+    assert_eq!(full.message_count() as u64, n_full);
+    assert!(full.warnings().is_empty(), "{:?}", full.warnings());
+
+    let chunks = chunk_ends(&bytes);
+    let footer_start = bytes.len() - 8 - (1 + 8 + 20);
+    let first = header_end(&bytes) + 1;
+    let last = footer_start - 1;
+    let offsets: Vec<usize> = (0..10).map(|i| first + (last - first) * i / 9).collect();
+
+    let mut previous = 0;
+    let mut partial_seen = false;
+    for &cut in &offsets {
+        let r = Reader::from_bytes(&bytes[..cut], "cut.mcap")
+            .unwrap_or_else(|e| panic!("cut at {cut}: error {e}"));
+        let n = r.message_count();
+        let expected: usize =
+            chunks.iter().filter(|(end, _)| *end as usize <= cut).map(|(_, k)| k).sum();
+        assert_eq!(n, expected, "cut at {cut}: messages of the complete chunks");
+        assert!(n >= previous, "cut at {cut}: recovered {n} < {previous} at a shorter cut");
+        assert!(!r.warnings().is_empty(), "cut at {cut}: a truncated file must warn");
+        assert!(r.warnings()[0].contains("truncated"), "{:?}", r.warnings());
+        if (n as u64) < n_full {
+            assert!(r.end_status().is_none(), "cut at {cut}: the end record follows the last chunk");
+        }
+        // What was recovered is exactly the start of the full recording.
+        assert_eq!(r.all_messages(), &full.all_messages()[..n]);
+        if n > 0 {
+            assert_eq!(r.metadata(), full.metadata());
+            r.cases().unwrap();
+        }
+        partial_seen |= n > 0 && (n as u64) < n_full;
+        previous = n;
+    }
+    assert!(partial_seen, "some cut must recover part of the messages");
+    assert_eq!(previous as u64, n_full, "a cut in the summary section keeps every message");
+}
+
+#[test]
+fn every_cut_in_the_first_chunks_is_handled() {
+    // Byte by byte over the head of the file: header, metadata, first chunk.
+    let (bytes, _) = recording();
+    let chunks = chunk_ends(&bytes);
+    let stop = chunks[1].0 as usize + 64;
+    let mut previous = 0;
+    for cut in 0..stop {
+        match Reader::from_bytes(&bytes[..cut], "cut.mcap") {
+            Ok(r) => {
+                assert!(!r.warnings().is_empty());
+                assert!(r.message_count() >= previous);
+                previous = r.message_count();
+            }
+            Err(e) => {
+                assert!(cut < 8, "cut at {cut}: only a cut inside the magic may fail, got {e}");
+                assert!(e.to_string().contains("not an MCAP file"));
+            }
+        }
+    }
+    assert!(previous > 0);
+}
+
+#[test]
+fn flipped_byte_inside_a_chunk_stops_at_that_chunk() {
+    let (mut bytes, n_full) = recording();
+    let chunks = chunk_ends(&bytes);
+    // Damage the middle of the third chunk's compressed data.
+    let start = chunks[1].0 as usize;
+    let end = chunks[2].0 as usize;
+    let at = (start + end) / 2;
+    bytes[at] ^= 0xff;
+    let r = Reader::from_bytes(&bytes, "damaged.mcap").unwrap();
+    assert_eq!(r.message_count(), chunks[0].1 + chunks[1].1);
+    assert!((r.message_count() as u64) < n_full);
+    assert!(r.warnings()[0].contains("damaged"), "{:?}", r.warnings());
+}
