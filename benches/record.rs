@@ -6,6 +6,7 @@
 //! samples per period per case, one block per period, here for 8 cases.
 //!
 //! `cargo bench --bench record`
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches may panic
 
 #[path = "../tests/record_support/mod.rs"]
 mod record_support;
@@ -73,16 +74,13 @@ fn write_state_blocks(bencher: Bencher) {
 #[divan::bench(sample_count = 20)]
 fn read_state_blocks(bencher: Bencher) {
     let bytes = write_all(&blocks());
-    bencher
-        .counter(BytesCount::new(SAMPLES * SAMPLE_BYTES))
-        .counter(ItemsCount::new(SAMPLES))
-        .bench(|| {
-            let r = Reader::from_bytes(divan::black_box(&bytes), "bench.mcap").unwrap();
-            let mut n = 0;
-            for case_id in 0..CASES {
-                n += r.states(case_id).unwrap().iter().map(|b| b.rows.len()).sum::<usize>();
-            }
-            assert_eq!(n, SAMPLES);
-            n
-        });
+    bencher.counter(BytesCount::new(SAMPLES * SAMPLE_BYTES)).counter(ItemsCount::new(SAMPLES)).bench(|| {
+        let r = Reader::from_bytes(divan::black_box(&bytes), "bench.mcap").unwrap();
+        let mut n = 0;
+        for case_id in 0..CASES {
+            n += r.states(case_id).unwrap().iter().map(|b| b.rows.len()).sum::<usize>();
+        }
+        assert_eq!(n, SAMPLES);
+        n
+    });
 }

@@ -19,10 +19,6 @@ fn main() -> anyhow::Result<()> {
     // 2 cases × 64 periods × 32 samples, in blocks of one period, as the producer's default.
     let n = record_support::write_recording(&mut writer, 2, 64, 32)?;
     let summary = writer.finish().context("finishing the recording")?;
-    eprintln!(
-        "wrote {n} messages in {} chunks to {}",
-        summary.chunk_count,
-        path.to_string_lossy()
-    );
+    eprintln!("wrote {n} messages in {} chunks to {}", summary.chunk_count, path.to_string_lossy());
     Ok(())
 }

@@ -1,4 +1,5 @@
 //! Files that are not gearsfd recordings of a supported version give clear errors.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches may panic
 
 mod record_support;
 
@@ -63,7 +64,9 @@ fn mcap_from_another_producer_is_rejected() {
     assert!(matches!(err, RecordError::ForeignProducer { .. }), "{err:?}");
     let text = err.to_string();
     assert!(
-        text.starts_with("other.mcap: not a gearsfd recording (no `gearsfd` metadata record; header library \"mcap-rust/"),
+        text.starts_with(
+            "other.mcap: not a gearsfd recording (no `gearsfd` metadata record; header library \"mcap-rust/"
+        ),
         "{text}"
     );
     // Another producer's metadata under a different name does not count either.
@@ -83,10 +86,7 @@ fn unsupported_schema_version_is_rejected() {
         }
         other => panic!("expected SchemaVersion, got {other:?}"),
     }
-    assert_eq!(
-        err.to_string(),
-        "unsupported recording schema_version \"999\" (this gearsfd reads [\"1\"])"
-    );
+    assert_eq!(err.to_string(), "unsupported recording schema_version \"999\" (this gearsfd reads [\"1\"])");
 }
 
 #[test]

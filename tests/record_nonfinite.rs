@@ -1,4 +1,5 @@
 //! Non-finite numbers never reach a file: the writer names the topic and field instead.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches may panic
 
 mod record_support;
 
@@ -6,8 +7,9 @@ use gearsfd::record::{DamperId, Reader, RecordError, Writer, WriterOptions};
 use record_support as s;
 
 fn writer() -> Writer<std::io::Cursor<Vec<u8>>> {
-    let mut w = Writer::new(std::io::Cursor::new(Vec::new()), "mem", &s::run_info(), WriterOptions::default())
-        .unwrap();
+    let mut w =
+        Writer::new(std::io::Cursor::new(Vec::new()), "mem", &s::run_info(), WriterOptions::default())
+            .unwrap();
     w.write(&s::case(1, 1000.0)).unwrap();
     w
 }

@@ -1,4 +1,5 @@
 //! Every message type written to a file and read back equal, floats bit for bit.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches may panic
 
 mod record_support;
 
@@ -89,8 +90,9 @@ fn every_message_type_round_trips_bit_exactly() {
 
 #[test]
 fn log_time_follows_the_documented_convention() {
-    let mut w = Writer::new(std::io::Cursor::new(Vec::new()), "mem", &s::run_info(), WriterOptions::default())
-        .unwrap();
+    let mut w =
+        Writer::new(std::io::Cursor::new(Vec::new()), "mem", &s::run_info(), WriterOptions::default())
+            .unwrap();
     let t0 = w.write(&s::case(3, 1000.0)).unwrap();
     assert_eq!(t0, 0, "first case: slot 0, t = 0");
     let t1 = w.write(&s::state_block(3, 0.125, 1e-3, 4)).unwrap();
@@ -115,8 +117,9 @@ fn log_time_follows_the_documented_convention() {
 
 #[test]
 fn per_case_message_before_its_case_is_refused() {
-    let mut w = Writer::new(std::io::Cursor::new(Vec::new()), "mem", &s::run_info(), WriterOptions::default())
-        .unwrap();
+    let mut w =
+        Writer::new(std::io::Cursor::new(Vec::new()), "mem", &s::run_info(), WriterOptions::default())
+            .unwrap();
     let err = w.write(&s::summary(5)).unwrap_err();
     assert_eq!(err.to_string(), "/summary message for case 5 before its /case message");
 }
@@ -144,10 +147,7 @@ fn chunks_are_zstd_compressed_and_much_smaller_than_the_json() {
             compressed += header.compressed_size;
         }
     }
-    assert!(
-        compressed * 2 < uncompressed,
-        "zstd must really compress: {compressed} of {uncompressed} bytes"
-    );
+    assert!(compressed * 2 < uncompressed, "zstd must really compress: {compressed} of {uncompressed} bytes");
     let r = Reader::from_bytes(&bytes, "mem").unwrap();
     assert_eq!(r.message_count() as u64, n);
     assert!(r.warnings().is_empty());
@@ -171,8 +171,9 @@ fn dropped_writer_leaves_a_readable_file_marked_unfinished() {
 
 #[test]
 fn interrupted_run_is_marked_in_the_file() {
-    let mut w = Writer::new(std::io::Cursor::new(Vec::new()), "mem", &s::run_info(), WriterOptions::default())
-        .unwrap();
+    let mut w =
+        Writer::new(std::io::Cursor::new(Vec::new()), "mem", &s::run_info(), WriterOptions::default())
+            .unwrap();
     w.write(&s::case(1, 1000.0)).unwrap();
     let flag = w.interrupt_handle();
     flag.store(true, std::sync::atomic::Ordering::SeqCst);

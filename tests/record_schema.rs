@@ -1,12 +1,13 @@
 //! Each message struct serialises to JSON that validates against its schema in `schemas/`,
 //! the schemas are valid draft 2020-12 schemas, struct and schema name the same fields, and
 //! broken messages fail validation.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches may panic
 
 mod record_support;
 
 use gearsfd::record::{
-    CaseInfo, CaseSummary, DamperId, FloquetResult, LyapunovResult, PoincareSet, RecordMessage,
-    SfdPressure, StateBlock, SweepResult,
+    CaseInfo, CaseSummary, DamperId, FloquetResult, LyapunovResult, PoincareSet, RecordMessage, SfdPressure,
+    StateBlock, SweepResult,
 };
 use record_support as s;
 use serde_json::{Value, json};
@@ -177,8 +178,7 @@ fn schema_files_are_the_embedded_schemas() {
         .filter(|p| p.extension().is_some_and(|x| x == "json"))
         .map(|p| std::fs::read_to_string(p).unwrap())
         .collect();
-    let mut embedded: Vec<String> =
-        gearsfd::record::TOPICS.iter().map(|t| t.2.to_owned()).collect();
+    let mut embedded: Vec<String> = gearsfd::record::TOPICS.iter().map(|t| t.2.to_owned()).collect();
     on_disk.sort();
     embedded.sort();
     assert_eq!(on_disk, embedded, "every schema file is embedded, and only those");

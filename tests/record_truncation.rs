@@ -1,5 +1,6 @@
 //! A recording cut at any byte offset reads back every message of its complete chunks, with a
 //! warning, never a panic or an error.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests and benches may panic
 
 mod record_support;
 
@@ -27,11 +28,7 @@ fn chunk_ends(bytes: &[u8]) -> Vec<(u64, usize)> {
         .chunk_indexes
         .iter()
         .map(|idx| {
-            let n = summary
-                .stream_chunk(bytes, idx)
-                .unwrap()
-                .filter(|m| m.is_ok())
-                .count();
+            let n = summary.stream_chunk(bytes, idx).unwrap().filter(|m| m.is_ok()).count();
             (idx.chunk_start_offset + idx.chunk_length, n)
         })
         .collect()
@@ -62,8 +59,7 @@ fn cut_recordings_read_back_to_the_last_complete_chunk() {
         let r = Reader::from_bytes(&bytes[..cut], "cut.mcap")
             .unwrap_or_else(|e| panic!("cut at {cut}: error {e}"));
         let n = r.message_count();
-        let expected: usize =
-            chunks.iter().filter(|(end, _)| *end as usize <= cut).map(|(_, k)| k).sum();
+        let expected: usize = chunks.iter().filter(|(end, _)| *end as usize <= cut).map(|(_, k)| k).sum();
         assert_eq!(n, expected, "cut at {cut}: messages of the complete chunks");
         assert!(n >= previous, "cut at {cut}: recovered {n} < {previous} at a shorter cut");
         assert!(!r.warnings().is_empty(), "cut at {cut}: a truncated file must warn");

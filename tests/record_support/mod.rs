@@ -7,23 +7,15 @@ use std::collections::BTreeMap;
 use std::f64::consts::PI;
 
 use gearsfd::record::{
-    Bifurcation, BifurcationEvent, BifurcationKind, CaseInfo, CaseSummary, CavitationModel,
-    DamperId, Direction, FloquetMethod, FloquetResult, Jump, LyapunovHistory, LyapunovResult,
-    MeshForceStats, MotionClass, PoincareSet, RecordError, RunInfo, STATE_DIM, SfdPressure,
-    StateBlock, StateNames, StateRow, SweepDirection, SweepResult, Writer,
+    Bifurcation, BifurcationEvent, BifurcationKind, CaseInfo, CaseSummary, CavitationModel, DamperId,
+    Direction, FloquetMethod, FloquetResult, Jump, LyapunovHistory, LyapunovResult, MeshForceStats,
+    MotionClass, PoincareSet, RecordError, RunInfo, STATE_DIM, SfdPressure, StateBlock, StateNames, StateRow,
+    SweepDirection, SweepResult, Writer,
 };
 
 /// Floats that must survive a round trip bit for bit.
-pub const AWKWARD: [f64; 8] = [
-    0.1 + 0.2,
-    1e-300,
-    -0.0,
-    5e-324,
-    f64::MAX,
-    -f64::MIN_POSITIVE,
-    1.0 / 3.0,
-    123456789.123456789,
-];
+pub const AWKWARD: [f64; 8] =
+    [0.1 + 0.2, 1e-300, -0.0, 5e-324, f64::MAX, -f64::MIN_POSITIVE, 1.0 / 3.0, 123_456_789.123_456_79];
 
 pub fn run_info() -> RunInfo {
     RunInfo {
