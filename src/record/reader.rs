@@ -73,7 +73,7 @@ impl ChannelTable {
         })
     }
 
-    /// Take a schema or channel record; `Ok(false)` if the record is neither.
+    /// Take a schema or channel record; `false` if the record is neither.
     fn take(&mut self, record: &Record<'_>) -> bool {
         match record {
             Record::Schema { header, .. } => {

@@ -1,0 +1,44 @@
+//! Cross-check with the official Python readers (DESIGN §8): the sample recording passes
+//! `tools/python/validate_recording.py` (mcap + jsonschema), and a truncated copy fails it.
+//!
+//! Runs when the interpreter named by `GEARSFD_PYTHON` (default `python3`) can import `mcap`
+//! and `jsonschema` (see `tools/python/requirements.txt`); otherwise it says so and passes.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
+
+mod record_support;
+
+use std::process::Command;
+
+use gearsfd::record::{Writer, WriterOptions};
+
+fn python() -> Option<String> {
+    let py = std::env::var("GEARSFD_PYTHON").unwrap_or_else(|_| "python3".to_owned());
+    let ok =
+        Command::new(&py).args(["-c", "import mcap, jsonschema"]).output().is_ok_and(|o| o.status.success());
+    ok.then_some(py)
+}
+
+#[test]
+fn python_validator_accepts_the_sample_and_rejects_a_truncated_copy() {
+    let Some(py) = python() else {
+        eprintln!("skipped: no Python with mcap and jsonschema (set GEARSFD_PYTHON)");
+        return;
+    };
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let path = dir.join("python-sample.mcap");
+    let mut w = Writer::create(&path, &record_support::run_info(), WriterOptions::default()).unwrap();
+    let n = record_support::write_recording(&mut w, 2, 16, 32).unwrap();
+    w.finish().unwrap();
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/python/validate_recording.py");
+    let out = Command::new(&py).arg(&script).arg(&path).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains(&format!("total\t{n}")), "{stdout}");
+    assert!(stdout.contains("/state\t34"), "{stdout}");
+
+    let bytes = std::fs::read(&path).unwrap();
+    let cut = dir.join("python-cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let out = Command::new(&py).arg(&script).arg(&cut).output().unwrap();
+    assert!(!out.status.success(), "a truncated file must fail validation");
+}
