@@ -21,7 +21,8 @@
 //! (`/stability/*`, `/summary`) and sweep-level messages (`/sweep`) carry no time of their own and
 //! take the next free nanosecond. Finally log_time is made strictly increasing in file order:
 //! `log_time = max(candidate, previous + 1)`. So log_time is always strictly monotonic; it equals
-//! the formula above whenever the producer writes the cases one after another in time order.
+//! the formula above whenever the producer writes the cases one after another in time order and
+//! simulated times stay below 1000 s.
 //! publish_time = log_time; sequence = 1-based message count in the file. Physical time always
 //! comes from the message fields, never from log_time.
 

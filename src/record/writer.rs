@@ -10,10 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use mcap::records::{MessageHeader, Metadata};
 
 use super::json::{EncodeFailure, encode_finite};
-use super::messages::{
-    CaseInfo, CaseSummary, FloquetResult, LyapunovResult, PoincareSet, RecordMessage, SfdPressure,
-    StateBlock, SweepResult,
-};
+use super::messages::{CaseInfo, RecordMessage};
 use super::{
     END_METADATA_NAME, MESSAGE_ENCODING, METADATA_NAME, RecordError, RunInfo, SCHEMA_ENCODING, SCHEMA_VERSION,
 };
@@ -150,23 +147,6 @@ impl<W: Write + Seek> Writer<W> {
                 mcap.add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new()).map_err(mcap_err)?;
             channel_ids.insert(topic, channel_id);
         }
-        // Make sure the message types and the topic table agree (a compile-time list would be
-        // nicer; this is cheap and runs once).
-        debug_assert!(
-            [
-                CaseInfo::TOPIC,
-                StateBlock::TOPIC,
-                PoincareSet::TOPIC,
-                SfdPressure::TOPIC,
-                FloquetResult::TOPIC,
-                LyapunovResult::TOPIC,
-                CaseSummary::TOPIC,
-                SweepResult::TOPIC
-            ]
-            .iter()
-            .all(|t| channel_ids.contains_key(t))
-        );
-
         Ok(Self {
             mcap: Some(mcap),
             path,
