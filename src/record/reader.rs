@@ -29,6 +29,8 @@ pub struct RawMessage {
     pub sequence: u32,
     /// log_time in ns (see the module docs of `record` for the convention).
     pub log_time_ns: u64,
+    /// The message's top-level `case_id`, if it has one (indexed once when the file is read).
+    pub case_id: Option<u32>,
     /// The JSON message.
     pub data: Vec<u8>,
 }
@@ -69,6 +71,7 @@ impl ChannelTable {
             schema_name: self.schemas.get(schema_id).cloned().unwrap_or_default(),
             sequence: header.sequence,
             log_time_ns: header.log_time,
+            case_id: peek_case_id(data),
             data: data.to_vec(),
         })
     }
@@ -294,14 +297,7 @@ impl Reader {
 
     /// Messages of type `M` belonging to `case_id`, in file order.
     pub fn read_case<M: RecordMessage>(&self, case_id: u32) -> Result<Vec<M>, RecordError> {
-        let mut out = Vec::new();
-        for raw in self.messages(M::TOPIC) {
-            let m = decode::<M>(raw)?;
-            if m.case_id() == Some(case_id) {
-                out.push(m);
-            }
-        }
-        Ok(out)
+        self.messages(M::TOPIC).filter(|raw| raw.case_id == Some(case_id)).map(decode::<M>).collect()
     }
 
     /// The `/case` messages, in file order.
@@ -379,6 +375,27 @@ pub fn decode<M: RecordMessage>(raw: &RawMessage) -> Result<M, RecordError> {
     })
 }
 
+/// The top-level `case_id` of a JSON message without decoding the rest. Fast path for the
+/// layout gearsfd writes (`{"case_id":N,` first); any other layout is scanned by serde, which
+/// skips the other fields without converting their numbers.
+fn peek_case_id(data: &[u8]) -> Option<u32> {
+    const PREFIX: &[u8] = br#"{"case_id":"#;
+    if let Some(rest) = data.strip_prefix(PREFIX) {
+        let digits = rest.iter().take_while(|b| b.is_ascii_digit()).count();
+        if digits > 0 && rest.get(digits).is_some_and(|&b| b == b',' || b == b'}') {
+            // digits are ASCII, so the slice is valid UTF-8
+            if let Some(id) = std::str::from_utf8(&rest[..digits]).ok().and_then(|t| t.parse().ok()) {
+                return Some(id);
+            }
+        }
+    }
+    #[derive(serde::Deserialize)]
+    struct CaseIdOnly {
+        case_id: Option<u32>,
+    }
+    serde_json::from_slice::<CaseIdOnly>(data).ok().and_then(|m| m.case_id)
+}
+
 fn decode_chunk(
     header: mcap::records::ChunkHeader,
     data: &[u8],
@@ -408,4 +425,19 @@ fn parse_metadata(map: &BTreeMap<String, String>, path: &Path) -> Result<Recordi
         command_line: get("command_line")?,
         config_toml: get("config_toml")?,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::peek_case_id;
+
+    #[test]
+    fn case_id_is_found_in_any_layout() {
+        assert_eq!(peek_case_id(br#"{"case_id":42,"t0_s":0.1}"#), Some(42));
+        assert_eq!(peek_case_id(br#"{"case_id":7}"#), Some(7));
+        assert_eq!(peek_case_id(br#"{"t0_s":0.1, "case_id": 9, "rows":[[1e-3]]}"#), Some(9));
+        assert_eq!(peek_case_id(br#"{"case_id":4294967296,"x":1}"#), None);
+        assert_eq!(peek_case_id(br#"{"label":"with_sfd"}"#), None);
+        assert_eq!(peek_case_id(b"not json"), None);
+    }
 }
