@@ -36,9 +36,13 @@ fn blocks() -> Vec<StateBlock> {
 }
 
 fn write_all(blocks: &[StateBlock]) -> Vec<u8> {
+    write_with(blocks, WriterOptions::default())
+}
+
+fn write_with(blocks: &[StateBlock], options: WriterOptions) -> Vec<u8> {
     let run = record_support::run_info();
     let sink = Cursor::new(Vec::with_capacity(8 << 20));
-    let mut w = Writer::new(sink, "bench.mcap", &run, WriterOptions::default()).unwrap();
+    let mut w = Writer::new(sink, "bench.mcap", &run, options).unwrap();
     let mut announced = None;
     for b in blocks {
         if announced != Some(b.case_id) {
@@ -51,15 +55,31 @@ fn write_all(blocks: &[StateBlock]) -> Vec<u8> {
 }
 
 fn main() {
-    let bytes = write_all(&blocks());
-    eprintln!(
-        "record bench: {SAMPLES} samples ({} raw bytes) -> {} bytes of MCAP = {:.1} bytes/sample ({:.2}x smaller than raw f64)",
-        SAMPLES * SAMPLE_BYTES,
-        bytes.len(),
-        bytes.len() as f64 / SAMPLES as f64,
-        (SAMPLES * SAMPLE_BYTES) as f64 / bytes.len() as f64
-    );
+    for level in ZSTD_LEVELS {
+        let options = WriterOptions { zstd_level: level, ..WriterOptions::default() };
+        let bytes = write_with(&blocks(), options);
+        eprintln!(
+            "record bench, zstd level {level} (0 = default): {SAMPLES} samples ({} raw bytes) -> {} bytes of MCAP = {:.1} bytes/sample ({:.2}x smaller than raw f64)",
+            SAMPLES * SAMPLE_BYTES,
+            bytes.len(),
+            bytes.len() as f64 / SAMPLES as f64,
+            (SAMPLES * SAMPLE_BYTES) as f64 / bytes.len() as f64
+        );
+    }
     divan::main();
+}
+
+/// zstd levels compared by `write_state_blocks_level` (0 = the writer's default).
+const ZSTD_LEVELS: [u32; 3] = [0, 1, 9];
+
+#[divan::bench(sample_count = 10, consts = ZSTD_LEVELS)]
+fn write_state_blocks_level<const LEVEL: u32>(bencher: Bencher) {
+    let blocks = blocks();
+    let options = WriterOptions { zstd_level: LEVEL, ..WriterOptions::default() };
+    bencher
+        .counter(BytesCount::new(SAMPLES * SAMPLE_BYTES))
+        .counter(ItemsCount::new(SAMPLES))
+        .bench(|| write_with(divan::black_box(&blocks), options));
 }
 
 #[divan::bench(sample_count = 20)]
@@ -82,5 +102,22 @@ fn read_state_blocks(bencher: Bencher) {
         }
         assert_eq!(n, SAMPLES);
         n
+    });
+}
+
+/// Baseline: plain serde_json encoding of the same blocks (no MCAP, no compression, no check),
+/// to see which share of the write cost is JSON itself.
+#[divan::bench(sample_count = 20)]
+fn json_encode_only(bencher: Bencher) {
+    let blocks = blocks();
+    bencher.counter(BytesCount::new(SAMPLES * SAMPLE_BYTES)).counter(ItemsCount::new(SAMPLES)).bench(|| {
+        let mut buf = Vec::with_capacity(1 << 16);
+        let mut total = 0;
+        for b in divan::black_box(&blocks) {
+            buf.clear();
+            serde_json::to_writer(&mut buf, b).unwrap();
+            total += buf.len();
+        }
+        total
     });
 }
