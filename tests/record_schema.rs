@@ -33,6 +33,30 @@ fn assert_invalid<M: RecordMessage>(value: Value, what: &str) {
     assert!(!errors::<M>(&value).is_empty(), "{}: {what} should fail validation", M::SCHEMA_NAME);
 }
 
+/// Walk `value` along `node` of `root`: every object has exactly the properties of its schema.
+fn assert_mirrors(root: &Value, node: &Value, value: &Value, at: &str) {
+    let node = match node.get("$ref").and_then(Value::as_str) {
+        Some(reference) => {
+            let pointer = reference.strip_prefix('#').unwrap();
+            root.pointer(pointer).unwrap_or_else(|| panic!("{at}: unresolved {reference}"))
+        }
+        None => node,
+    };
+    if let (Some(props), Some(obj)) = (node.get("properties").and_then(Value::as_object), value.as_object()) {
+        let mut fields: Vec<&String> = obj.keys().collect();
+        let mut names: Vec<&String> = props.keys().collect();
+        fields.sort();
+        names.sort();
+        assert_eq!(fields, names, "{at}: struct fields differ from the schema's properties");
+        for (name, sub) in props {
+            assert_mirrors(root, sub, &obj[name], &format!("{at}.{name}"));
+        }
+    }
+    if let (Some(items), Some(first)) = (node.get("items"), value.as_array().and_then(|a| a.first())) {
+        assert_mirrors(root, items, first, &format!("{at}[0]"));
+    }
+}
+
 /// The schema's own checks, the struct-vs-schema field mirror, and three generic breakages.
 fn check_type<M: RecordMessage>(full: &M) -> Value {
     let schema = schema_of::<M>();
@@ -43,12 +67,9 @@ fn check_type<M: RecordMessage>(full: &M) -> Value {
     assert_eq!(schema["additionalProperties"], false);
 
     let value = assert_valid(full);
-    // Struct fields (with every optional field present) are exactly the schema's properties.
-    let mut fields: Vec<&String> = value.as_object().unwrap().keys().collect();
-    let mut props: Vec<&String> = schema["properties"].as_object().unwrap().keys().collect();
-    fields.sort();
-    props.sort();
-    assert_eq!(fields, props, "{} fields differ from its schema", M::SCHEMA_NAME);
+    // Struct fields (with every optional field present) are exactly the schema's properties, at
+    // every level of nesting.
+    assert_mirrors(&schema, &schema, &value, M::SCHEMA_NAME);
     // Every property is documented.
     for (name, prop) in schema["properties"].as_object().unwrap() {
         let documented = prop.get("description").is_some() || prop.get("$ref").is_some();
