@@ -59,7 +59,7 @@ fn main() {
         let options = WriterOptions { zstd_level: level, ..WriterOptions::default() };
         let bytes = write_with(&blocks(), options);
         eprintln!(
-            "record bench, zstd level {level} (0 = default): {SAMPLES} samples ({} raw bytes) -> {} bytes of MCAP = {:.1} bytes/sample ({:.2}x smaller than raw f64)",
+            "record bench, zstd level {level} (0 = zstd default 3): {SAMPLES} samples ({} raw bytes) -> {} bytes of MCAP = {:.1} bytes/sample ({:.2}x smaller than raw f64)",
             SAMPLES * SAMPLE_BYTES,
             bytes.len(),
             bytes.len() as f64 / SAMPLES as f64,
@@ -69,7 +69,8 @@ fn main() {
     divan::main();
 }
 
-/// zstd levels compared by `write_state_blocks_level` (0 = the writer's default).
+/// zstd levels compared by `write_state_blocks_level` (0 = zstd's default 3; the writer's
+/// default is 1).
 const ZSTD_LEVELS: [u32; 3] = [0, 1, 9];
 
 #[divan::bench(sample_count = 10, consts = ZSTD_LEVELS)]

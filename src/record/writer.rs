@@ -28,7 +28,9 @@ pub struct WriterOptions {
     /// Target uncompressed chunk size in bytes. A chunk is closed, compressed and flushed to the
     /// file once it holds at least this much; memory use is bounded by about one chunk.
     pub chunk_size_bytes: u64,
-    /// zstd level; 0 = zstd's default (3).
+    /// zstd level; 0 = zstd's default (3). Default 1: on JSON state blocks it compresses as
+    /// well as 3 and writes ~15 % faster (`benches/record.rs`); 9 gives ~13 % smaller files at
+    /// a quarter of the speed.
     pub zstd_level: u32,
     /// zstd worker threads; 0 = compress on the calling thread.
     pub compression_threads: u32,
@@ -36,7 +38,7 @@ pub struct WriterOptions {
 
 impl Default for WriterOptions {
     fn default() -> Self {
-        Self { chunk_size_bytes: 1024 * 1024, zstd_level: 0, compression_threads: 0 }
+        Self { chunk_size_bytes: 1024 * 1024, zstd_level: 1, compression_threads: 0 }
     }
 }
 
