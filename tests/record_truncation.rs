@@ -104,18 +104,28 @@ fn every_cut_in_the_first_chunks_is_handled() {
 }
 
 #[test]
-fn flipped_byte_inside_a_chunk_stops_at_that_chunk() {
-    let (mut bytes, n_full) = recording();
+fn flipped_bytes_inside_a_chunk_stop_at_that_chunk() {
+    let (bytes, n_full) = recording();
     let chunks = chunk_ends(&bytes);
-    // Damage the middle of the third chunk's compressed data.
-    let start = chunks[1].0 as usize;
-    let end = chunks[2].0 as usize;
-    let at = (start + end) / 2;
-    bytes[at] ^= 0xff;
-    let r = Reader::from_bytes(&bytes, "damaged.mcap").unwrap();
-    assert_eq!(r.message_count(), chunks[0].1 + chunks[1].1);
-    assert!((r.message_count() as u64) < n_full);
-    assert!(r.warnings()[0].contains("damaged"), "{:?}", r.warnings());
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let third = &summary.chunk_indexes[2];
+    // Every byte of the third chunk record except its opcode, length and the two message-time
+    // fields (which no reader can check): header sizes, CRC, compression name, zstd data.
+    let first = third.chunk_start_offset as usize + 1 + 8 + 16;
+    let end = (third.chunk_start_offset + third.chunk_length) as usize;
+    let before = chunks[0].1 + chunks[1].1;
+    let step = ((end - first) / 60).max(1);
+    for at in (first..end).step_by(step).chain([first, first + 8, first + 12, end - 1]) {
+        for flip in [0xffu8, 0x01, 0x80] {
+            let mut damaged = bytes.clone();
+            damaged[at] ^= flip;
+            let r = Reader::from_bytes(&damaged, "damaged.mcap")
+                .unwrap_or_else(|e| panic!("flip {flip:#x} at {at}: error {e}"));
+            assert_eq!(r.message_count(), before, "flip {flip:#x} at {at}: {:?}", r.warnings());
+            assert!((r.message_count() as u64) < n_full);
+            assert!(r.warnings()[0].contains("damaged"), "{:?}", r.warnings());
+        }
+    }
 }
 
 #[test]

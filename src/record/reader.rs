@@ -18,6 +18,9 @@ use super::{
     END_METADATA_NAME, EndStatus, METADATA_NAME, RecordError, RecordingMetadata, SUPPORTED_SCHEMA_VERSIONS,
 };
 
+/// Largest uncompressed chunk the reader accepts (1 GiB); the writer's chunks are ~1 MiB.
+const MAX_CHUNK_UNCOMPRESSED_BYTES: u64 = 1 << 30;
+
 /// One message as stored: topic, schema name, timing and JSON bytes.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct RawMessage {
@@ -124,6 +127,8 @@ impl Reader {
         let records =
             mcap::read::LinearReader::new_with_options(bytes, mcap::read::Options::IgnoreEndMagic.into())
                 .map_err(|_| RecordError::NotMcap { path: reader.path.clone() })?;
+        let mut zstd = zstd::bulk::Decompressor::new()
+            .map_err(|source| RecordError::Io { path: reader.path.clone(), source })?;
         let mut chunk_index = 0usize;
         for record in records {
             let record = match record {
@@ -163,7 +168,7 @@ impl Reader {
                 },
                 Record::Chunk { header, data } => {
                     // Decode the whole chunk before accepting any of its messages.
-                    match decode_chunk(header, &data, &mut table) {
+                    match decode_chunk(header, &data, &mut table, &mut zstd) {
                         Ok(mut msgs) => reader.messages.append(&mut msgs),
                         Err(e) => {
                             damage = Some(format!("chunk {chunk_index} is damaged: {e}"));
@@ -396,21 +401,66 @@ fn peek_case_id(data: &[u8]) -> Option<u32> {
     serde_json::from_slice::<CaseIdOnly>(data).ok().and_then(|m| m.case_id)
 }
 
+/// Decode one chunk completely and check it before any of its records is used: size bound,
+/// bounded decompression, length and CRC, then the records one by one. (The mcap crate's chunk
+/// reader trusts the compressed stream's size hints; a damaged stream can make it attempt an
+/// allocation of exabytes, so chunks are decoded here.)
 fn decode_chunk(
     header: mcap::records::ChunkHeader,
     data: &[u8],
     table: &mut ChannelTable,
+    zstd: &mut zstd::bulk::Decompressor<'static>,
 ) -> Result<Vec<RawMessage>, String> {
-    let mut out = Vec::new();
-    let inner = mcap::read::ChunkReader::new(header, data).map_err(|e| e.to_string())?;
-    for record in inner {
-        let record = record.map_err(|e| e.to_string())?;
-        if table.take(&record) {
-            continue;
+    // The codec bounds the ratio: zstd ≤ 32768:1 (a 128 KiB RLE block in 4 bytes, zstd format
+    // spec); no compression = 1:1.
+    let max_ratio: u64 = match header.compression.as_str() {
+        "zstd" => 32_768,
+        "" => 1,
+        other => return Err(format!("unsupported chunk compression {other:?}")),
+    };
+    let bound = header.compressed_size.saturating_mul(max_ratio).saturating_add(1 << 20);
+    if header.uncompressed_size > bound.min(MAX_CHUNK_UNCOMPRESSED_BYTES) {
+        return Err(format!(
+            "uncompressed size {} bytes is impossible for {} compressed bytes of {:?}",
+            header.uncompressed_size, header.compressed_size, header.compression
+        ));
+    }
+    let size = usize::try_from(header.uncompressed_size).map_err(|e| e.to_string())?;
+    let plain: std::borrow::Cow<'_, [u8]> = if header.compression.is_empty() {
+        std::borrow::Cow::Borrowed(data)
+    } else {
+        std::borrow::Cow::Owned(zstd.decompress(data, size).map_err(|e| format!("zstd: {e}"))?)
+    };
+    if plain.len() != size {
+        return Err(format!("decompressed to {} bytes, header says {size}", plain.len()));
+    }
+    if header.uncompressed_crc != 0 {
+        let crc = crc32fast::hash(&plain);
+        if crc != header.uncompressed_crc {
+            return Err(format!("CRC {crc:08x} does not match the header's {:08x}", header.uncompressed_crc));
         }
-        if let Record::Message { header, data } = record {
+    }
+
+    let mut out = Vec::new();
+    let mut rest: &[u8] = &plain;
+    while !rest.is_empty() {
+        // MCAP record: opcode (1 byte), body length (u64 LE), body.
+        let Some((&opcode, after_opcode)) = rest.split_first() else { break };
+        let (len_bytes, after_len) = after_opcode
+            .split_first_chunk::<8>()
+            .ok_or_else(|| "chunk ends inside a record header".to_owned())?;
+        let len = usize::try_from(u64::from_le_bytes(*len_bytes)).map_err(|e| e.to_string())?;
+        if len > after_len.len() {
+            return Err(format!("record of {len} bytes overruns the chunk"));
+        }
+        let (body, next) = after_len.split_at(len);
+        let record = mcap::parse_record(opcode, body).map_err(|e| e.to_string())?;
+        if !table.take(&record)
+            && let Record::Message { header, data } = record
+        {
             out.push(table.message(&header, &data)?);
         }
+        rest = next;
     }
     Ok(out)
 }
