@@ -155,3 +155,28 @@ fn a_live_file_already_holds_its_closed_chunks() {
     assert!(r.warnings().is_empty());
     assert_eq!(r.message_count(), 41);
 }
+
+#[test]
+fn random_damage_anywhere_never_panics() {
+    // Deterministic pseudo-random byte flips over the whole file (header, metadata, chunks,
+    // indexes, summary, footer): the reader may refuse the file or warn, never panic or abort.
+    let (bytes, n_full) = recording();
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    for _ in 0..400 {
+        let mut damaged = bytes.clone();
+        for _ in 0..1 + next() % 3 {
+            let at = (next() % bytes.len() as u64) as usize;
+            damaged[at] ^= (next() % 255 + 1) as u8;
+        }
+        if let Ok(r) = Reader::from_bytes(&damaged, "fuzz.mcap") {
+            assert!(r.message_count() as u64 <= n_full);
+            let _ = r.cases();
+        }
+    }
+}
