@@ -3,5 +3,6 @@ pub mod analysis;
 pub mod config;
 pub mod integrate;
 pub mod model;
+pub mod record;
 pub mod sfd;
 pub mod sweep;
