@@ -23,6 +23,14 @@ pub enum CaseError {
         /// The integrator's error.
         source: IntegrateError,
     },
+    /// The output sink failed or the run was interrupted.
+    #[error("at {speed_rpm} rpm: {message}")]
+    Sink {
+        #[allow(missing_docs)]
+        speed_rpm: f64,
+        #[allow(missing_docs)]
+        message: String,
+    },
     /// The damper could not be built.
     #[error("damper: {0}")]
     Damper(String),
@@ -36,12 +44,17 @@ pub enum CaseError {
     },
 }
 
-/// Receives the recorded output of a case as it is produced (streaming, bounded memory).
+/// Receives the recorded output of a case as it is produced (streaming, bounded memory). An error (e.g. a
+/// full disk or an interrupt) stops the case with [`CaseError::Sink`].
 pub trait CaseSink {
     /// One sample of the analysis window, physical units (m, m/s), in [`crate::model::STATE_NAMES`] order.
-    fn state_sample(&mut self, _t_s: f64, _x: &[f64; DIM]) {}
+    fn state_sample(&mut self, _t_s: f64, _x: &[f64; DIM]) -> Result<(), String> {
+        Ok(())
+    }
     /// One stroboscopic point at the end of a system period of the analysis window.
-    fn poincare_point(&mut self, _t_s: f64, _x: &[f64; DIM]) {}
+    fn poincare_point(&mut self, _t_s: f64, _x: &[f64; DIM]) -> Result<(), String> {
+        Ok(())
+    }
 }
 
 /// The sink that keeps nothing.
@@ -258,6 +271,7 @@ struct WindowObserver<'a> {
     film_force: [f64; 2],
     film_work_j: [f64; 2],
     film_power: [Option<f64>; 2],
+    sink_error: Option<String>,
 }
 
 impl WindowObserver<'_> {
@@ -332,7 +346,10 @@ impl Observer for WindowObserver<'_> {
             if ts >= info.t_old - eps {
                 dense.interpolate(ts.min(info.t_new), &mut buf);
                 let x = self.physical(&buf);
-                self.sink.state_sample(ts / self.c.omega_n, &x);
+                if let Err(e) = self.sink.state_sample(ts / self.c.omega_n, &x) {
+                    self.sink_error = Some(e);
+                    return ControlFlow::Break(());
+                }
             }
             self.next_sample += 1;
         }
@@ -340,7 +357,10 @@ impl Observer for WindowObserver<'_> {
         if (info.t_new - tp).abs() <= eps || info.t_new > tp {
             dense.interpolate(tp.min(info.t_new), &mut buf);
             let x = self.physical(&buf);
-            self.sink.poincare_point(tp / self.c.omega_n, &x);
+            if let Err(e) = self.sink.poincare_point(tp / self.c.omega_n, &x) {
+                self.sink_error = Some(e);
+                return ControlFlow::Break(());
+            }
             self.next_period += 1;
         }
         self.buf = buf;
@@ -463,16 +483,21 @@ pub fn run_case(
         film_force: [0.0; 2],
         film_work_j: [0.0; 2],
         film_power: [None; 2],
+        sink_error: None,
     };
     let y_start = st.y.clone();
     obs.film(0.0, &y_start);
     // the first sample is the window's initial state
     let x0 = obs.physical(&st.y);
-    obs.sink.state_sample(t_start / wn, &x0);
+    let sink_fail = |message| CaseError::Sink { speed_rpm, message };
+    obs.sink.state_sample(t_start / wn, &x0).map_err(sink_fail)?;
     obs.next_sample = 1;
     let periods = cfg.output.periods;
     let t_end = t_start + f64::from(periods) * period;
     stepper.run(&mut m, &mut st, t_end, &limits, &mut obs, &mut steps).map_err(fail)?;
+    if let Some(message) = obs.sink_error.take() {
+        return Err(sink_fail(message));
+    }
     let b1 = m.c.b1;
     let names = ["x1", "y1", "x2", "y2", "x4", "y4"];
     let ppv_um = names.iter().zip(&obs.lateral).map(|(n, r)| (*n, (r.max - r.min) * b1 * 1e6)).collect();

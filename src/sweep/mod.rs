@@ -2,6 +2,7 @@
 //! speed sweeps.
 
 pub mod case;
+pub mod recording;
 pub mod stability;
 
 pub use case::{CaseError, CaseResult, CaseSink, CaseSummary, NoSink, Setup, run_case};

@@ -62,6 +62,11 @@ pub struct LyapunovSummary {
     pub mean_trace_1_s: f64,
     /// Accumulated system periods.
     pub periods: u32,
+    /// Settling periods before accumulation.
+    pub settle_periods: u32,
+    /// Running estimates (time since the start of accumulation in s, exponents in 1/s, QR order).
+    #[serde(skip)]
+    pub history: Vec<(f64, Vec<f64>)>,
 }
 
 /// Floquet multipliers.
@@ -132,8 +137,9 @@ pub enum StabilityError {
 #[derive(Default)]
 struct Points(Vec<[f64; DIM]>);
 impl CaseSink for Points {
-    fn poincare_point(&mut self, _t_s: f64, x: &[f64; DIM]) {
+    fn poincare_point(&mut self, _t_s: f64, x: &[f64; DIM]) -> Result<(), String> {
         self.0.push(*x);
+        Ok(())
     }
 }
 
@@ -246,6 +252,12 @@ pub fn analyse(
         sum_1_s: spec.sum * wn,
         mean_trace_1_s: spec.mean_trace * wn,
         periods: ls.intervals,
+        settle_periods: ls.settle_intervals,
+        history: spec
+            .history
+            .iter()
+            .map(|h| (h.t / wn, h.exponents.iter().map(|l| l * wn).collect()))
+            .collect(),
     };
     let motion = match stable_orbit {
         Some((n, _)) => MotionSummary {
