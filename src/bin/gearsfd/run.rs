@@ -145,8 +145,9 @@ pub fn main(a: Args) -> anyhow::Result<()> {
         out.clone()
     };
     let interrupt: Arc<AtomicBool> = install_ctrl_c()?;
-    let run =
-        RunInfo { command_line: std::env::args().collect::<Vec<_>>().join(" "), config_toml: cfg.to_toml() };
+    // The program by its name, not its install path: recordings travel between machines.
+    let args: Vec<String> = std::iter::once("gearsfd".to_string()).chain(std::env::args().skip(1)).collect();
+    let run = RunInfo { command_line: args.join(" "), config_toml: cfg.to_toml() };
     let film = (cfg.damper == DamperKind::Sfd).then(|| cfg.sfd.clone());
     let rec = Recorder::create(&path, &run, Arc::clone(&interrupt), film.clone())?;
     let case_id = 0;
