@@ -85,18 +85,17 @@ fn analytic_jacobian_matches_central_differences_inside_and_outside_backlash() {
     for case in 0..60 {
         let mut p = GearParams::default();
         p.damping_in_backlash = case % 3 != 0;
-        let mut m =
-            GearRotor::new(&p, rng.uniform(2000.0, 20000.0), dampers(Some(rng.uniform(100.0, 5000.0))));
+        let mut m = GearRotor::new(&p, rng.range(2000.0, 20000.0), dampers(Some(rng.range(100.0, 5000.0))));
         let mut y = m.static_state();
         for v in y.iter_mut() {
-            *v += rng.uniform(-0.5, 0.5);
+            *v += rng.range(-0.5, 0.5);
         }
         // Place the mesh coordinates inside (|X| < β) or outside the dead zones, away from the kinks.
         let beta = m.c.beta;
         let inside = case % 2 == 0;
-        y[12] = if inside { rng.uniform(-0.8, 0.8) * beta[0] } else { beta[0] + rng.uniform(0.1, 2.0) };
-        y[14] = if inside { -beta[1] - rng.uniform(0.1, 2.0) } else { rng.uniform(-0.8, 0.8) * beta[1] };
-        let t = rng.uniform(0.0, 100.0);
+        y[12] = if inside { rng.range(-0.8, 0.8) * beta[0] } else { beta[0] + rng.range(0.1, 2.0) };
+        y[14] = if inside { -beta[1] - rng.range(0.1, 2.0) } else { rng.range(-0.8, 0.8) * beta[1] };
+        let t = rng.range(0.0, 100.0);
         let mut jac = vec![0.0; DIM * DIM];
         m.jacobian(t, &y, &mut jac).unwrap();
         for j in 0..DIM {

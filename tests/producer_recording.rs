@@ -118,15 +118,19 @@ fn start_long_run(path: &std::path::Path) -> std::process::Child {
         .unwrap()
 }
 
-/// Wait until the recording has at least one flushed chunk beyond the header.
+/// Wait until the live file already holds a complete chunk with the case and some state blocks.
 fn wait_for_data(path: &std::path::Path) {
-    for _ in 0..200 {
-        if std::fs::metadata(path).map(|m| m.len() > 200_000).unwrap_or(false) {
+    for _ in 0..600 {
+        if let Ok(bytes) = std::fs::read(path)
+            && let Ok(r) = Reader::from_bytes(&bytes, path)
+            && r.cases().map(|c| c.len()).unwrap_or(0) == 1
+            && r.states(0).map(|s| s.len()).unwrap_or(0) > 10
+        {
             return;
         }
         std::thread::sleep(Duration::from_millis(50));
     }
-    panic!("the producer wrote nothing in 10 s");
+    panic!("the producer wrote no complete chunk in 30 s");
 }
 
 #[test]

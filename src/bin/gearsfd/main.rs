@@ -3,6 +3,7 @@
 //! Thin CLI (house style §9): parsing here, one module per subcommand, results on stdout, diagnostics on
 //! stderr, and `main` alone decides the exit code (2 for usage errors, 1 for failures).
 
+mod case_args;
 mod params;
 mod run;
 mod sfd;

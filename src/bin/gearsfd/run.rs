@@ -1,6 +1,7 @@
 //! `gearsfd run`.
+use crate::case_args::CaseArgs;
 use anyhow::Context;
-use gearsfd::config::{DamperKind, InitialState, RunConfig, check_speed_rpm};
+use gearsfd::config::{DamperKind, InitialState, RunConfig};
 use gearsfd::record::{
     Bifurcation, FloquetMethod, FloquetResult, LyapunovHistory, LyapunovResult, RunInfo, SweepDirection,
     install_ctrl_c,
@@ -16,15 +17,8 @@ use std::sync::atomic::AtomicBool;
 /// Arguments of `gearsfd run`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Input shaft speed (rpm).
-    #[arg(long, allow_negative_numbers = true)]
-    pub rpm: f64,
-    /// Run configuration (TOML); default: the embedded set (`gearsfd params`).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// No film force at the dampers (the squirrel cages remain).
-    #[arg(long)]
-    pub no_sfd: bool,
+    #[command(flatten)]
+    pub case: CaseArgs,
     /// System periods analysed and recorded after the transient (overrides output.periods).
     #[arg(long)]
     pub periods: Option<u32>,
@@ -37,33 +31,6 @@ pub struct Args {
     /// Also analyse stability (motion class, Lyapunov spectrum, Floquet multipliers); recorded with --out.
     #[arg(long)]
     pub stability: bool,
-}
-
-pub fn load_config(path: Option<&PathBuf>) -> anyhow::Result<RunConfig> {
-    match path {
-        None => Ok(RunConfig::default()),
-        Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            RunConfig::from_toml_str(&text).with_context(|| format!("in {}", p.display()))
-        }
-    }
-}
-
-/// The configuration with the command-line overrides folded in, so that the recorded configuration alone
-/// reproduces the run.
-fn resolve(a: &Args) -> anyhow::Result<RunConfig> {
-    let mut t = load_config(a.config.as_ref())?.toml;
-    if let Some(p) = a.periods {
-        anyhow::ensure!(p >= 1, "--periods = {p}: must be ≥ 1");
-        t.output.periods = p;
-    }
-    if a.seed_initial {
-        t.integrator.initial_state = InitialState::Seed;
-    }
-    if a.no_sfd {
-        t.supports.damper = DamperKind::None;
-    }
-    Ok(RunConfig::from_toml(t)?)
 }
 
 #[derive(Serialize)]
@@ -125,8 +92,16 @@ fn lyapunov_message(case_id: u32, r: &StabilityReport) -> LyapunovResult {
 }
 
 pub fn main(a: Args) -> anyhow::Result<()> {
-    let speed = check_speed_rpm("--rpm", a.rpm)?;
-    let cfg = resolve(&a)?;
+    let (speed, cfg) = a.case.resolve(|t| {
+        if let Some(p) = a.periods {
+            anyhow::ensure!(p >= 1, "--periods = {p}: must be ≥ 1");
+            t.output.periods = p;
+        }
+        if a.seed_initial {
+            t.integrator.initial_state = InitialState::Seed;
+        }
+        Ok(())
+    })?;
     let setup = Setup::new(&cfg)?;
     let stability = |cfg: &RunConfig| -> anyhow::Result<StabilityReport> {
         Ok(analyse(cfg, &setup, speed, true, &StabilityOptions::default())?)

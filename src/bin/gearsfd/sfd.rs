@@ -1,6 +1,6 @@
 //! `gearsfd sfd`: the damper-design helper — film force, peak pressure and cavitated fraction at one journal
 //! state, from the exact FEM and the configured evaluator.
-use crate::run::load_config;
+use crate::case_args::load_config;
 use anyhow::Context;
 use gearsfd::sfd::{SfdForceModel, closed_form, film_state_from_polar};
 use std::io::Write;

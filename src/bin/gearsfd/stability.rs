@@ -1,21 +1,12 @@
 //! `gearsfd stability`.
-use crate::run::load_config;
-use gearsfd::config::check_speed_rpm;
+use crate::case_args::CaseArgs;
 use gearsfd::sweep::{Setup, StabilityOptions, analyse};
-use std::path::PathBuf;
 
 /// Arguments of `gearsfd stability`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Input shaft speed (rpm).
-    #[arg(long, allow_negative_numbers = true)]
-    pub rpm: f64,
-    /// Run configuration (TOML); default: the embedded set.
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// No film force at the dampers.
-    #[arg(long)]
-    pub no_sfd: bool,
+    #[command(flatten)]
+    pub case: CaseArgs,
     /// System periods accumulated for the Lyapunov spectrum.
     #[arg(long, default_value_t = 1000)]
     pub lyapunov_periods: u32,
@@ -28,13 +19,12 @@ pub struct Args {
 }
 
 pub fn main(a: Args) -> anyhow::Result<()> {
-    let speed = check_speed_rpm("--rpm", a.rpm)?;
     anyhow::ensure!(a.lyapunov_periods >= 1, "--lyapunov-periods = 0: must be ≥ 1");
     if let Some(k) = a.exponents {
         anyhow::ensure!((1..=16).contains(&k), "--exponents = {k}: must be in 1…16");
     }
     anyhow::ensure!((1..=64).contains(&a.max_period), "--max-period = {}: must be in 1…64", a.max_period);
-    let cfg = load_config(a.config.as_ref())?;
+    let (speed, cfg) = a.case.resolve(|_| Ok(()))?;
     let setup = Setup::new(&cfg)?;
     let opts = StabilityOptions {
         lyapunov_periods: a.lyapunov_periods,
@@ -42,7 +32,7 @@ pub fn main(a: Args) -> anyhow::Result<()> {
         max_period: a.max_period,
         ..StabilityOptions::default()
     };
-    let r = analyse(&cfg, &setup, speed, !a.no_sfd, &opts)?;
+    let r = analyse(&cfg, &setup, speed, true, &opts)?;
     println!("{}", serde_json::to_string_pretty(&r)?);
     Ok(())
 }
