@@ -22,6 +22,9 @@ pub struct Tangent<'a, S: Jacobian + ?Sized> {
     n: usize,
     k: usize,
     jac: Vec<f64>,
+    /// Non-zero pattern of the last Jacobian, row by row: (column, value) pairs.
+    nz: Vec<(usize, f64)>,
+    row_end: Vec<usize>,
 }
 
 impl<'a, S: Jacobian + ?Sized> Tangent<'a, S> {
@@ -36,7 +39,7 @@ impl<'a, S: Jacobian + ?Sized> Tangent<'a, S> {
                 allowed: "1 ≤ k ≤ dim",
             });
         }
-        Ok(Self { sys, n, k, jac: vec![0.0; n * n] })
+        Ok(Self { sys, n, k, jac: vec![0.0; n * n], nz: Vec::with_capacity(n * n), row_end: vec![0; n] })
     }
 
     /// Dimension `n` of the base system.
@@ -88,12 +91,25 @@ impl<S: Jacobian + ?Sized> OdeSystem for Tangent<'_, S> {
         let (base, rest) = y.split_at(n);
         let (dbase, drest) = dydt.split_at_mut(n);
         self.sys.rhs_and_jacobian(t, base, dbase, &mut self.jac)?;
+        // J·Φ over the non-zeros of J only: mechanical Jacobians are sparse (the gear model's has ≈ 40 % of
+        // its entries non-zero, half its rows a single 1). The capacity is n², so this never allocates.
+        self.nz.clear();
+        for i in 0..n {
+            for (c, &a) in self.jac[i * n..(i + 1) * n].iter().enumerate() {
+                if a != 0.0 {
+                    self.nz.push((c, a));
+                }
+            }
+            self.row_end[i] = self.nz.len();
+        }
         for j in 0..self.k {
             let col = &rest[j * n..(j + 1) * n];
             let out = &mut drest[j * n..(j + 1) * n];
+            let mut start = 0;
             for i in 0..n {
-                let row = &self.jac[i * n..(i + 1) * n];
-                out[i] = row.iter().zip(col).map(|(a, b)| a * b).sum();
+                let end = self.row_end[i];
+                out[i] = self.nz[start..end].iter().map(|&(c, a)| a * col[c]).sum();
+                start = end;
             }
         }
         drest[n * self.k] = (0..n).map(|i| self.jac[i * n + i]).sum();

@@ -121,7 +121,8 @@ impl<S: OdeSystem + ?Sized> Stepper<S> for Rk4 {
         for i in 0..y.len() {
             self.tmp[i] = y[i] + h * self.k3[i];
         }
-        sys.rhs(t + h, &self.tmp, &mut self.k4)?;
+        // t_next, not t + h: the same time as the next first stage, so a model's time cache hits
+        sys.rhs(t_next, &self.tmp, &mut self.k4)?;
         for i in 0..y.len() {
             y[i] += h / 6.0 * (self.k1[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i]);
         }
