@@ -106,3 +106,30 @@ fn eccentricity_limit_is_a_clear_error_naming_time_and_position() {
         "{err}"
     );
 }
+
+#[test]
+fn dopri5_and_rk4_runs_agree_with_and_without_sfd() {
+    // The same case through both integrators (DP5 at tight tolerances): the summaries must agree to the RK4
+    // discretisation error.
+    let mut cfg = RunConfig::default();
+    cfg.output.periods = 16;
+    cfg.integrator.transient_s = Some(0.05);
+    let setup = Setup::new(&cfg).unwrap();
+    let mut dp = cfg.clone();
+    dp.integrator.method = gearsfd::config::Method::Dopri5;
+    dp.integrator.abstol = 1e-11;
+    dp.integrator.reltol = 1e-11;
+    for with in [true, false] {
+        let a = run_case(&cfg, &setup, 6000.0, with, None, &mut NoSink).unwrap().summary;
+        let b = run_case(&dp, &setup, 6000.0, with, None, &mut NoSink).unwrap().summary;
+        assert_eq!(a.method, "rk4");
+        assert_eq!(b.method, "dopri5");
+        assert!(b.steps.rejected < b.steps.accepted / 10, "{:?}", b.steps);
+        for k in ["x1", "y1", "x2", "y2", "x4", "y4"] {
+            let (x, y) = (a.ppv_um[k], b.ppv_um[k]);
+            assert!((x - y).abs() < 2e-3 * y, "with SFD {with}, {k}: RK4 {x} µm vs DP5 {y} µm");
+        }
+        let (fa, fb) = (a.stages[0].mesh_force_n.max, b.stages[0].mesh_force_n.max);
+        assert!((fa - fb).abs() < 2e-3 * fb, "{fa} vs {fb}");
+    }
+}
