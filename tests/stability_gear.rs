@@ -32,8 +32,7 @@ fn shooting_converges_fast_in_the_linear_regime_and_all_multipliers_are_inside_t
         assert!(orbit.multipliers.liouville_error < 1e-3, "{}", orbit.multipliers.liouville_error);
         // the converged orbit is the attractor the transient run reached
         let y_end = m.to_physical(&orbit.y0);
-        let x_case = case.final_state.map(|v| v);
-        let x_case = m.to_physical(&x_case);
+        let x_case = m.to_physical(&case.final_state);
         for i in [0, 2, 12] {
             assert!(
                 (y_end[i] - x_case[i]).abs() < 1e-3 * x_case[i].abs(),

@@ -119,8 +119,8 @@ impl Default for Integrator {
 #[derive(Debug, Clone)]
 pub(crate) enum AnyStepper {
     Rk4(Rk4),
-    /// The stepper, its tolerances, and whether a previous call proposed a step size to start from.
-    Dopri5(Dopri5, Tolerances, bool),
+    /// The stepper, and whether a previous call proposed a step size to start from.
+    Dopri5(Dopri5, bool),
 }
 
 impl AnyStepper {
@@ -147,7 +147,6 @@ impl AnyStepper {
                 let n_err = if base_error_only { n_err } else { dim };
                 Self::Dopri5(
                     Dopri5::new(dim, tol)?.with_max_step(max_step).with_error_components(n_err),
-                    tol,
                     false,
                 )
             }
@@ -171,12 +170,10 @@ impl AnyStepper {
     {
         match self {
             Self::Rk4(s) => integrate(sys, s, state, t_end, limits, observer),
-            Self::Dopri5(s, tol, started) => {
+            Self::Dopri5(s, started) => {
                 let h = s.next_step();
                 if *started && h.is_finite() && h > 0.0 {
-                    // Dopri5::new(0, …) holds only empty vectors: no allocation.
-                    let old = std::mem::replace(s, Dopri5::new(0, *tol)?);
-                    *s = old.with_initial_step(h);
+                    s.set_initial_step(h);
                 }
                 *started = true;
                 integrate(sys, s, state, t_end, limits, observer)

@@ -120,6 +120,12 @@ impl Dopri5 {
         self
     }
 
+    /// Start the next integration with step `h` (e.g. the step the controller proposed at the end of a
+    /// previous call, when the caller has modified the state in between).
+    pub fn set_initial_step(&mut self, h: f64) {
+        self.h_init = Some(h);
+    }
+
     /// Measure the error on the first `n` components only (e.g. the base state of a tangent system).
     pub fn with_error_components(mut self, n: usize) -> Self {
         self.n_err = n.min(self.ynew.len()).max(1);

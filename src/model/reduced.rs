@@ -202,6 +202,15 @@ impl Coefficients {
 }
 
 impl Coefficients {
+    /// Convert a dimensionless state to SI (positions ×b1, velocities ×b1 ωn).
+    pub fn to_physical(&self, y: &[f64]) -> [f64; DIM] {
+        let mut out = [0.0; DIM];
+        for i in 0..DIM {
+            out[i] = y[i] * if i % 2 == 0 { self.b1 } else { self.b1 * self.omega_n };
+        }
+        out
+    }
+
     /// Mesh forces, deflections and contact state at (τ, y).
     pub fn mesh_state(&self, tau: f64, y: &[f64]) -> MeshState {
         let ex = self.excitation(tau);
@@ -275,11 +284,7 @@ impl GearRotor {
 
     /// Convert a dimensionless state to SI (positions ×b1, velocities ×b1 ωn).
     pub fn to_physical(&self, y: &[f64]) -> [f64; DIM] {
-        let mut out = [0.0; DIM];
-        for i in 0..DIM {
-            out[i] = y[i] * if i % 2 == 0 { self.c.b1 } else { self.c.b1 * self.c.omega_n };
-        }
-        out
+        self.c.to_physical(y)
     }
 
     /// Convert an SI state to dimensionless.

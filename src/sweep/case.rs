@@ -2,8 +2,8 @@
 
 use crate::config::{DamperKind, InitialState, Method, RunConfig};
 use crate::integrate::{
-    DenseOutput, Dopri5, IntegrateError, Limits, Observer, OdeSystem, Rk4, State, StepInfo, Stepper,
-    Tolerances, integrate,
+    DenseOutput, Dopri5, IntegrateError, Limits, Observer, Rk4, State, StepInfo, Stepper, Tolerances,
+    integrate,
 };
 use crate::model::reduced::Coefficients;
 use crate::model::{DIM, GearRotor, Journal, LinearDamper, SupportForce, modes};
@@ -275,14 +275,6 @@ struct WindowObserver<'a> {
 }
 
 impl WindowObserver<'_> {
-    fn physical(&self, y: &[f64]) -> [f64; DIM] {
-        let mut out = [0.0; DIM];
-        for i in 0..DIM {
-            out[i] = y[i] * if i % 2 == 0 { self.c.b1 } else { self.c.b1 * self.c.omega_n };
-        }
-        out
-    }
-
     fn point(&mut self, tau: f64, y: &[f64], w: f64) {
         for (k, idx) in [0, 2, 4, 6, 8, 10].into_iter().enumerate() {
             self.lateral[k].add(y[idx], w);
@@ -345,7 +337,7 @@ impl Observer for WindowObserver<'_> {
             }
             if ts >= info.t_old - eps {
                 dense.interpolate(ts.min(info.t_new), &mut buf);
-                let x = self.physical(&buf);
+                let x = self.c.to_physical(&buf);
                 if let Err(e) = self.sink.state_sample(ts / self.c.omega_n, &x) {
                     self.sink_error = Some(e);
                     return ControlFlow::Break(());
@@ -356,7 +348,7 @@ impl Observer for WindowObserver<'_> {
         let tp = self.t0 + self.next_period as f64 * self.period;
         if (info.t_new - tp).abs() <= eps || info.t_new > tp {
             dense.interpolate(tp.min(info.t_new), &mut buf);
-            let x = self.physical(&buf);
+            let x = self.c.to_physical(&buf);
             if let Err(e) = self.sink.poincare_point(tp / self.c.omega_n, &x) {
                 self.sink_error = Some(e);
                 return ControlFlow::Break(());
@@ -488,7 +480,7 @@ pub fn run_case(
     let y_start = st.y.clone();
     obs.film(0.0, &y_start);
     // the first sample is the window's initial state
-    let x0 = obs.physical(&st.y);
+    let x0 = obs.c.to_physical(&st.y);
     let sink_fail = |message| CaseError::Sink { speed_rpm, message };
     obs.sink.state_sample(t_start / wn, &x0).map_err(sink_fail)?;
     obs.next_sample = 1;
@@ -549,6 +541,5 @@ pub fn run_case(
         squeeze_reynolds_number,
         steps,
     };
-    debug_assert_eq!(m.dim(), DIM);
     Ok(CaseResult { summary, final_state, final_tau: st.t })
 }
