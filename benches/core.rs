@@ -2,10 +2,10 @@
 //! Run: `cargo bench --bench core`.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 use divan::{Bencher, black_box};
+use gearsfd::case::Setup;
 use gearsfd::config::RunConfig;
 use gearsfd::integrate::{Dopri5, Jacobian, Limits, OdeSystem, Rk4, State, Tolerances, integrate};
 use gearsfd::model::{DIM, GearRotor};
-use gearsfd::sweep::case::Setup;
 
 fn main() {
     divan::main();

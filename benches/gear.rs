@@ -8,11 +8,11 @@ use gearsfd::analysis::{
     HouseholderQr, Integrator, LyapunovSettings, ShootingSettings, Tangent, find_periodic_orbit,
     lyapunov_spectrum, monodromy,
 };
+use gearsfd::case::{CaseSpec, Completion, Interrupt, NoSink, Setup, run_case};
 use gearsfd::config::RunConfig;
 use gearsfd::integrate::{Jacobian, Limits, OdeSystem, Rk4, State, integrate};
 use gearsfd::model::{DIM, GearRotor};
 use gearsfd::sfd::EvaluatorMode;
-use gearsfd::sweep::{NoSink, Setup, run_case};
 
 fn main() {
     divan::main();
@@ -33,12 +33,22 @@ fn prepared(mode: EvaluatorMode) -> Prepared {
     let setup = Setup::new(&cfg).unwrap();
     // the steady state reached with the fast evaluator (a representative point on the attractor)
     let fast = RunConfig::default();
-    let r = run_case(&fast, &Setup::new(&fast).unwrap(), RPM, true, None, &mut NoSink).unwrap();
-    Prepared { cfg, setup, y: r.final_state, tau: r.final_tau }
+    let fast_setup = Setup::new(&fast).unwrap();
+    let spec = CaseSpec::single(&fast, &fast_setup, RPM);
+    let Completion::Done(r) = run_case(&fast, &fast_setup, &spec, &mut NoSink, &Interrupt::never()).unwrap()
+    else {
+        unreachable!()
+    };
+    // cases end at excitation phase 0
+    Prepared { cfg, setup, y: r.end_state, tau: 0.0 }
 }
 
 fn model(p: &Prepared, sfd: bool) -> GearRotor {
-    GearRotor::new(&p.cfg.gears, RPM, if sfd { p.setup.dampers.clone() } else { [None, None] })
+    GearRotor::new(
+        &p.cfg.gears,
+        RPM,
+        if sfd { p.setup.dampers(&p.cfg, p.cfg.damper).unwrap() } else { [None, None] },
+    )
 }
 
 #[divan::bench(args = ["fast", "exact"])]

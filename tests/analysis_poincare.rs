@@ -106,6 +106,7 @@ fn transient_ends_when_points_repeat() {
             &mut state,
             &TransientSettings::new(period, 2000),
             &Limits::default(),
+            &|| false,
         )
         .unwrap();
         println!("Duffing transient (period {period:.4}): {r:?}");
@@ -123,8 +124,27 @@ fn transient_ends_when_points_repeat() {
         &mut state,
         &TransientSettings::new(period, 300),
         &Limits::default(),
+        &|| false,
     )
     .unwrap();
     println!("quasi-periodic transient: {r:?}");
     assert_eq!((r.end, r.periods), (TransientEnd::MaxDuration, 300));
+    // a stop request ends the transient after the period in which it came
+    let calls = std::cell::Cell::new(0);
+    let stop = || {
+        calls.set(calls.get() + 1);
+        calls.get() >= 7
+    };
+    let mut state = State::new(0.0, vec![0.7, 0.0]);
+    let r = run_transient(
+        &mut sys,
+        &mut rk4,
+        &mut state,
+        &TransientSettings::new(period, 300),
+        &Limits::default(),
+        &stop,
+    )
+    .unwrap();
+    assert_eq!((r.end, r.periods), (TransientEnd::Stopped, 7));
+    assert_eq!(r.stats.accepted, 700, "7 periods of 100 RK4 steps");
 }

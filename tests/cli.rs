@@ -11,7 +11,7 @@ fn params_prints_the_default_configuration_and_run_reproduces_it_from_a_file() {
     let out = gearsfd(&["params"]);
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("[gears]") && text.contains("schema_version = 1"));
+    assert!(text.contains("[gears]") && text.contains("schema_version = 2"));
     let dir = std::env::temp_dir().join(format!("gearsfd-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("params.toml");
@@ -35,7 +35,7 @@ fn run_prints_a_json_summary() {
     let fm1 = v["mesh_frequency_hz"][0].as_f64().unwrap();
     assert!((fm1 - 25.0 * 4000.0 / 60.0).abs() < 1e-9);
     assert!((v["system_period_s"].as_f64().unwrap() - 2.0 / fm1).abs() < 1e-15);
-    for k in ["x1", "y1", "x2", "y2", "x4", "y4"] {
+    for k in ["x1_m", "y1_m", "x2_m", "y2_m", "x4_m", "y4_m"] {
         let p = v["ppv_um"][k].as_f64().unwrap();
         assert!(p > 0.0 && p < 1000.0, "{k}: {p}");
     }
@@ -66,8 +66,8 @@ fn seed_initial_state_flag_is_accepted_and_converges_to_the_same_attractor_at_lo
     std::fs::remove_dir_all(&dir).ok();
     let va: serde_json::Value = serde_json::from_slice(&a.stdout).unwrap();
     let vb: serde_json::Value = serde_json::from_slice(&b.stdout).unwrap();
-    let pa = va["ppv_um"]["y1"].as_f64().unwrap();
-    let pb = vb["ppv_um"]["y1"].as_f64().unwrap();
+    let pa = va["ppv_um"]["y1_m"].as_f64().unwrap();
+    let pb = vb["ppv_um"]["y1_m"].as_f64().unwrap();
     assert!((pa - pb).abs() < 1e-6 * pa, "{pa} vs {pb}");
     // the transient ends at transient_s (rounded up to whole periods) or earlier once the stroboscopic
     // points settle, and says which
@@ -100,9 +100,9 @@ fn bad_flags_exit_with_code_2_and_usage() {
 }
 
 #[test]
-fn bad_values_exit_with_code_1_and_name_the_value() {
+fn bad_values_exit_with_code_2_for_flags_and_1_for_files_and_name_the_value() {
     let out = gearsfd(&["run", "--rpm", "-5"]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(2));
     assert_eq!(
         String::from_utf8_lossy(&out.stderr).trim(),
         "gearsfd: error: --rpm = -5: must be finite, > 0 and ≤ 1e6 rpm"
@@ -137,7 +137,7 @@ fn sfd_helper_prints_forces_that_match_the_centred_damping_and_writes_the_field(
     // polar and Cartesian inputs exclude each other
     assert_eq!(gearsfd(&["sfd", "--eps", "0.3", "--x-m", "1e-6"]).status.code(), Some(2));
     let bad = gearsfd(&["sfd", "--eps", "1.2"]);
-    assert_eq!(bad.status.code(), Some(1));
+    assert_eq!(bad.status.code(), Some(2));
     assert_eq!(String::from_utf8_lossy(&bad.stderr).trim(), "gearsfd: error: --eps = 1.2: must be in [0, 1)");
 }
 
@@ -158,7 +158,7 @@ fn stability_prints_motion_lyapunov_and_floquet() {
     assert!(f["max_modulus"].as_f64().unwrap() < 1.0);
     assert!(f["relative_residual"].as_f64().unwrap() < 1e-8);
     let bad = gearsfd(&["stability", "--rpm", "6000", "--exponents", "17"]);
-    assert_eq!(bad.status.code(), Some(1));
+    assert_eq!(bad.status.code(), Some(2));
     assert_eq!(
         String::from_utf8_lossy(&bad.stderr).trim(),
         "gearsfd: error: --exponents = 17: must be in 1…16"

@@ -33,6 +33,31 @@ fn err(text: &str) -> String {
 }
 
 #[test]
+fn a_version_1_file_is_read_and_resolved_to_version_2() {
+    // version 1: one output.periods for window and history, no [study] section
+    let v1 = default_text()
+        .replace("schema_version = 2", "schema_version = 1")
+        .replace("window_periods = 64\nrecorded_periods = 64\n", "periods = 12\n");
+    let v1 = match v1.find("[study]") {
+        Some(i) => v1[..i].to_string(),
+        None => v1,
+    };
+    let c = RunConfig::from_toml_str(&v1).unwrap();
+    assert_eq!((c.output.window_periods, c.output.recorded_periods), (12, 12));
+    assert_eq!(c.study, gearsfd::config::StudyToml::default());
+    assert!(c.to_toml().contains("schema_version = 2"), "the resolved configuration is current");
+    // a version 2 file may not use the version 1 key, and vice versa
+    assert_eq!(
+        err(&default_text().replace("window_periods = 64\n", "periods = 64\nwindow_periods = 64\n")),
+        "output.periods = 64: version 2 splits it: use output.window_periods (statistics) and output.recorded_periods (history)"
+    );
+    assert_eq!(
+        err(&default_text().replace("schema_version = 2", "schema_version = 3")),
+        "schema_version = 3: this build reads versions [1, 2]"
+    );
+}
+
+#[test]
 fn printed_defaults_parse_back_to_the_same_configuration() {
     let text = default_text();
     let parsed = RunConfig::from_toml_str(&text).unwrap();
@@ -64,7 +89,7 @@ fn an_edited_file_changes_the_run() {
 
 #[test]
 fn each_class_of_bad_value_gives_the_documented_error() {
-    let cases: [(&str, &str, &str, &str); 12] = [
+    let cases: [(&str, &str, &str, &str); 14] = [
         ("gears", "mass_kg", "[1.2, -2.2, 1.0, 2.8]", "gears.mass_kg[1] = -2.2: must be finite and > 0"),
         (
             "gears",
@@ -95,7 +120,14 @@ fn each_class_of_bad_value_gives_the_documented_error() {
             "integrator.steps_per_period = 0: must be an integer ≥ 1 or \"auto\"",
         ),
         ("integrator", "abstol", "0.0", "integrator.abstol = 0: must be finite and > 0"),
-        ("output", "periods", "0", "output.periods = 0: must be ≥ 1"),
+        ("output", "window_periods", "0", "output.window_periods = 0: must be ≥ 1"),
+        ("study", "lyapunov_exponents", "17", "study.lyapunov_exponents = 17: must be in 1…16"),
+        (
+            "study",
+            "dampers",
+            "[]",
+            "study.dampers = []: must list at least one of \"sfd\", \"none\", \"linear\"",
+        ),
         (
             "sweep",
             "speed_max_rpm",
@@ -120,8 +152,8 @@ fn each_class_of_bad_value_gives_the_documented_error() {
     );
     // schema version
     assert_eq!(
-        err(&default_text().replace("schema_version = 1", "schema_version = 7")),
-        "schema_version = 7: this build reads version 1"
+        err(&default_text().replace("schema_version = 2", "schema_version = 7")),
+        "schema_version = 7: this build reads versions [1, 2]"
     );
 }
 

@@ -3,8 +3,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 use gearsfd::integrate::dopri5::{A, B, C, E};
 use gearsfd::integrate::{
-    DenseOutput, Dopri5, EvalError, IntegrateError, Limits, OdeSystem, Rk4, State, StepInfo, Stepper,
-    Tolerances, integrate,
+    DenseOutput, Dopri5, EvalError, EvalKind, IntegrateError, Limits, OdeSystem, Rk4, State, StepInfo,
+    Stepper, Tolerances, integrate,
 };
 use std::f64::consts::PI;
 use std::ops::ControlFlow;
@@ -240,7 +240,11 @@ impl OdeSystem for Fails {
     }
     fn rhs(&mut self, t: f64, y: &[f64], d: &mut [f64]) -> Result<(), EvalError> {
         if y[0] > 2.0 {
-            return Err(EvalError { t, message: format!("y = {} exceeds 2", y[0]) });
+            return Err(EvalError {
+                t,
+                kind: EvalKind::DomainLimit,
+                message: format!("y = {} exceeds 2", y[0]),
+            });
         }
         d[0] = 1.0;
         Ok(())
@@ -285,7 +289,7 @@ fn driver_reports_typed_errors() {
     let err =
         integrate(&mut Fails, &mut Rk4::new(1, 0.5).unwrap(), &mut st, 10.0, &Limits::default(), &mut ())
             .unwrap_err();
-    assert_eq!(err.to_string(), "right-hand side failed: y = 2.25 exceeds 2 (at t = 2.25)");
+    assert_eq!(err.to_string(), "right-hand side failed: y = 2.25 exceeds 2 (at model time t = 2.25)");
     // Bad settings.
     assert_eq!(
         Rk4::with_steps_per_period(2, 1.0, 0).unwrap_err().to_string(),

@@ -3,8 +3,10 @@
 use gearsfd::config::{DamperKind, RunConfig};
 use gearsfd::integrate::{DenseOutput, Limits, Rk4, State, StepInfo, integrate};
 use gearsfd::model::{DIM, GearRotor, Journal};
-use gearsfd::sweep::case::Setup;
-use gearsfd::sweep::{NoSink, run_case};
+mod common;
+use common::simulate;
+use gearsfd::case::{NoSink, Setup};
+
 use std::ops::ControlFlow;
 
 #[test]
@@ -13,7 +15,7 @@ fn film_only_dissipates_along_a_trajectory_and_its_work_per_period_is_positive()
     assert_eq!(cfg.damper, DamperKind::Sfd, "the SFD is the default damper");
     let setup = Setup::new(&cfg).unwrap();
     let speed = 6000.0;
-    let mut m = GearRotor::new(&cfg.gears, speed, setup.dampers.clone());
+    let mut m = GearRotor::new(&cfg.gears, speed, setup.dampers(&cfg, cfg.damper).unwrap());
     let (wn, b1) = (m.c.omega_n, m.c.b1);
     let period = m.period();
     let n = setup.rk4_steps_per_period(&cfg, speed);
@@ -22,7 +24,7 @@ fn film_only_dissipates_along_a_trajectory_and_its_work_per_period_is_positive()
     y[13] += 1.0;
     y[1] += 0.5;
     let mut st = State::new(0.0, y.to_vec());
-    let mut films = setup.dampers.clone();
+    let mut films = setup.dampers(&cfg, cfg.damper).unwrap();
     let mut work = [0.0f64; 2];
     let mut prev: [Option<f64>; 2] = [None; 2];
     let mut worst_ratio = f64::NEG_INFINITY;
@@ -55,7 +57,7 @@ fn film_only_dissipates_along_a_trajectory_and_its_work_per_period_is_positive()
         assert!(*w > 0.0, "film work at damper {} over 20 periods: {w} J", k + 1);
     }
     // The case summary integrates the same power: positive dissipation at both dampers.
-    let r = run_case(&cfg, &setup, speed, true, None, &mut NoSink).unwrap();
+    let r = simulate(&cfg, &setup, speed, cfg.damper, &mut NoSink);
     let film = r.summary.film.unwrap();
     for f in &film {
         assert!(f.dissipated_power_w > 0.0 && f.work_per_period_j > 0.0, "{f:?}");
@@ -72,17 +74,17 @@ fn film_only_dissipates_along_a_trajectory_and_its_work_per_period_is_positive()
 fn sfd_lowers_lateral_ppv_at_4000_rpm() {
     let cfg = RunConfig::default();
     let setup = Setup::new(&cfg).unwrap();
-    let with = run_case(&cfg, &setup, 4000.0, true, None, &mut NoSink).unwrap().summary;
-    let without = run_case(&cfg, &setup, 4000.0, false, None, &mut NoSink).unwrap().summary;
+    let with = simulate(&cfg, &setup, 4000.0, cfg.damper, &mut NoSink).summary;
+    let without = simulate(&cfg, &setup, 4000.0, DamperKind::None, &mut NoSink).summary;
     assert!(with.damper.starts_with("sfd gumbel"), "{}", with.damper);
     assert_eq!(without.damper, "none");
     // the journals carried by the dampers: gear 1 (x1, y1) and the intermediate shaft (x2, y2)
-    for k in ["x1", "y1", "x2", "y2"] {
+    for k in ["x1_m", "y1_m", "x2_m", "y2_m"] {
         let (a, b) = (with.ppv_um[k], without.ppv_um[k]);
         assert!(a < b, "{k}: PPV with SFD {a} µm, without {b} µm");
     }
     // at gear 1 the reduction is large (PARAMETERS.md: "roughly 2–4 times" at low speed)
-    let ratio = without.ppv_um["y1"] / with.ppv_um["y1"];
+    let ratio = without.ppv_um["y1_m"] / with.ppv_um["y1_m"];
     assert!(ratio > 2.0 && ratio < 4.0, "y1 reduction {ratio}");
 }
 
@@ -92,7 +94,7 @@ fn eccentricity_limit_is_a_clear_error_naming_time_and_position() {
     let mut cfg = RunConfig::default();
     cfg.sfd.clearance_m = 7.0e-5; // static ε ≈ 0.81, still accepted
     let setup = Setup::new(&cfg).unwrap();
-    let mut m = GearRotor::new(&cfg.gears, 5000.0, setup.dampers.clone());
+    let mut m = GearRotor::new(&cfg.gears, 5000.0, setup.dampers(&cfg, cfg.damper).unwrap());
     let mut y = m.static_state();
     y[1] += 40.0;
     let mut st = State::new(0.0, y.to_vec());
@@ -112,7 +114,8 @@ fn dopri5_and_rk4_runs_agree_with_and_without_sfd() {
     // The same case through both integrators (DP5 at tight tolerances): the summaries must agree to the RK4
     // discretisation error.
     let mut cfg = RunConfig::default();
-    cfg.output.periods = 16;
+    cfg.output.window_periods = 16;
+    cfg.output.recorded_periods = 16;
     cfg.integrator.transient_s = Some(0.05);
     let setup = Setup::new(&cfg).unwrap();
     let mut dp = cfg.clone();
@@ -120,12 +123,14 @@ fn dopri5_and_rk4_runs_agree_with_and_without_sfd() {
     dp.integrator.abstol = 1e-11;
     dp.integrator.reltol = 1e-11;
     for with in [true, false] {
-        let a = run_case(&cfg, &setup, 6000.0, with, None, &mut NoSink).unwrap().summary;
-        let b = run_case(&dp, &setup, 6000.0, with, None, &mut NoSink).unwrap().summary;
+        let a = simulate(&cfg, &setup, 6000.0, if with { cfg.damper } else { DamperKind::None }, &mut NoSink)
+            .summary;
+        let b = simulate(&dp, &setup, 6000.0, if with { dp.damper } else { DamperKind::None }, &mut NoSink)
+            .summary;
         assert_eq!(a.method, "rk4");
         assert_eq!(b.method, "dopri5");
         assert!(b.steps.rejected < b.steps.accepted / 10, "{:?}", b.steps);
-        for k in ["x1", "y1", "x2", "y2", "x4", "y4"] {
+        for k in ["x1_m", "y1_m", "x2_m", "y2_m", "x4_m", "y4_m"] {
             let (x, y) = (a.ppv_um[k], b.ppv_um[k]);
             assert!((x - y).abs() < 2e-3 * y, "with SFD {with}, {k}: RK4 {x} µm vs DP5 {y} µm");
         }

@@ -4,14 +4,22 @@
 use gearsfd::integrate::{Dopri5, Jacobian, Limits, OdeSystem, Rk4, State, Tolerances, integrate};
 use gearsfd::model::{DIM, GearParams, GearRotor, LinearDamper};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // Per thread: the test harness's other threads may allocate while this test runs.
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocs() -> usize {
+    ALLOCS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        // `try_with`: no count while the thread-local is being torn down
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -42,17 +50,17 @@ fn integration_and_jacobian_do_not_allocate() {
     let mut st2 = st.clone();
     let mut dy = [0.0; DIM];
     let mut jac = [0.0; DIM * DIM];
-    let before = ALLOCS.load(Ordering::Relaxed);
+    let before = allocs();
     integrate(&mut m, &mut rk, &mut st, 50.0 * period, &Limits::default(), &mut ()).unwrap();
     integrate(&mut m, &mut dp, &mut st2, 50.0 * period, &Limits::default(), &mut ()).unwrap();
     for k in 0..100 {
         m.rhs(k as f64, &st.y, &mut dy).unwrap();
         m.jacobian(k as f64, &st.y, &mut jac).unwrap();
     }
-    let after = ALLOCS.load(Ordering::Relaxed);
+    let after = allocs();
     assert_eq!(after - before, 0, "allocations inside the step loop");
     // the counter does count
     let v = std::hint::black_box(vec![1u8; 64]);
-    assert_eq!(ALLOCS.load(Ordering::Relaxed), after + 1, "{}", v.len());
+    assert_eq!(allocs(), after + 1, "{}", v.len());
     assert!(st.t > 49.0 * period && st2.t > 49.0 * period);
 }

@@ -4,7 +4,8 @@
 use gearsfd::config::RunConfig;
 use gearsfd::model::DIM;
 use gearsfd::record::{EndStatus, Reader};
-use gearsfd::sweep::{CaseSink, Setup, run_case};
+mod common;
+use gearsfd::case::{CaseSink, Setup, SinkError};
 use std::path::PathBuf;
 use std::process::Command;
 use std::time::Duration;
@@ -22,7 +23,7 @@ fn temp(name: &str) -> PathBuf {
 #[derive(Default)]
 struct Collect(Vec<(f64, [f64; DIM])>);
 impl CaseSink for Collect {
-    fn state_sample(&mut self, t_s: f64, x: &[f64; DIM]) -> Result<(), String> {
+    fn state_sample(&mut self, t_s: f64, x: &[f64; DIM]) -> Result<(), SinkError> {
         self.0.push((t_s, *x));
         Ok(())
     }
@@ -65,10 +66,13 @@ fn a_recorded_run_holds_the_documented_channels_and_rebuilds_from_its_own_config
 
     // Rebuild: the embedded configuration alone gives a run whose first state block equals the recorded one.
     let cfg = RunConfig::from_toml_str(r.config_toml().unwrap()).unwrap();
-    assert_eq!(cfg.output.periods, 10, "command-line overrides are part of the recorded configuration");
+    assert_eq!(
+        cfg.output.recorded_periods, 10,
+        "command-line overrides are part of the recorded configuration"
+    );
     let setup = Setup::new(&cfg).unwrap();
     let mut again = Collect::default();
-    run_case(&cfg, &setup, case.speed_rpm, true, None, &mut again).unwrap();
+    common::simulate(&cfg, &setup, case.speed_rpm, cfg.damper, &mut again);
     let first = &r.states(0).unwrap()[0];
     assert_eq!(first.t0_s, again.0[0].0);
     for (k, row) in first.rows.iter().enumerate() {
@@ -95,7 +99,11 @@ fn stability_results_are_recorded_with_the_summary() {
     let r = Reader::open(&path).unwrap();
     let counts = r.topic_counts();
     assert_eq!(counts.get("/sfd/pressure"), None, "no film, no pressure fields");
-    assert_eq!(counts["/stability/floquet"], 2, "shooting and steady-state monodromy");
+    assert_eq!(counts["/stability/floquet"], 3, "attractor and family (shooting), steady-state monodromy");
+    let roles: Vec<_> =
+        r.read_case::<gearsfd::record::FloquetResult>(0).unwrap().iter().map(|f| f.role).collect();
+    use gearsfd::record::FloquetRole as R;
+    assert_eq!(roles, [Some(R::Attractor), Some(R::Family), Some(R::SteadyState)]);
     assert_eq!(counts["/stability/lyapunov"], 1);
     let ly = r.lyapunov(0).unwrap().unwrap();
     assert_eq!(ly.exponents_1_s.len(), 16);
@@ -121,7 +129,7 @@ fn start_long_run(path: &std::path::Path) -> std::process::Child {
 /// Wait until the live file already holds a complete chunk with the case and some state blocks.
 fn wait_for_data(path: &std::path::Path) {
     for _ in 0..600 {
-        if let Ok(bytes) = std::fs::read(path)
+        if let Ok(bytes) = std::fs::read(gearsfd::record::partial_path(path))
             && let Ok(r) = Reader::from_bytes(&bytes, path)
             && r.cases().map(|c| c.len()).unwrap_or(0) == 1
             && r.states(0).map(|s| s.len()).unwrap_or(0) > 10
@@ -141,9 +149,9 @@ fn ctrl_c_finishes_the_file_properly() {
     let pid = child.id().to_string();
     assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
     let out = child.wait_with_output().unwrap();
-    assert_eq!(out.status.code(), Some(1), "an interrupted run is not a success");
+    assert_eq!(out.status.code(), Some(130), "interrupted by the user: exit code 130");
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("interrupted") && err.contains("messages kept in"), "{err}");
+    assert!(err.contains("interrupted;") && err.contains("messages kept in"), "{err}");
     let r = Reader::open(&path).unwrap();
     assert!(r.warnings().is_empty(), "a finished file has no damage: {:?}", r.warnings());
     assert_eq!(r.end_status(), Some(EndStatus::Interrupted));
@@ -158,7 +166,8 @@ fn a_killed_run_leaves_a_file_whose_complete_chunks_are_readable() {
     wait_for_data(&path);
     child.kill().unwrap(); // SIGKILL: no handler runs
     child.wait().unwrap();
-    let r = Reader::open(&path).unwrap();
+    assert!(!path.exists(), "a killed run leaves only FILE.partial");
+    let r = Reader::open(gearsfd::record::partial_path(&path)).unwrap();
     assert!(!r.warnings().is_empty(), "a truncated file must say so");
     assert_eq!(r.end_status(), None);
     assert_eq!(r.cases().unwrap().len(), 1);

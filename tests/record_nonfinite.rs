@@ -69,8 +69,11 @@ fn every_kind_of_field_is_located() {
     assert_eq!(non_finite(w.write(&f).unwrap_err()).1, "multipliers_im[3]");
 
     let mut sw = s::sweep(vec![1]);
-    sw.bistable_ranges_rpm[0][1] = f64::INFINITY;
-    assert_eq!(non_finite(w.write(&sw).unwrap_err()), ("/sweep", "bistable_ranges_rpm[0][1]".to_owned()));
+    sw.bifurcation_events[0].critical_multiplier[1] = f64::INFINITY;
+    assert_eq!(
+        non_finite(w.write(&sw).unwrap_err()),
+        ("/sweep", "bifurcation_events[0].critical_multiplier[1]".to_owned())
+    );
 
     let mut c = s::case(2, 1000.0);
     c.speed_rpm = f64::NAN;

@@ -26,7 +26,12 @@ fn python_validator_accepts_the_sample_and_rejects_a_truncated_copy() {
     };
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
     let path = dir.join("python-sample.mcap");
-    let mut w = Writer::create(&path, &record_support::run_info(), WriterOptions::default()).unwrap();
+    let mut w = Writer::create(
+        &path,
+        &record_support::run_info(),
+        WriterOptions { replace: true, ..WriterOptions::default() },
+    )
+    .unwrap();
     let n = record_support::write_recording(&mut w, 2, 16, 32).unwrap();
     w.finish().unwrap();
     let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/python/validate_recording.py");

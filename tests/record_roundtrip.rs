@@ -22,7 +22,9 @@ fn assert_bit_equal<T: std::fmt::Debug + PartialEq>(written: &T, read: &T) {
 #[test]
 fn every_message_type_round_trips_bit_exactly() {
     let path = tmp("roundtrip.mcap");
-    let mut w = Writer::create(&path, &s::run_info(), WriterOptions::default()).unwrap();
+    let mut w =
+        Writer::create(&path, &s::run_info(), WriterOptions { replace: true, ..WriterOptions::default() })
+            .unwrap();
     let case = s::case(7, 4321.5);
     let blocks = [s::state_block(7, 0.1, 1e-4, 32), s::state_block_awkward(7)];
     let pressures = [s::pressure(7, DamperId::First, 0.3), s::pressure(7, DamperId::Second, 0.3)];
@@ -93,26 +95,29 @@ fn log_time_follows_the_documented_convention() {
     let mut w =
         Writer::new(std::io::Cursor::new(Vec::new()), "mem", &s::run_info(), WriterOptions::default())
             .unwrap();
+    // the slot of a case is its id (its plan index), whatever the writing order
     let t0 = w.write(&s::case(3, 1000.0)).unwrap();
-    assert_eq!(t0, 0, "first case: slot 0, t = 0");
+    assert_eq!(t0, 3_000_000_000_000, "case 3: slot 3, t = 0");
     let t1 = w.write(&s::state_block(3, 0.125, 1e-3, 4)).unwrap();
-    assert_eq!(t1, 125_000_000, "t0_s = 0.125 s");
+    assert_eq!(t1, t0 + 125_000_000, "t0_s = 0.125 s");
     let t2 = w.write(&s::state_block(3, 0.05, 1e-3, 4)).unwrap();
-    assert_eq!(t2, t1 + 1, "an earlier time is clamped to keep log_time increasing");
-    let t3 = w.write(&s::summary(3)).unwrap();
-    assert_eq!(t3, t2 + 1, "case-level results take the next nanosecond");
-    let t4 = w.write(&s::case(9, 2000.0)).unwrap();
-    assert_eq!(t4, 1_000_000_000_000, "second case starts the second 1000 s window");
-    let t5 = w.write(&s::pressure(9, DamperId::Second, 0.5)).unwrap();
+    assert_eq!(t2, t1 + 1, "an earlier time is clamped to keep log_time increasing within the case");
+    let t3 = w.write(&s::case(1, 2000.0)).unwrap();
+    assert_eq!(t3, 1_000_000_000_000, "case 1, written later, takes slot 1: across cases log_time may fall");
+    let t4 = w.write(&s::summary(3)).unwrap();
+    assert_eq!(t4, t2 + 1, "case-level results take the next nanosecond after the case's last message");
+    let t5 = w.write(&s::pressure(1, DamperId::Second, 0.5)).unwrap();
     assert_eq!(t5, 1_000_500_000_000);
-    let t6 = w.write(&s::sweep(vec![3, 9])).unwrap();
-    assert_eq!(t6, t5 + 1);
+    let t6 = w.write(&s::sweep(vec![3, 1])).unwrap();
+    assert_eq!(t6, 64 * 1_000_000_000_000, "sweep-level messages take the slot after the 64 planned cases");
+    let t7 = w.write(&s::sweep(vec![3, 1])).unwrap();
+    assert_eq!(t7, t6 + 1);
     let (bytes, _) = w.finish_into_inner().unwrap();
     let r = Reader::from_bytes(bytes.get_ref(), "mem").unwrap();
     let times: Vec<u64> = r.all_messages().iter().map(|m| m.log_time_ns).collect();
-    assert_eq!(times, vec![t0, t1, t2, t3, t4, t5, t6]);
+    assert_eq!(times, vec![t0, t1, t2, t3, t4, t5, t6, t7]);
     let seq: Vec<u32> = r.all_messages().iter().map(|m| m.sequence).collect();
-    assert_eq!(seq, (1..=7).collect::<Vec<_>>());
+    assert_eq!(seq, (1..=8).collect::<Vec<_>>());
 }
 
 #[test]
@@ -157,12 +162,18 @@ fn chunks_are_zstd_compressed_and_much_smaller_than_the_json() {
 fn dropped_writer_leaves_a_readable_file_marked_unfinished() {
     let path = tmp("dropped.mcap");
     {
-        let mut w = Writer::create(&path, &s::run_info(), WriterOptions::default()).unwrap();
+        let mut w = Writer::create(
+            &path,
+            &s::run_info(),
+            WriterOptions { replace: true, ..WriterOptions::default() },
+        )
+        .unwrap();
         w.write(&s::case(1, 1000.0)).unwrap();
         w.write(&s::state_block(1, 0.0, 1e-3, 8)).unwrap();
         // no finish()
     }
-    let r = Reader::open(&path).unwrap();
+    assert!(!path.exists(), "an unfinished recording is never renamed into place");
+    let r = Reader::open(gearsfd::record::partial_path(&path)).unwrap();
     assert_eq!(r.message_count(), 2);
     assert_eq!(r.end_status(), None);
     assert_eq!(r.warnings().len(), 1);
@@ -197,6 +208,7 @@ fn topics_and_schema_names_are_the_documented_ones() {
             "/stability/floquet",
             "/stability/lyapunov",
             "/summary",
+            "/failure",
             "/sweep"
         ]
     );

@@ -6,8 +6,8 @@
 mod record_support;
 
 use gearsfd::record::{
-    CaseInfo, CaseSummary, DamperId, FloquetResult, LyapunovResult, PoincareSet, RecordMessage, SfdPressure,
-    StateBlock, SweepResult,
+    CaseFailure, CaseInfo, CaseSummary, DamperId, FloquetResult, LyapunovResult, PoincareSet, RecordMessage,
+    SfdPressure, StateBlock, SweepResult,
 };
 use record_support as s;
 use serde_json::{Value, json};
@@ -27,6 +27,12 @@ fn assert_valid<M: RecordMessage>(msg: &M) -> Value {
     let errs = errors::<M>(&value);
     assert!(errs.is_empty(), "{} does not validate: {errs:?}", M::SCHEMA_NAME);
     value
+}
+
+fn assert_valid_value<M: RecordMessage>(value: &Value) {
+    let errs = errors::<M>(value);
+    assert!(errs.is_empty(), "{} does not validate: {errs:?}", M::SCHEMA_NAME);
+    serde_json::from_value::<M>(value.clone()).unwrap();
 }
 
 fn assert_invalid<M: RecordMessage>(value: Value, what: &str) {
@@ -63,7 +69,7 @@ fn check_type<M: RecordMessage>(full: &M) -> Value {
     assert!(jsonschema::meta::is_valid(&schema), "{} is not a valid JSON Schema", M::SCHEMA_NAME);
     assert_eq!(schema["$schema"], "https://json-schema.org/draft/2020-12/schema");
     assert_eq!(schema["title"], M::SCHEMA_NAME);
-    assert!(schema["$id"].as_str().unwrap().starts_with("urn:gearsfd:schema:1:"));
+    assert!(schema["$id"].as_str().unwrap().starts_with("urn:gearsfd:schema:2:"));
     assert_eq!(schema["additionalProperties"], false);
 
     let value = assert_valid(full);
@@ -148,9 +154,15 @@ fn sfd_pressure_validates_and_breaks() {
 #[test]
 fn floquet_validates_and_breaks() {
     let v = check_type(&s::floquet(1));
-    let mut b = v;
+    let mut b = v.clone();
     b["bifurcation"] = json!("hopf");
     assert_invalid::<FloquetResult>(b, "unknown bifurcation type");
+    let mut b = v.clone();
+    b["bifurcation"] = json!("marginal");
+    assert_valid_value::<FloquetResult>(&b);
+    let mut b = v;
+    b["orbit_state"].as_array_mut().unwrap().pop();
+    assert_invalid::<FloquetResult>(b, "15-component orbit state");
 }
 
 #[test]
@@ -183,11 +195,25 @@ fn summary_validates_and_breaks() {
 fn sweep_validates_and_breaks() {
     let v = check_type(&s::sweep(vec![1, 2]));
     let mut b = v.clone();
-    b["bistable_ranges_rpm"][0] = json!([1.0]);
+    b["bistable_ranges"][0].as_object_mut().unwrap().remove("hi_rpm");
     assert_invalid::<SweepResult>(b, "range with one end");
+    let mut b = v.clone();
+    b["bifurcation_events"][0]["change"] = json!("both");
+    assert_invalid::<SweepResult>(b, "unknown stability change");
     let mut b = v;
     b["bifurcation_events"][0]["bifurcation"] = json!("none");
     assert_invalid::<SweepResult>(b, "event without a bifurcation");
+}
+
+#[test]
+fn failure_validates_and_breaks() {
+    let v = check_type(&s::failure(1));
+    let mut b = v.clone();
+    b["kind"] = json!("bad_luck");
+    assert_invalid::<CaseFailure>(b, "unknown failure kind");
+    let mut b = v;
+    b["message"] = json!("");
+    assert_invalid::<CaseFailure>(b, "empty message");
 }
 
 #[test]

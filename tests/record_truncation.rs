@@ -132,13 +132,14 @@ fn flipped_bytes_inside_a_chunk_stop_at_that_chunk() {
 fn a_live_file_already_holds_its_closed_chunks() {
     // What a killed producer leaves behind: the file as it is on disk while the writer is open.
     let path = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("live.mcap");
-    let options = WriterOptions { chunk_size_bytes: 8 * 1024, ..WriterOptions::default() };
+    let options = WriterOptions { chunk_size_bytes: 8 * 1024, replace: true, ..WriterOptions::default() };
+    let live = gearsfd::record::partial_path(&path);
     let mut w = Writer::create(&path, &s::run_info(), options).unwrap();
     w.write(&s::case(0, 1000.0)).unwrap();
     for b in 0..40 {
         w.write(&s::state_block(0, 0.1 + b as f64 * 0.01, 1e-3 / 3.0, 10)).unwrap();
     }
-    let on_disk = std::fs::read(&path).unwrap();
+    let on_disk = std::fs::read(&live).unwrap();
     let r = Reader::from_bytes(&on_disk, "live.mcap").unwrap();
     assert!(r.message_count() > 0, "closed chunks must be on disk");
     assert!(r.message_count() < 41, "the open chunk is not complete yet");
@@ -147,10 +148,11 @@ fn a_live_file_already_holds_its_closed_chunks() {
 
     // After an explicit flush everything written so far is on disk.
     w.flush().unwrap();
-    let r = Reader::from_bytes(&std::fs::read(&path).unwrap(), "live.mcap").unwrap();
+    let r = Reader::from_bytes(&std::fs::read(&live).unwrap(), "live.mcap").unwrap();
     assert_eq!(r.message_count(), 41);
     assert_eq!(r.states(0).unwrap().len(), 40);
     w.finish().unwrap();
+    assert!(!live.exists(), "finish renames FILE.partial to FILE");
     let r = Reader::open(&path).unwrap();
     assert!(r.warnings().is_empty());
     assert_eq!(r.message_count(), 41);

@@ -5,12 +5,13 @@
 use gearsfd::config::RunConfig;
 use gearsfd::model::DIM;
 use gearsfd::record::{EndStatus, MotionClass, Reader};
-use gearsfd::sweep::{CaseSink, Setup, run_case};
+mod common;
+use gearsfd::case::{CaseSink, Setup, SinkError};
 
 #[derive(Default)]
 struct Collect(Vec<[f64; DIM]>);
 impl CaseSink for Collect {
-    fn state_sample(&mut self, _t_s: f64, x: &[f64; DIM]) -> Result<(), String> {
+    fn state_sample(&mut self, _t_s: f64, x: &[f64; DIM]) -> Result<(), SinkError> {
         self.0.push(*x);
         Ok(())
     }
@@ -31,7 +32,16 @@ fn reference_recording_is_reproduced_from_its_embedded_configuration() {
     let case = &r.cases().unwrap()[0];
     let setup = Setup::new(&cfg).unwrap();
     let mut again = Collect::default();
-    let result = run_case(&cfg, &setup, case.speed_rpm, true, None, &mut again).unwrap();
+    let mut spec = gearsfd::case::CaseSpec::single(&cfg, &setup, case.speed_rpm);
+    // the recording ran with --stability: 200 stroboscopic points
+    spec.window.poincare_points = case.poincare_points.unwrap();
+    let result =
+        match gearsfd::case::run_case(&cfg, &setup, &spec, &mut again, &gearsfd::case::Interrupt::never())
+            .unwrap()
+        {
+            gearsfd::case::Completion::Done(r) => r,
+            gearsfd::case::Completion::Interrupted => panic!(),
+        };
     let hist = r.state_history(0).unwrap();
     assert_eq!(hist.rows.len(), again.0.len());
     for (k, (a, b)) in hist.rows.iter().zip(&again.0).enumerate() {
@@ -47,8 +57,8 @@ fn reference_recording_is_reproduced_from_its_embedded_configuration() {
     let s = r.summary(0).unwrap().unwrap();
     assert_eq!(s.motion_class, MotionClass::Periodic);
     assert_eq!(s.period_n, Some(1));
-    for (name, short) in [("x1_m", "x1"), ("y1_m", "y1"), ("y4_m", "y4")] {
-        let (a, b) = (s.ppv_um[name], result.summary.ppv_um[short]);
+    for name in ["x1_m", "y1_m", "y4_m"] {
+        let (a, b) = (s.ppv_um[name], result.summary.ppv_um[name]);
         assert!((a - b).abs() <= 1e-9 * a, "{name}: {a} vs {b}");
     }
     // the recorded stability: a stable period-1 orbit with Σλ ≈ ⟨tr J⟩

@@ -4,7 +4,11 @@
 use gearsfd::analysis::{FloquetResult, Integrator, ShootingSettings, Stability, find_periodic_orbit};
 use gearsfd::config::RunConfig;
 use gearsfd::model::GearRotor;
-use gearsfd::sweep::{NoSink, Setup, StabilityOptions, analyse, run_case};
+mod common;
+use common::{analyse, simulate};
+use gearsfd::case::stability::Class;
+use gearsfd::case::{NoSink, Setup};
+use gearsfd::config::DamperKind;
 
 #[test]
 fn shooting_converges_fast_in_the_linear_regime_and_all_multipliers_are_inside_the_unit_circle() {
@@ -12,7 +16,7 @@ fn shooting_converges_fast_in_the_linear_regime_and_all_multipliers_are_inside_t
     let setup = Setup::new(&cfg).unwrap();
     for speed in [3000.0, 6000.0] {
         // contact is kept at these speeds (linear regime)
-        let case = run_case(&cfg, &setup, speed, false, None, &mut NoSink).unwrap();
+        let case = simulate(&cfg, &setup, speed, DamperKind::None, &mut NoSink);
         assert_eq!(case.summary.stages[0].separated_fraction, 0.0);
         assert_eq!(case.summary.stages[1].separated_fraction, 0.0);
         let mut m = GearRotor::new(&cfg.gears, speed, [None, None]);
@@ -32,7 +36,7 @@ fn shooting_converges_fast_in_the_linear_regime_and_all_multipliers_are_inside_t
         assert!(orbit.multipliers.liouville_error < 1e-3, "{}", orbit.multipliers.liouville_error);
         // the converged orbit is the attractor the transient run reached
         let y_end = m.to_physical(&orbit.y0);
-        let x_case = m.to_physical(&case.final_state);
+        let x_case = m.to_physical(&case.end_state);
         for i in [0, 2, 12] {
             assert!(
                 (y_end[i] - x_case[i]).abs() < 1e-3 * x_case[i].abs(),
@@ -78,16 +82,16 @@ fn lyapunov_exponents_equal_floquet_exponents_by_pairs_without_sfd() {
     // periods sort the vectors into the Oseledets subspaces.
     let cfg = RunConfig::default();
     let setup = Setup::new(&cfg).unwrap();
-    let opts = StabilityOptions { lyapunov_periods: 2000, ..StabilityOptions::default() };
-    let r = analyse(&cfg, &setup, 8000.0, false, &opts).unwrap();
-    assert_eq!(r.motion.class, "periodic");
+    let r = analyse(&cfg, &setup, 8000.0, DamperKind::None, 2000);
+    assert_eq!(r.motion.class, Class::Periodic);
     assert_eq!(r.motion.period_n, Some(1));
     let f = r.floquet.as_ref().expect("a stable periodic orbit");
-    assert_eq!(f.bifurcation, "stable");
+    assert_eq!(f.bifurcation, Stability::Stable);
     let t = r.system_period_s;
     let mut floquet: Vec<f64> = f.multipliers.iter().map(|[re, im]| re.hypot(*im).ln() / t).collect();
     floquet.sort_by(|a, b| b.total_cmp(a));
-    let lyap = &r.lyapunov.exponents_1_s;
+    let l = r.lyapunov.as_ref().unwrap();
+    let lyap = &l.exponents_1_s;
     assert_eq!(lyap.len(), 16);
     // the first four pairs (the slowest modes)
     for p in 0..4 {
@@ -96,21 +100,20 @@ fn lyapunov_exponents_equal_floquet_exponents_by_pairs_without_sfd() {
     }
     // all 16: Σλ = ln|det M|/T = ⟨tr J⟩
     let sum_f: f64 = floquet.iter().sum();
-    assert!((r.lyapunov.sum_1_s - sum_f).abs() < 1e-3 * sum_f.abs(), "{} vs {sum_f}", r.lyapunov.sum_1_s);
-    assert!((r.lyapunov.sum_1_s - r.lyapunov.mean_trace_1_s).abs() < 1e-4 * sum_f.abs());
+    assert!((l.sum_1_s - sum_f).abs() < 1e-3 * sum_f.abs(), "{} vs {sum_f}", l.sum_1_s);
+    assert!((l.sum_1_s - l.mean_trace_1_s).abs() < 1e-4 * sum_f.abs());
 }
 
 #[test]
 fn with_sfd_the_orbit_is_stable_and_more_damped_than_without() {
     let cfg = RunConfig::default();
-    let setup = Setup::new(&cfg).unwrap();
-    let opts = StabilityOptions { lyapunov_periods: 200, ..StabilityOptions::default() };
-    let with = analyse(&cfg, &setup, 8000.0, true, &opts).unwrap();
-    let without = analyse(&cfg, &setup, 8000.0, false, &opts).unwrap();
+    let setup = Setup::for_dampers(&cfg, &[DamperKind::Sfd, DamperKind::None]).unwrap();
+    let with = analyse(&cfg, &setup, 8000.0, DamperKind::Sfd, 200);
+    let without = analyse(&cfg, &setup, 8000.0, DamperKind::None, 200);
     let (fw, fo) = (with.floquet.unwrap(), without.floquet.unwrap());
-    assert_eq!(fw.bifurcation, "stable");
+    assert_eq!(fw.bifurcation, Stability::Stable);
     assert!(fw.max_modulus < fo.max_modulus, "{} vs {}", fw.max_modulus, fo.max_modulus);
-    assert!(with.lyapunov.lambda_max_1_s < 0.0);
+    assert!(with.lyapunov.as_ref().unwrap().lambda_max_1_s < 0.0);
     // the steady-state (seed) monodromy agrees with the shooting one once the transient has decayed
     assert!((with.steady_state_floquet.max_modulus - fw.max_modulus).abs() < 1e-3);
 }

@@ -33,6 +33,7 @@ pub fn monodromy<S: Jacobian + ?Sized>(
 
 /// Stability of a periodic orbit from its multipliers (seed §3.2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Stability {
     /// All (non-trivial) `|μ| < 1`: asymptotically stable.
     Stable,

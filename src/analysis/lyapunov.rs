@@ -142,78 +142,178 @@ pub fn lyapunov_spectrum<S: Jacobian + ?Sized>(
     y0: &[f64],
     settings: &LyapunovSettings,
 ) -> Result<LyapunovSpectrum, AnalysisError> {
-    let dt = positive("interval", settings.interval)?;
-    if settings.intervals == 0 || settings.history_every == 0 {
-        return Err(AnalysisError::InvalidSetting {
-            field: "intervals / history_every",
-            value: 0.0,
-            allowed: "≥ 1",
-        });
+    if settings.intervals == 0 {
+        return Err(AnalysisError::InvalidSetting { field: "intervals", value: 0.0, allowed: "≥ 1" });
     }
-    if !(settings.transient.is_finite() && settings.transient >= 0.0) {
-        return Err(AnalysisError::InvalidSetting {
-            field: "transient",
-            value: settings.transient,
-            allowed: "finite and ≥ 0",
-        });
-    }
-    let n = sys.dim();
-    if y0.len() != n {
-        return Err(AnalysisError::DimensionMismatch { what: "initial state", expected: n, found: y0.len() });
-    }
-    check_finite("initial state", y0)?;
-    let k = settings.exponents.unwrap_or(n);
-    let mut stats = Stats::default();
+    let mut run = LyapunovRun::new(sys, t0, y0, settings)?;
+    run.advance(settings.settle_intervals + settings.intervals, &|| false)?;
+    Ok(run.spectrum())
+}
 
-    // Transient: base system only.
-    let mut base = State::new(t0, y0.to_vec());
-    if settings.transient > 0.0 {
-        let mut stepper = AnyStepper::new(&settings.integrator, n, dt, n)?;
-        let out = stepper.advance(sys, &mut base, t0 + settings.transient, &settings.limits, &mut ())?;
-        add_stats(&mut stats, &out.stats);
+/// A Lyapunov computation that can be continued: [`lyapunov_spectrum`] in resumable steps, so a caller can
+/// extend the accumulation (e.g. until two successive estimates agree) or stop at an interval boundary.
+pub struct LyapunovRun<'a, S: Jacobian + ?Sized> {
+    tangent: Tangent<'a, S>,
+    state: State,
+    stepper: AnyStepper,
+    qr: HouseholderQr,
+    r: Vec<f64>,
+    q: Vec<f64>,
+    r_diag: Vec<f64>,
+    sum_log: Vec<f64>,
+    history: Vec<LyapunovSample>,
+    t_start: f64,
+    /// Intervals done (settling + accumulation).
+    done: u64,
+    settle: u64,
+    z_start: f64,
+    t_acc: f64,
+    dt: f64,
+    limits: Limits,
+    history_every: u32,
+    n: usize,
+    k: usize,
+    trace_index: usize,
+    stats: Stats,
+}
+
+impl<S: Jacobian + ?Sized> std::fmt::Debug for LyapunovRun<'_, S> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LyapunovRun")
+            .field("done", &self.done)
+            .field("settle", &self.settle)
+            .field("k", &self.k)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<'a, S: Jacobian + ?Sized> LyapunovRun<'a, S> {
+    /// Validate the settings, integrate the transient and set up the tangent frame (`settings.intervals`
+    /// is not used: the caller says how far to go with [`LyapunovRun::advance`]).
+    pub fn new(
+        sys: &'a mut S,
+        t0: f64,
+        y0: &[f64],
+        settings: &LyapunovSettings,
+    ) -> Result<Self, AnalysisError> {
+        let dt = positive("interval", settings.interval)?;
+        if settings.history_every == 0 {
+            return Err(AnalysisError::InvalidSetting {
+                field: "history_every", value: 0.0, allowed: "≥ 1"
+            });
+        }
+        if !(settings.transient.is_finite() && settings.transient >= 0.0) {
+            return Err(AnalysisError::InvalidSetting {
+                field: "transient",
+                value: settings.transient,
+                allowed: "finite and ≥ 0",
+            });
+        }
+        let n = sys.dim();
+        if y0.len() != n {
+            return Err(AnalysisError::DimensionMismatch {
+                what: "initial state",
+                expected: n,
+                found: y0.len(),
+            });
+        }
+        check_finite("initial state", y0)?;
+        let k = settings.exponents.unwrap_or(n);
+        let mut stats = Stats::default();
+
+        // Transient: base system only.
+        let mut base = State::new(t0, y0.to_vec());
+        if settings.transient > 0.0 {
+            let mut stepper = AnyStepper::new(&settings.integrator, n, dt, n)?;
+            let out = stepper.advance(sys, &mut base, t0 + settings.transient, &settings.limits, &mut ())?;
+            add_stats(&mut stats, &out.stats);
+        }
+
+        let tangent = Tangent::new(sys, k)?;
+        let state = tangent.initial_state(base.t, &base.y)?;
+        let trace_index = tangent.trace_index();
+        let stepper = AnyStepper::new(&settings.integrator, tangent.dim(), dt, n)?;
+        let t_start = state.t;
+        Ok(Self {
+            tangent,
+            stepper,
+            qr: HouseholderQr::new(n, k)?,
+            r: vec![0.0; k * k],
+            q: vec![0.0; n * k],
+            r_diag: vec![0.0; k],
+            sum_log: vec![0.0; k],
+            history: Vec::with_capacity(settings.intervals as usize),
+            t_start,
+            done: 0,
+            settle: u64::from(settings.settle_intervals),
+            z_start: state.y[trace_index],
+            t_acc: t_start,
+            dt,
+            limits: settings.limits,
+            history_every: settings.history_every,
+            n,
+            k,
+            trace_index,
+            stats,
+            state,
+        })
     }
 
-    let mut tangent = Tangent::new(sys, k)?;
-    let mut state = tangent.initial_state(base.t, &base.y)?;
-    let trace_index = tangent.trace_index();
-    let mut stepper = AnyStepper::new(&settings.integrator, tangent.dim(), dt, n)?;
-    let mut qr = HouseholderQr::new(n, k)?;
-    let (mut r, mut q, mut r_diag) = (vec![0.0; k * k], vec![0.0; n * k], vec![0.0; k]);
-    let mut sum_log = vec![0.0; k];
-    let mut history = Vec::with_capacity(settings.intervals as usize);
-    let t_start = state.t;
-    let total = settings.settle_intervals as u64 + settings.intervals as u64;
-    let mut z_start = 0.0;
-    let mut t_acc = t_start;
-    for m in 1..=total {
-        let t_end = t_start + m as f64 * dt;
-        let out = stepper.advance(&mut tangent, &mut state, t_end, &settings.limits, &mut ())?;
-        add_stats(&mut stats, &out.stats);
-        qr.orthonormalize(&mut state.y[n..n + n * k], &mut r, &mut q, &mut r_diag)
-            .map_err(|e| with_time(e, state.t))?;
-        if m == settings.settle_intervals as u64 {
-            z_start = state.y[trace_index];
-            t_acc = state.t;
-        }
-        if m > settings.settle_intervals as u64 {
-            for (s, d) in sum_log.iter_mut().zip(&r_diag) {
-                *s += d.ln();
+    /// Integrate `intervals` more intervals (the settling phase first, then accumulation). `stop` is asked
+    /// after every interval; returns `false` when it stopped the run early.
+    pub fn advance(&mut self, intervals: u32, stop: &dyn Fn() -> bool) -> Result<bool, AnalysisError> {
+        let (n, k) = (self.n, self.k);
+        for _ in 0..intervals {
+            let m = self.done + 1;
+            let t_end = self.t_start + m as f64 * self.dt;
+            let out =
+                self.stepper.advance(&mut self.tangent, &mut self.state, t_end, &self.limits, &mut ())?;
+            add_stats(&mut self.stats, &out.stats);
+            self.qr
+                .orthonormalize(&mut self.state.y[n..n + n * k], &mut self.r, &mut self.q, &mut self.r_diag)
+                .map_err(|e| with_time(e, self.state.t))?;
+            self.done = m;
+            if m == self.settle {
+                self.z_start = self.state.y[self.trace_index];
+                self.t_acc = self.state.t;
             }
-            let done = m - settings.settle_intervals as u64;
-            if done.is_multiple_of(u64::from(settings.history_every)) {
-                let elapsed = state.t - t_acc;
-                history.push(LyapunovSample {
-                    t: state.t,
-                    exponents: sum_log.iter().map(|s| s / elapsed).collect(),
-                });
+            if m > self.settle {
+                for (s, d) in self.sum_log.iter_mut().zip(&self.r_diag) {
+                    *s += d.ln();
+                }
+                if (m - self.settle).is_multiple_of(u64::from(self.history_every)) {
+                    let elapsed = self.state.t - self.t_acc;
+                    self.history.push(LyapunovSample {
+                        t: self.state.t,
+                        exponents: self.sum_log.iter().map(|s| s / elapsed).collect(),
+                    });
+                }
+            }
+            if stop() {
+                return Ok(false);
             }
         }
+        Ok(true)
     }
-    let elapsed = state.t - t_acc;
-    let exponents = sum_log.iter().map(|s| s / elapsed).collect();
-    let mean_trace = (state.y[trace_index] - z_start) / elapsed;
-    let end = State::new(state.t, state.y[..n].to_vec());
-    Ok(LyapunovSpectrum::finish(exponents, mean_trace, history, elapsed, end, stats))
+
+    /// Intervals accumulated so far (after the settling phase).
+    pub fn accumulated(&self) -> u64 {
+        self.done.saturating_sub(self.settle)
+    }
+
+    /// Settling intervals done.
+    pub fn settled(&self) -> u64 {
+        self.done.min(self.settle)
+    }
+
+    /// The current estimate (exponents of the accumulated intervals; NaN before any accumulation).
+    pub fn spectrum(&self) -> LyapunovSpectrum {
+        let elapsed = self.state.t - self.t_acc;
+        let exponents = self.sum_log.iter().map(|s| s / elapsed).collect();
+        let mean_trace = (self.state.y[self.trace_index] - self.z_start) / elapsed;
+        let end = State::new(self.state.t, self.state.y[..self.n].to_vec());
+        LyapunovSpectrum::finish(exponents, mean_trace, self.history.clone(), elapsed, end, self.stats)
+    }
 }
 
 fn with_time(e: AnalysisError, t: f64) -> AnalysisError {

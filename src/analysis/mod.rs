@@ -30,8 +30,8 @@ pub mod tangent;
 pub use classify::{ClassifySettings, LambdaEstimate, MotionClass, MotionReport, classify_motion};
 pub use floquet::{Monodromy, MultiplierOptions, Multipliers, Stability, classify_multipliers, monodromy};
 pub use lyapunov::{
-    DiscreteMap, LyapunovSample, LyapunovSettings, LyapunovSpectrum, MapLyapunovSettings, lyapunov_map,
-    lyapunov_spectrum,
+    DiscreteMap, LyapunovRun, LyapunovSample, LyapunovSettings, LyapunovSpectrum, MapLyapunovSettings,
+    lyapunov_map, lyapunov_spectrum,
 };
 pub use poincare::{
     Direction, Hyperplane, SectionPoint, Stroboscopic, TransientEnd, TransientReport, TransientSettings,

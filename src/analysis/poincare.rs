@@ -13,7 +13,9 @@
 use std::ops::ControlFlow;
 
 use super::{AnalysisError, check_finite, positive};
-use crate::integrate::{DenseOutput, Limits, Observer, OdeSystem, State, StepInfo, Stepper, integrate};
+use crate::integrate::{
+    DenseOutput, Limits, Observer, OdeSystem, State, Stats, StepInfo, Stepper, integrate,
+};
 
 /// A point of a Poincaré section.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -281,6 +283,8 @@ pub enum TransientEnd {
     },
     /// `max_periods` elapsed without the points repeating (quasi-periodic, chaotic or slow decay).
     MaxDuration,
+    /// The caller's stop test asked to stop (checked after every period).
+    Stopped,
 }
 
 /// Outcome of [`run_transient`].
@@ -292,16 +296,21 @@ pub struct TransientReport {
     pub end: TransientEnd,
     /// Last relative change `min_n ‖p_k − p_{k−n}‖ / ‖p_k‖`.
     pub change: f64,
+    /// Integration work.
+    pub stats: Stats,
 }
 
 /// Integrate period by period from `state` until successive stroboscopic points repeat (period `n ≤ max_n`,
-/// `n` consecutive points within tolerance) or `max_periods` have elapsed, whichever comes first.
+/// `n` consecutive points within tolerance) or `max_periods` have elapsed, whichever comes first. `stop` is
+/// asked after every period (e.g. an interrupt flag); when it answers `true` the transient ends
+/// [`TransientEnd::Stopped`].
 pub fn run_transient<S, M>(
     sys: &mut S,
     stepper: &mut M,
     state: &mut State,
     settings: &TransientSettings,
     limits: &Limits,
+    stop: &dyn Fn() -> bool,
 ) -> Result<TransientReport, AnalysisError>
 where
     S: OdeSystem + ?Sized,
@@ -314,8 +323,13 @@ where
     let mut ring = vec![state.y.clone(); keep];
     let t0 = state.t;
     let mut change = f64::INFINITY;
+    let mut stats = Stats::default();
     for k in 1..=settings.max_periods {
-        integrate(sys, stepper, state, t0 + k as f64 * period, limits, &mut ())?;
+        let out = integrate(sys, stepper, state, t0 + k as f64 * period, limits, &mut ())?;
+        super::add_stats(&mut stats, &out.stats);
+        if stop() {
+            return Ok(TransientReport { periods: k, end: TransientEnd::Stopped, change, stats });
+        }
         let slot = (k as usize) % keep;
         ring[slot].copy_from_slice(&state.y);
         if k < settings.min_periods {
@@ -332,9 +346,9 @@ where
             }
             change = change.min(d(at(0), at(n)) / scale.max(f64::MIN_POSITIVE));
             if (0..n).all(|j| d(at(j), at(j + n)) <= tol) {
-                return Ok(TransientReport { periods: k, end: TransientEnd::Settled { n }, change });
+                return Ok(TransientReport { periods: k, end: TransientEnd::Settled { n }, change, stats });
             }
         }
     }
-    Ok(TransientReport { periods: settings.max_periods, end: TransientEnd::MaxDuration, change })
+    Ok(TransientReport { periods: settings.max_periods, end: TransientEnd::MaxDuration, change, stats })
 }

@@ -9,8 +9,12 @@ use crate::model::{Equations, GearParams, Harmonics};
 use crate::sfd::{Cavitation, EndCondition, EvaluatorMode, SfdError, SfdParams};
 use serde::{Deserialize, Serialize};
 
-/// The configuration format version this build reads and writes.
-pub const SCHEMA_VERSION: u32 = 1;
+/// The configuration format version this build writes. Version 1 files (one `output.periods` for the
+/// analysis window and the recorded history, no `[study]` section) are still read.
+pub const SCHEMA_VERSION: u32 = 2;
+
+/// Configuration versions this build reads.
+pub const READABLE_SCHEMA_VERSIONS: [u32; 2] = [1, 2];
 
 /// A configuration error. The text always names the key, the value and the allowed range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -242,10 +246,118 @@ pub struct IntegratorToml {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputToml {
-    /// System periods analysed (and recorded) after the transient.
-    pub periods: u32,
+    /// Version 1 only: system periods analysed and recorded after the transient (version 2 splits it
+    /// into `window_periods` and `recorded_periods`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub periods: Option<u32>,
+    /// System periods after the transient over which peak-to-peak values and statistics are taken.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window_periods: Option<u32>,
+    /// System periods of state history recorded (the last ones before the end of the case).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recorded_periods: Option<u32>,
     /// Samples per system period of the recorded history.
     pub samples_per_period: u32,
+}
+
+/// Output settings after validation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OutputSettings {
+    /// Statistics window (system periods).
+    pub window_periods: u32,
+    /// Recorded history (system periods).
+    pub recorded_periods: u32,
+    /// Samples per system period of the recorded history.
+    pub samples_per_period: u32,
+}
+
+/// Sweep direction of a continuation chain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SweepDirectionToml {
+    /// Increasing speed.
+    Forward,
+    /// Decreasing speed.
+    Backward,
+}
+
+/// `[study]` (config version 2; absent in version 1 files, which get these defaults): the forward and
+/// backward speed sweeps of `gearsfd study` and `gearsfd sweep`. Command-line flags override each key.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StudyToml {
+    /// Damper variants run side by side (`"sfd"`, `"none"`, `"linear"`).
+    pub dampers: Vec<DamperKind>,
+    /// Sweep directions (`"forward"`, `"backward"`).
+    pub directions: Vec<SweepDirectionToml>,
+    /// Statistics window per speed (system periods).
+    pub window_periods: u32,
+    /// State history recorded per speed (system periods).
+    pub recorded_periods: u32,
+    /// Stroboscopic points per speed, all recorded; the motion classification uses exactly this set.
+    pub poincare_points: u32,
+    /// Transient cap under continuation (s), or `"auto"` = the automatic transient of
+    /// `integrator.transient_s` (5 time constants of the slowest linearised mode).
+    pub transient_cap_s: Auto<f64>,
+    /// A continuation transient that reaches its cap unsettled is extended up to this multiple of the cap
+    /// and recorded `settled = false` if it still has not settled.
+    pub transient_extension: u32,
+    /// Compute Lyapunov exponents at every speed.
+    pub lyapunov: bool,
+    /// Number of Lyapunov exponents (1 … 16).
+    pub lyapunov_exponents: u32,
+    /// Settling periods of the tangent frame before accumulation.
+    pub lyapunov_settle_periods: u32,
+    /// Accumulated periods of the first estimate.
+    pub lyapunov_periods: u32,
+    /// Whenever the first estimate gives λ1 > 0, the accumulation doubles until two successive estimates
+    /// agree within `lyapunov_agreement` (relative) or this many accumulated periods are reached.
+    pub lyapunov_max_periods: u32,
+    /// Relative agreement of two successive λ1 estimates that ends the extension.
+    pub lyapunov_agreement: f64,
+    /// A point is chaotic only if λ1 exceeds max(2 × spread, this floor) (1/s) …
+    pub chaos_floor_1_s: f64,
+    /// … and the Poincaré set has a correlation dimension above this (and diverging neighbours).
+    pub chaos_min_correlation_dimension: f64,
+    /// Largest period multiple n tried by shooting.
+    pub max_period: u32,
+    /// Two period-n attractors differ when the Hausdorff distance between their n-point sets exceeds
+    /// this fraction of the attractor size (dimensionless state).
+    pub bistable_tolerance: f64,
+    /// Two non-periodic attractors differ when the PPV of some lateral coordinate differs by more than
+    /// this fraction.
+    pub bistable_ppv_tolerance: f64,
+    /// Bisect along the continued periodic orbit to locate each bifurcation event.
+    pub refine: bool,
+    /// Speed resolution of the refinement (rpm).
+    pub refine_tolerance_rpm: f64,
+}
+
+impl Default for StudyToml {
+    fn default() -> Self {
+        Self {
+            dampers: vec![DamperKind::Sfd, DamperKind::None],
+            directions: vec![SweepDirectionToml::Forward, SweepDirectionToml::Backward],
+            window_periods: 200,
+            recorded_periods: 64,
+            poincare_points: 200,
+            transient_cap_s: Auto::Word(AutoWord::Auto),
+            transient_extension: 2,
+            lyapunov: true,
+            lyapunov_exponents: 2,
+            lyapunov_settle_periods: 300,
+            lyapunov_periods: 300,
+            lyapunov_max_periods: 4000,
+            lyapunov_agreement: 0.1,
+            chaos_floor_1_s: 5.0,
+            chaos_min_correlation_dimension: 1.2,
+            max_period: 8,
+            bistable_tolerance: 1e-3,
+            bistable_ppv_tolerance: 0.05,
+            refine: false,
+            refine_tolerance_rpm: 1.0,
+        }
+    }
 }
 
 /// `[sweep]`.
@@ -282,6 +394,9 @@ pub struct ConfigToml {
     pub output: OutputToml,
     #[allow(missing_docs)]
     pub sweep: SweepToml,
+    /// Absent in version 1 files.
+    #[serde(default)]
+    pub study: StudyToml,
 }
 
 impl Default for ConfigToml {
@@ -347,8 +462,14 @@ impl Default for ConfigToml {
                 initial_state: InitialState::Static,
                 max_steps: 100_000_000,
             },
-            output: OutputToml { periods: 64, samples_per_period: 32 },
+            output: OutputToml {
+                periods: None,
+                window_periods: Some(64),
+                recorded_periods: Some(64),
+                samples_per_period: 32,
+            },
             sweep: SweepToml { speed_min_rpm: 2000.0, speed_max_rpm: 20000.0, speed_step_rpm: 200.0 },
+            study: StudyToml::default(),
         }
     }
 }
@@ -394,9 +515,11 @@ pub struct RunConfig {
     /// Integrator.
     pub integrator: IntegratorSettings,
     /// Output.
-    pub output: OutputToml,
+    pub output: OutputSettings,
     /// Sweep range.
     pub sweep: SweepToml,
+    /// Study settings.
+    pub study: StudyToml,
 }
 
 impl Default for RunConfig {
@@ -458,11 +581,11 @@ impl RunConfig {
     pub fn from_toml(t: ConfigToml) -> Result<Self, ConfigError> {
         let mut errors = Vec::new();
         let mut c = Check { errors: &mut errors };
-        if t.schema_version != SCHEMA_VERSION {
+        if !READABLE_SCHEMA_VERSIONS.contains(&t.schema_version) {
             c.errors.push(invalid(
                 "schema_version",
                 t.schema_version,
-                format!("this build reads version {SCHEMA_VERSION}"),
+                format!("this build reads versions {READABLE_SCHEMA_VERSIONS:?}"),
             ));
         }
         let g = &t.gears;
@@ -557,8 +680,45 @@ impl RunConfig {
         if i.max_steps == 0 {
             c.errors.push(invalid("integrator.max_steps", 0, "must be ≥ 1"));
         }
-        if t.output.periods == 0 {
-            c.errors.push(invalid("output.periods", 0, "must be ≥ 1"));
+        let o = &t.output;
+        let output = match (t.schema_version, o.periods, o.window_periods, o.recorded_periods) {
+            (1, Some(p), None, None) => Some((p, p)),
+            (1, None, _, _) => {
+                c.errors.push(invalid(
+                    "output.periods",
+                    "(missing)",
+                    "a version 1 file needs output.periods",
+                ));
+                None
+            }
+            (1, Some(_), _, _) => {
+                c.errors.push(invalid(
+                    "output.window_periods",
+                    "(present)",
+                    "a version 1 file has output.periods only; write schema_version = 2 to use window_periods and recorded_periods",
+                ));
+                None
+            }
+            (_, Some(p), _, _) => {
+                c.errors.push(invalid(
+                    "output.periods",
+                    p,
+                    "version 2 splits it: use output.window_periods (statistics) and output.recorded_periods (history)",
+                ));
+                None
+            }
+            (_, None, Some(w), Some(r)) => Some((w, r)),
+            (_, None, w, _) => {
+                let key = if w.is_none() { "output.window_periods" } else { "output.recorded_periods" };
+                c.errors.push(invalid(key, "(missing)", "required in a version 2 file"));
+                None
+            }
+        };
+        if let Some((w, _)) = output
+            && w == 0
+        {
+            let key = if o.periods.is_some() { "output.periods" } else { "output.window_periods" };
+            c.errors.push(invalid(key, 0, "must be ≥ 1"));
         }
         if t.output.samples_per_period == 0 {
             c.errors.push(invalid("output.samples_per_period", 0, "must be ≥ 1"));
@@ -574,9 +734,60 @@ impl RunConfig {
                 format!("must be ≥ sweep.speed_min_rpm = {}", w.speed_min_rpm),
             ));
         }
+        let st = &t.study;
+        if st.dampers.is_empty() {
+            c.errors.push(invalid(
+                "study.dampers",
+                "[]",
+                "must list at least one of \"sfd\", \"none\", \"linear\"",
+            ));
+        }
+        if st.directions.is_empty() {
+            c.errors.push(invalid("study.directions", "[]", "must list \"forward\", \"backward\" or both"));
+        }
+        for (key, v) in
+            [("study.window_periods", st.window_periods), ("study.poincare_points", st.poincare_points)]
+        {
+            if v < 2 {
+                c.errors.push(invalid(key, v, "must be an integer ≥ 2"));
+            }
+        }
+        if st.transient_extension == 0 {
+            c.errors.push(invalid(
+                "study.transient_extension",
+                0,
+                "must be an integer ≥ 1 (1 = no extension)",
+            ));
+        }
+        if let Some(x) = st.transient_cap_s.value() {
+            c.positive("study.transient_cap_s", x);
+        }
+        if !(1..=16).contains(&st.lyapunov_exponents) {
+            c.errors.push(invalid("study.lyapunov_exponents", st.lyapunov_exponents, "must be in 1…16"));
+        }
+        if st.lyapunov_periods == 0 {
+            c.errors.push(invalid("study.lyapunov_periods", 0, "must be ≥ 1"));
+        }
+        if st.lyapunov_max_periods < st.lyapunov_periods {
+            c.errors.push(invalid(
+                "study.lyapunov_max_periods",
+                st.lyapunov_max_periods,
+                format!("must be ≥ study.lyapunov_periods = {}", st.lyapunov_periods),
+            ));
+        }
+        c.positive("study.lyapunov_agreement", st.lyapunov_agreement);
+        c.non_negative("study.chaos_floor_1_s", st.chaos_floor_1_s);
+        c.non_negative("study.chaos_min_correlation_dimension", st.chaos_min_correlation_dimension);
+        if !(1..=16).contains(&st.max_period) {
+            c.errors.push(invalid("study.max_period", st.max_period, "must be in 1…16"));
+        }
+        c.positive("study.bistable_tolerance", st.bistable_tolerance);
+        c.positive("study.bistable_ppv_tolerance", st.bistable_ppv_tolerance);
+        c.positive("study.refine_tolerance_rpm", st.refine_tolerance_rpm);
         if let Some(e) = errors.into_iter().next() {
             return Err(e);
         }
+
         let gears = GearParams {
             teeth: g.teeth,
             module_m: g.module_m,
@@ -648,13 +859,27 @@ impl RunConfig {
             linear_damping_n_s_m: s.linear_damping_n_s_m,
             sfd,
             oil_density_kg_m3: t.sfd.density_kg_m3,
-            output: t.output.clone(),
+            output: {
+                let (window_periods, recorded_periods) = output.unwrap_or((1, 1));
+                OutputSettings { window_periods, recorded_periods, samples_per_period: o.samples_per_period }
+            },
             sweep: t.sweep.clone(),
+            study: t.study.clone(),
             integrator,
             gears,
-            toml: t,
+            toml: current_version(t),
         })
     }
+}
+
+/// A version-1 file resolved to the current version (the recorded configuration is always current).
+fn current_version(mut t: ConfigToml) -> ConfigToml {
+    if let Some(p) = t.output.periods.take() {
+        t.output.window_periods = Some(p);
+        t.output.recorded_periods = Some(p);
+    }
+    t.schema_version = SCHEMA_VERSION;
+    t
 }
 
 fn to_toml_string(t: &ConfigToml) -> String {
@@ -674,5 +899,38 @@ pub fn check_speed_rpm(key: &str, v: f64) -> Result<f64, ConfigError> {
         Ok(v)
     } else {
         Err(invalid(key, v, "must be finite, > 0 and ≤ 1e6 rpm"))
+    }
+}
+
+/// Embedded parameter sets, selectable with `--preset NAME` (`gearsfd params --preset NAME` prints one).
+pub mod presets {
+    use super::{ConfigError, ConfigToml, RunConfig, invalid};
+    use crate::model::Equations;
+
+    /// The preset names, in documentation order.
+    pub const NAMES: [&str; 2] = ["default", "as_printed"];
+
+    /// The preset `gearsfd study` uses when none is given.
+    pub const STUDY_DEFAULT: &str = "default";
+
+    /// The text form of preset `name`.
+    pub fn toml(name: &str) -> Result<ConfigToml, ConfigError> {
+        let mut t = ConfigToml::default();
+        match name {
+            // The documented default set (a proposal: the seed's Tables 1 and 2 are missing).
+            "default" => {}
+            // The default set with the seed's printed Eq. (8) signs (the torsional mesh coefficients as
+            // differences), to reproduce the seed's equations as published.
+            "as_printed" => t.mesh.equations = Equations::AsPrinted,
+            other => {
+                return Err(invalid("--preset", other, format!("must be one of {}", NAMES.join(", "))));
+            }
+        }
+        Ok(t)
+    }
+
+    /// Preset `name`, validated.
+    pub fn get(name: &str) -> Result<RunConfig, ConfigError> {
+        RunConfig::from_toml(toml(name)?)
     }
 }

@@ -22,12 +22,29 @@ use std::ops::ControlFlow;
 /// Failure of a right-hand-side or Jacobian evaluation (e.g. a damper driven beyond its clearance).
 /// The message names the quantity and its value; `t` is the model time of the evaluation.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{message} (at t = {t})")]
+#[error("{message} (at model time t = {t})")]
 pub struct EvalError {
     /// Time of the failed evaluation, in the system's own time unit.
     pub t: f64,
+    /// What kind of failure, for callers that react to it (a sweep records a failed point with it).
+    pub kind: EvalKind,
     /// What went wrong, with the offending value and the allowed range.
     pub message: String,
+}
+
+/// The kind of an [`EvalError`], in terms any model can use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EvalKind {
+    /// The state left the domain where the model is defined (e.g. a damper journal at its
+    /// eccentricity limit).
+    DomainLimit,
+    /// A non-finite input reached the model.
+    NonFinite,
+    /// An inner solver of the model failed (e.g. a film solve that did not converge).
+    Solver,
+    /// Anything else.
+    Other,
 }
 
 /// A first-order system `y' = f(t, y)` of fixed dimension.

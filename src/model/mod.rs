@@ -16,4 +16,4 @@ mod trig;
 
 pub use params::{Equations, GearParams, Harmonics};
 pub use reduced::{DIM, GearRotor, MeshState, STATE_NAMES};
-pub use support::{Journal, LinearDamper, SupportForce, SupportForceValue};
+pub use support::{Journal, LinearDamper, SupportError, SupportForce, SupportForceValue};

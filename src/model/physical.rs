@@ -114,7 +114,7 @@ impl OdeSystem for PhysicalModel {
                 let j = Journal { x_m: q[base], y_m: q[base + 1], vx_m_s: v[base], vy_m_s: v[base + 1] };
                 film[k] = d
                     .evaluate(&j, false)
-                    .map_err(|message| EvalError { t, message: format!("damper {}: {message}", k + 1) })?
+                    .map_err(|e| EvalError { t, kind: e.kind(), message: format!("damper {}: {e}", k + 1) })?
                     .force_n;
             }
         }

@@ -353,9 +353,10 @@ impl GearRotor {
             vx_m_s: y[base + 1] * vb,
             vy_m_s: y[base + 3] * vb,
         };
-        let v = d.evaluate(&j, with_jac).map_err(|message| EvalError {
+        let v = d.evaluate(&j, with_jac).map_err(|e| EvalError {
             t: tau,
-            message: format!("damper {} at t = {:.6e} s: {message}", k + 1, tau / c.omega_n),
+            kind: e.kind(),
+            message: format!("damper {} at t = {:.6e} s: {e}", k + 1, tau / c.omega_n),
         })?;
         let inv_coe = c.inv_m[k] / (c.b1 * c.omega_n * c.omega_n);
         let f = [v.force_n[0] * inv_coe, v.force_n[1] * inv_coe];

@@ -14,6 +14,28 @@ pub struct Journal {
     pub vy_m_s: f64,
 }
 
+/// Why a support force could not be evaluated.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SupportError {
+    /// The squeeze film failed (eccentricity limit, non-finite input, solver failure).
+    #[error(transparent)]
+    Film(#[from] crate::sfd::SfdError),
+}
+
+impl SupportError {
+    /// The evaluation-failure kind a driver reports for this error.
+    pub fn kind(&self) -> crate::integrate::EvalKind {
+        use crate::integrate::EvalKind;
+        use crate::sfd::SfdError as E;
+        match self {
+            Self::Film(E::EccentricityLimit { .. }) => EvalKind::DomainLimit,
+            Self::Film(E::NonFiniteInput { .. }) => EvalKind::NonFinite,
+            Self::Film(E::LcpNoConvergence { .. } | E::NotPositiveDefinite { .. }) => EvalKind::Solver,
+            Self::Film(E::InvalidParameter { .. }) => EvalKind::Other,
+        }
+    }
+}
+
 /// Film force on the journal (N) and, when asked, its derivatives `jac[i][j] = ∂F_i/∂(x, y, ẋ, ẏ)_j`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SupportForceValue {
@@ -27,8 +49,8 @@ pub struct SupportForceValue {
 pub trait SupportForce: std::fmt::Debug + Send {
     /// Short description for summaries ("linear viscous 3000 N s/m", "sfd gumbel fast", …).
     fn describe(&self) -> String;
-    /// Film force (and its derivatives if `with_jacobian`). The error text names the offending quantity.
-    fn evaluate(&mut self, j: &Journal, with_jacobian: bool) -> Result<SupportForceValue, String>;
+    /// Film force (and its derivatives if `with_jacobian`). The error names the offending quantity.
+    fn evaluate(&mut self, j: &Journal, with_jacobian: bool) -> Result<SupportForceValue, SupportError>;
     /// A boxed copy (each parallel case owns its dampers).
     fn box_clone(&self) -> Box<dyn SupportForce>;
 }
@@ -51,7 +73,7 @@ impl SupportForce for LinearDamper {
         format!("linear viscous {} N s/m", self.damping_n_s_m)
     }
 
-    fn evaluate(&mut self, j: &Journal, _with_jacobian: bool) -> Result<SupportForceValue, String> {
+    fn evaluate(&mut self, j: &Journal, _with_jacobian: bool) -> Result<SupportForceValue, SupportError> {
         let c = self.damping_n_s_m;
         Ok(SupportForceValue {
             force_n: [-c * j.vx_m_s, -c * j.vy_m_s],
@@ -80,13 +102,12 @@ impl SupportForce for crate::sfd::SfdForceModel {
         format!("sfd {cav} {mode} {}x{}", p.n_theta, p.n_z)
     }
 
-    fn evaluate(&mut self, j: &Journal, with_jacobian: bool) -> Result<SupportForceValue, String> {
+    fn evaluate(&mut self, j: &Journal, with_jacobian: bool) -> Result<SupportForceValue, SupportError> {
         if with_jacobian {
-            let (force_n, jac) =
-                self.force_and_jacobian(j.x_m, j.y_m, j.vx_m_s, j.vy_m_s).map_err(|e| e.to_string())?;
+            let (force_n, jac) = self.force_and_jacobian(j.x_m, j.y_m, j.vx_m_s, j.vy_m_s)?;
             Ok(SupportForceValue { force_n, jac })
         } else {
-            let force_n = self.force(j.x_m, j.y_m, j.vx_m_s, j.vy_m_s).map_err(|e| e.to_string())?;
+            let force_n = self.force(j.x_m, j.y_m, j.vx_m_s, j.vy_m_s)?;
             Ok(SupportForceValue { force_n, jac: [[0.0; 4]; 2] })
         }
     }

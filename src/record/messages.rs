@@ -144,6 +144,59 @@ pub struct CaseInfo {
     pub state_samples_per_period: u32,
     /// System periods recorded in `/state`.
     pub state_recorded_periods: u32,
+    /// v2: damper model at both locations.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damper: Option<Damper>,
+    /// v2: index of the continuation chain in the plan (absent for a single run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chain: Option<u32>,
+    /// v2: index of the point along its chain (0 = first speed of the chain).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub point_index: Option<u32>,
+    /// v2: where the case started.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<CaseStart>,
+    /// v2: statistics window in system periods.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window_periods: Option<u32>,
+    /// v2: stroboscopic points of the case.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub poincare_points: Option<u32>,
+}
+
+/// Damper model of a case (`/case.damper`, `/sweep.damper`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Damper {
+    /// The finite-element squeeze-film damper.
+    Sfd,
+    /// No film force (squirrel cages only).
+    None,
+    /// The equivalent linear viscous damper.
+    Linear,
+}
+
+impl Damper {
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Sfd => "sfd",
+            Self::None => "none",
+            Self::Linear => "linear",
+        }
+    }
+}
+
+/// Where a case started (`/case.start`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CaseStart {
+    /// The static equilibrium, with the full automatic transient.
+    Static,
+    /// The seed's 0.1 in every dimensionless component.
+    Seed,
+    /// The previous point's end state (continuation).
+    Handover,
 }
 
 /// `/state`: a block of equally spaced samples; row i is at `t0_s + i·dt_s`.
@@ -270,6 +323,20 @@ pub enum Bifurcation {
     PeriodDoubling,
     /// A complex pair outside the unit circle (the seed's "Hopf").
     NeimarkSacker,
+    /// v2: the largest |μ| equals 1 within the tolerance (a bifurcation point or a non-hyperbolic orbit).
+    Marginal,
+}
+
+/// The role of a Floquet result (`/stability/floquet.role`, v2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FloquetRole {
+    /// The periodic orbit of the observed motion (shooting from the end state).
+    Attractor,
+    /// The orbit continued by shooting from the previous speed's family orbit (stable or not).
+    Family,
+    /// The seed's monodromy from the end state (an orbit only when the motion is periodic).
+    SteadyState,
 }
 
 /// A bifurcation located between two speeds of a sweep (never [`Bifurcation::None`]).
@@ -320,6 +387,20 @@ pub struct FloquetResult {
     pub newton_iterations: u32,
     /// Relative check |∏μ − exp(∫tr J)| / exp(∫tr J).
     pub precision: f64,
+    /// v2: which orbit these multipliers belong to.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub role: Option<FloquetRole>,
+    /// v2: whether the monodromy is that of a periodic orbit (false for the steady-state monodromy of
+    /// non-periodic motion: such multipliers are never used for events).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub periodic_orbit: Option<bool>,
+    /// v2: family only: continued from the previous point's family orbit (false: a new family).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub continued: Option<bool>,
+    /// v2: point on the orbit at phase 0, dimensionless (seed Eq. 23 order and scaling), for attractor and
+    /// family orbits; resume continues the family from it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orbit_state: Option<[f64; STATE_DIM]>,
 }
 
 /// Running exponents of a Lyapunov computation.
@@ -354,6 +435,16 @@ pub struct LyapunovResult {
     pub convergence_1_s: f64,
     /// Convergence history.
     pub history: LyapunovHistory,
+    /// v2: spread of each exponent in 1/s (max − min of its running estimate over the last half of the
+    /// history: a full range).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spread_1_s: Option<Vec<f64>>,
+    /// v2: doublings of the accumulation by the adaptive extension.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub extensions: Option<u32>,
+    /// v2: started on the attractor's converged periodic orbit (else from the end state).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from_orbit: Option<bool>,
 }
 
 /// Motion class of a case (DESIGN §5).
@@ -384,6 +475,82 @@ pub struct MeshForceStats {
     pub separated_fraction: f64,
     /// Fraction of time in back-side contact.
     pub back_contact_fraction: f64,
+    /// v2: peak-to-peak dynamic transmission error x_r in µm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dte_ppv_um: Option<f64>,
+    /// v2: tooth-impact regime.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub impact_regime: Option<ImpactRegime>,
+}
+
+/// Tooth-impact regime of a stage (Kahraman & Singh 1990).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ImpactRegime {
+    /// Drive-side contact throughout.
+    None,
+    /// Separation without back-side contact.
+    SingleSided,
+    /// Separation and back-side contact.
+    DoubleSided,
+}
+
+/// How a case's transient ended (`/summary.transient`, v2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransientInfo {
+    /// Discarded system periods.
+    pub periods: u64,
+    /// Discarded duration in s.
+    pub duration_s: f64,
+    /// `poincare_settled`, `time_constants` or `cap`.
+    pub ended_by: TransientEndedBy,
+    /// Whether the stroboscopic points repeated.
+    pub settled: bool,
+    /// Period multiple of the repetition, when settled.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settle_period_n: Option<u32>,
+    /// Periods added beyond the cap by the extension.
+    pub extended_periods: u64,
+}
+
+/// Why a transient ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TransientEndedBy {
+    /// Successive stroboscopic points repeated.
+    PoincareSettled,
+    /// The full automatic transient elapsed.
+    TimeConstants,
+    /// The continuation cap (possibly extended) elapsed.
+    Cap,
+}
+
+/// Force transmitted to the housing by one support (`/summary.support_force`, v2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SupportForceStats {
+    /// Mean force [fx, fy] in N (the static load).
+    pub mean_n: [f64; 2],
+    /// Peak-to-peak of the x and y components in N.
+    pub ppv_n: [f64; 2],
+    /// RMS of the dynamic part |F − F̄| in N.
+    pub rms_dynamic_n: f64,
+    /// Largest |F| in N.
+    pub max_n: f64,
+}
+
+/// Film results at one damper (`/summary.film`, v2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FilmStats {
+    /// Largest eccentricity ratio (SFD only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_eccentricity_ratio: Option<f64>,
+    /// Largest film force magnitude in N.
+    pub max_force_n: f64,
+    /// Mean power dissipated by the film in W (≥ 0 for a passive film).
+    pub dissipated_power_w: f64,
 }
 
 /// `/summary`: scalar results of one case.
@@ -411,17 +578,82 @@ pub struct CaseSummary {
     pub squeeze_reynolds_number: Option<f64>,
     /// Integrator steps of the case.
     pub steps: u64,
+    /// v2: peak-to-peak in µm of each lateral displacement over the recorded `/state` samples (what a
+    /// reader recomputes from the file); `ppv_um` is dense over the window.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ppv_recorded_um: Option<BTreeMap<String, f64>>,
+    /// v2: statistics window in system periods.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window_periods: Option<u32>,
+    /// v2: how the transient ended.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transient: Option<TransientInfo>,
+    /// v2: why the motion is classified as it is.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motion_reason: Option<String>,
+    /// v2: distinct clusters of the stroboscopic points.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clusters: Option<u32>,
+    /// v2: nearest-neighbour divergence rate of the stroboscopic points (per point).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub divergence_rate: Option<f64>,
+    /// v2: correlation dimension of the stroboscopic points.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub correlation_dimension: Option<f64>,
+    /// v2: force transmitted to the housing at damper 1, damper 2 and the gear-4 bearing.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub support_force: Option<[SupportForceStats; 3]>,
+    /// v2: film results at damper 1 and damper 2 (absent without film).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub film: Option<[FilmStats; 2]>,
+    /// v2: dimensionless state at the end of the case (phase 0; seed Eq. 23 order and scaling): where the
+    /// next speed of a chain starts, and where resume starts.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end_state: Option<[f64; STATE_DIM]>,
+}
+
+/// Why a sweep point failed (`/failure.kind`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FailureKind {
+    /// A damper journal reached the eccentricity limit (the film closed).
+    FilmEccentricityLimit,
+    /// The state became NaN or infinite.
+    NonFiniteState,
+    /// The step budget was exhausted.
+    StepLimit,
+    /// The adaptive step size underflowed.
+    StepSizeUnderflow,
+    /// An inner solver failed.
+    Solver,
+    /// Anything else.
+    Other,
+}
+
+/// `/failure` (v2): a sweep point that failed. Its case has a `/case` message and this one, no
+/// `/summary`; the chain continued from the last good state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseFailure {
+    /// Case identifier.
+    pub case_id: u32,
+    /// Kind of failure.
+    pub kind: FailureKind,
+    /// The error, naming the quantity, its value and the allowed range.
+    pub message: String,
 }
 
 /// A jump of the response seen in a sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Jump {
-    /// Speed in rpm of the first case after the jump.
-    pub speed_rpm: f64,
     /// Sweep direction.
     pub direction: Direction,
-    /// State name of the coordinate whose PPV jumps.
+    /// Speed in rpm of the last case before the jump (in sweep order).
+    pub from_rpm: f64,
+    /// Speed in rpm of the first case after the jump.
+    pub to_rpm: f64,
+    /// State name of the coordinate whose PPV jumps most (relative change).
     pub coordinate: String,
     /// PPV before the jump in µm.
     pub from_ppv_um: f64,
@@ -429,36 +661,150 @@ pub struct Jump {
     pub to_ppv_um: f64,
 }
 
-/// A bifurcation located between two consecutive speeds.
+/// Whether a bifurcation event loses or regains stability along the sweep direction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StabilityChange {
+    /// Stable before, unstable after.
+    Loss,
+    /// Unstable before, stable after (multipliers re-entering the unit circle).
+    Gain,
+}
+
+/// How an event was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventSource {
+    /// The continued family orbit changed stability between adjacent speeds.
+    StabilityChange,
+    /// The family stopped converging at a jump with its leading multiplier real and near 1 (a fold).
+    FamilyLost,
+}
+
+/// A bifurcation located between two consecutive speeds along the continued orbit family.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BifurcationEvent {
+    /// Sweep direction.
+    pub direction: Direction,
     /// Lower end of the speed interval in rpm.
     pub speed_lo_rpm: f64,
     /// Upper end of the speed interval in rpm.
     pub speed_hi_rpm: f64,
-    /// Sweep direction.
-    pub direction: Direction,
-    /// Bifurcation type.
+    /// Bifurcation type, from the critical multiplier on the unstable side.
     pub bifurcation: BifurcationKind,
+    /// Loss or gain of stability in the sweep direction.
+    pub change: StabilityChange,
+    /// How it was found.
+    pub source: EventSource,
+    /// Critical multiplier [re, im] on the unstable side (for a fold from a lost family: the last one).
+    pub critical_multiplier: [f64; 2],
+    /// Refined speed in rpm (bisection along the family; `--refine`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refined_speed_rpm: Option<f64>,
+    /// Critical multiplier [re, im] at the refined speed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refined_multiplier: Option<[f64; 2]>,
 }
 
-/// `/sweep`: sweep-level results of one support variant.
+/// A speed range [lo, hi] in rpm of one sweep direction.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpeedRange {
+    /// Sweep direction.
+    pub direction: Direction,
+    /// First speed of the range in rpm.
+    pub lo_rpm: f64,
+    /// Last speed of the range in rpm.
+    pub hi_rpm: f64,
+}
+
+/// A range of one motion class along a sweep direction.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClassRange {
+    /// Sweep direction.
+    pub direction: Direction,
+    /// Motion class (`unclassified` also for failed points' neighbours never).
+    pub class: MotionClass,
+    /// Period multiple n for periodic ranges.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub period_n: Option<u32>,
+    /// First speed in rpm.
+    pub lo_rpm: f64,
+    /// Last speed in rpm.
+    pub hi_rpm: f64,
+}
+
+/// Why forward and backward attractors differ at a speed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BistableReason {
+    /// The motion classes differ.
+    Class,
+    /// Both periodic with different periods n.
+    Period,
+    /// Both period-n, Hausdorff distance between the n-point sets above tolerance.
+    Orbit,
+    /// Both non-periodic, some lateral PPV differs by more than the tolerance.
+    Amplitude,
+}
+
+/// A bistable speed range: forward and backward attractors differ at every grid speed in [lo, hi].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BistableRange {
+    /// First differing speed in rpm.
+    pub lo_rpm: f64,
+    /// Last differing speed in rpm.
+    pub hi_rpm: f64,
+    /// Why they differ at the first speed.
+    pub reason: BistableReason,
+}
+
+/// The largest value of a per-case quantity over a sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepMax {
+    /// Quantity: a state name for a PPV (`x1_m`), or `support_1`, `support_2`, `gear4_bearing` for the
+    /// transmitted force (largest |F|).
+    pub quantity: String,
+    /// Sweep direction.
+    pub direction: Direction,
+    /// Speed in rpm.
+    pub speed_rpm: f64,
+    /// Value (µm for a PPV, N for a force).
+    pub value: f64,
+}
+
+/// `/sweep` (v2): sweep-level results of one damper variant, computed from its cases (forward and backward).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepResult {
-    /// Support variant (matches the `/case` label).
+    /// Damper variant.
+    pub damper: Damper,
+    /// Support label (matches the `/case` label).
     pub label: String,
     /// Speeds in rpm, increasing.
     pub speeds_rpm: Vec<f64>,
-    /// Cases of the sweep (both directions).
-    pub case_ids: Vec<u32>,
-    /// Bistable speed ranges [lo, hi] in rpm.
-    pub bistable_ranges_rpm: Vec<[f64; 2]>,
+    /// Case id per speed of the forward sweep (same order as `speeds_rpm`; empty without it).
+    pub forward_case_ids: Vec<u32>,
+    /// Case id per speed of the backward sweep (same order as `speeds_rpm`).
+    pub backward_case_ids: Vec<u32>,
+    /// Cases that failed.
+    pub failed_case_ids: Vec<u32>,
+    /// Ranges of constant motion class (and period) per direction.
+    pub class_ranges: Vec<ClassRange>,
+    /// Chaotic ranges per direction.
+    pub chaotic_ranges: Vec<SpeedRange>,
+    /// Bistable ranges.
+    pub bistable_ranges: Vec<BistableRange>,
     /// Jumps of the response.
     pub jumps: Vec<Jump>,
-    /// Bifurcations between consecutive speeds.
+    /// Bifurcations along the continued orbit family.
     pub bifurcation_events: Vec<BifurcationEvent>,
+    /// Largest PPV per lateral coordinate and largest transmitted force per support, per direction.
+    pub maxima: Vec<SweepMax>,
 }
 
 macro_rules! record_message {
@@ -536,6 +882,14 @@ record_message!(
     "/summary",
     "gearsfd.CaseSummary",
     "summary.json",
+    case = |m| Some(m.case_id),
+    time = |_m| None
+);
+record_message!(
+    CaseFailure,
+    "/failure",
+    "gearsfd.CaseFailure",
+    "failure.json",
     case = |m| Some(m.case_id),
     time = |_m| None
 );
@@ -620,4 +974,17 @@ impl Invariants for LyapunovResult {
     }
 }
 impl Invariants for CaseSummary {}
-impl Invariants for SweepResult {}
+impl Invariants for CaseFailure {}
+impl Invariants for SweepResult {
+    fn violation(&self) -> Option<String> {
+        let n = self.speeds_rpm.len();
+        for (name, ids) in
+            [("forward_case_ids", &self.forward_case_ids), ("backward_case_ids", &self.backward_case_ids)]
+        {
+            if !ids.is_empty() && ids.len() != n {
+                return Some(format!("{name} has {} entries, speeds_rpm {n}", ids.len()));
+            }
+        }
+        None
+    }
+}

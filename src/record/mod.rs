@@ -9,20 +9,20 @@
 //!   and gives typed access per case. A truncated file yields every message of its complete
 //!   chunks plus a warning.
 //!
-//! # log_time convention
+//! # log_time convention (schema version 2)
 //!
-//! Each case gets a window of 10¹² ns (1000 s) on the MCAP timeline, in the order in which the
-//! cases' `/case` messages are written (slot k = k-th case announced):
+//! Each case gets a window of 10¹² ns (1000 s) on the MCAP timeline: its slot is its case id, which is
+//! its index in the plan, fixed before anything runs (slot k = case k):
 //!
 //! `log_time_ns = slot × 10¹² + round(t_s × 10⁹)` (t_s clamped to [0, 1000 s)),
 //!
 //! where t_s is the message's own simulated time: 0 for `/case`, `t0_s` for `/state`, `t_s` for
 //! `/sfd/pressure`, the last point's time for `/poincare`. Messages that describe a whole case
-//! (`/stability/*`, `/summary`) and sweep-level messages (`/sweep`) carry no time of their own and
-//! take the next free nanosecond. Finally log_time is made strictly increasing in file order:
-//! `log_time = max(candidate, previous + 1)`. So log_time is always strictly monotonic; it equals
-//! the formula above whenever the producer writes the cases one after another in time order and
-//! simulated times stay below 1000 s.
+//! (`/stability/*`, `/summary`, `/failure`) carry no time of their own and take the next nanosecond
+//! after the case's previous message. Sweep-level messages (`/sweep`) take the slot after all planned
+//! cases. Within a case (and within the sweep level) log_time is strictly increasing:
+//! `log_time = max(candidate, previous of the same case + 1)`; across the file it is not, because
+//! points are written in completion order (MCAP readers order by log_time through the chunk indexes).
 //! publish_time = log_time; sequence = 1-based message count in the file. Physical time always
 //! comes from the message fields, never from log_time.
 
@@ -35,21 +35,26 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
+pub mod thread;
+
 pub use messages::{
-    Bifurcation, BifurcationEvent, BifurcationKind, CaseInfo, CaseSummary, CavitationModel, DamperId,
-    Direction, FloquetMethod, FloquetResult, Jump, LyapunovHistory, LyapunovResult, MeshForceStats,
-    MotionClass, PoincareSet, RecordMessage, STATE_DIM, STATE_NAMES, SfdPressure, StateBlock, StateNames,
-    StateRow, SweepDirection, SweepResult,
+    Bifurcation, BifurcationEvent, BifurcationKind, BistableRange, BistableReason, CaseFailure, CaseInfo,
+    CaseStart, CaseSummary, CavitationModel, ClassRange, Damper, DamperId, Direction, EventSource,
+    FailureKind, FilmStats, FloquetMethod, FloquetResult, FloquetRole, ImpactRegime, Jump, LyapunovHistory,
+    LyapunovResult, MeshForceStats, MotionClass, PoincareSet, RecordMessage, STATE_DIM, STATE_NAMES,
+    SfdPressure, SpeedRange, StabilityChange, StateBlock, StateNames, StateRow, SupportForceStats,
+    SweepDirection, SweepMax, SweepResult, TransientEndedBy, TransientInfo,
 };
 pub use reader::{RawMessage, Reader, StateHistory};
-pub use writer::{WriteSummary, Writer, WriterOptions};
+pub use thread::{AnyMessage, WriterThread};
+pub use writer::{WriteSummary, Writer, WriterOptions, free_default_path, partial_path};
 
 /// Version of the message schemas in `schemas/`, stored in the `gearsfd` metadata record.
 /// Bump it on any incompatible schema change.
-pub const SCHEMA_VERSION: &str = "1";
+pub const SCHEMA_VERSION: &str = "2";
 
-/// Schema versions this reader understands.
-pub const SUPPORTED_SCHEMA_VERSIONS: &[&str] = &[SCHEMA_VERSION];
+/// Schema versions this reader understands (version 1 files are read with every version-2 field absent).
+pub const SUPPORTED_SCHEMA_VERSIONS: &[&str] = &["1", SCHEMA_VERSION];
 
 /// Name of the MCAP metadata record describing the run.
 pub const METADATA_NAME: &str = "gearsfd";
@@ -65,7 +70,7 @@ pub const MESSAGE_ENCODING: &str = "json";
 pub const SCHEMA_ENCODING: &str = "jsonschema";
 
 /// All topics with their schema names and schema text, in documentation order.
-pub const TOPICS: [(&str, &str, &str); 8] = [
+pub const TOPICS: [(&str, &str, &str); 9] = [
     (CaseInfo::TOPIC, CaseInfo::SCHEMA_NAME, CaseInfo::SCHEMA_JSON),
     (StateBlock::TOPIC, StateBlock::SCHEMA_NAME, StateBlock::SCHEMA_JSON),
     (PoincareSet::TOPIC, PoincareSet::SCHEMA_NAME, PoincareSet::SCHEMA_JSON),
@@ -73,16 +78,23 @@ pub const TOPICS: [(&str, &str, &str); 8] = [
     (FloquetResult::TOPIC, FloquetResult::SCHEMA_NAME, FloquetResult::SCHEMA_JSON),
     (LyapunovResult::TOPIC, LyapunovResult::SCHEMA_NAME, LyapunovResult::SCHEMA_JSON),
     (CaseSummary::TOPIC, CaseSummary::SCHEMA_NAME, CaseSummary::SCHEMA_JSON),
+    (CaseFailure::TOPIC, CaseFailure::SCHEMA_NAME, CaseFailure::SCHEMA_JSON),
     (SweepResult::TOPIC, SweepResult::SCHEMA_NAME, SweepResult::SCHEMA_JSON),
 ];
 
 /// What the producer tells the writer about the run; stored in the `gearsfd` metadata record.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct RunInfo {
     /// The command line of the run, as one string.
     pub command_line: String,
     /// The full resolved run configuration as TOML text.
     pub config_toml: String,
+    /// The embedded preset the configuration came from (`None` for a configuration file).
+    pub preset: Option<String>,
+    /// The plan (cases, chains and settings fixed before anything runs), as JSON.
+    pub plan_json: Option<String>,
+    /// Number of planned cases: case k has log_time slot k; sweep-level messages take slot `case_slots`.
+    pub case_slots: u64,
 }
 
 /// The `gearsfd` metadata record of a recording.
@@ -96,6 +108,10 @@ pub struct RecordingMetadata {
     pub command_line: String,
     /// Full resolved run configuration as TOML text.
     pub config_toml: String,
+    /// v2: the preset name, if the configuration came from one.
+    pub preset: Option<String>,
+    /// v2: the plan as JSON.
+    pub plan_json: Option<String>,
 }
 
 /// How the producer ended the file (the `gearsfd.end` metadata record).
@@ -215,6 +231,25 @@ pub enum RecordError {
     Finished {
         /// File concerned.
         path: PathBuf,
+    },
+    /// The output file (or its `.partial`) exists and replacing it was not asked for.
+    #[error(
+        "{}: {} exists; pass --force to replace it{}",
+        path.display(),
+        if *partial { "an unfinished recording (.partial)" } else { "the file" },
+        if *partial { ", or --resume to continue it (study); another gearsfd may be writing it" } else { "" }
+    )]
+    Exists {
+        /// The existing file.
+        path: PathBuf,
+        /// It is the `.partial` of an open or killed recording.
+        partial: bool,
+    },
+    /// A copied message names a topic this build does not write.
+    #[error("unknown topic {topic:?}")]
+    UnknownTopic {
+        /// The topic.
+        topic: String,
     },
     /// Installing the Ctrl-C handler failed (e.g. one is installed already).
     #[error("cannot install the Ctrl-C handler: {source}")]

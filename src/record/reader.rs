@@ -474,6 +474,8 @@ fn parse_metadata(map: &BTreeMap<String, String>, path: &Path) -> Result<Recordi
         software_version: get("software_version")?,
         command_line: get("command_line")?,
         config_toml: get("config_toml")?,
+        preset: map.get("preset").cloned(),
+        plan_json: map.get("plan").cloned(),
     })
 }
 

@@ -34,12 +34,56 @@ pub struct WriterOptions {
     pub zstd_level: u32,
     /// zstd worker threads; 0 = compress on the calling thread.
     pub compression_threads: u32,
+    /// [`Writer::create`]: replace an existing `FILE` or `FILE.partial` (the command line's `--force`)
+    /// instead of refusing.
+    pub replace: bool,
 }
 
 impl Default for WriterOptions {
     fn default() -> Self {
-        Self { chunk_size_bytes: 1024 * 1024, zstd_level: 1, compression_threads: 0 }
+        Self { chunk_size_bytes: 1024 * 1024, zstd_level: 1, compression_threads: 0, replace: false }
     }
+}
+
+impl WriterOptions {
+    /// Chunks close only where the producer says ([`Writer::flush`], one chunk per finished point),
+    /// never on size: what a killed run keeps is then deterministic (DESIGN of the recording lifecycle).
+    pub fn groups_only(mut self) -> Self {
+        self.chunk_size_bytes = u64::MAX;
+        self
+    }
+}
+
+/// The file a recording is written to while it is open: `FILE.partial`.
+pub fn partial_path(path: &Path) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".partial");
+    PathBuf::from(name)
+}
+
+/// A default output name that is free: `base` itself if neither it nor its `.partial` exists, else
+/// `stem-2.ext`, `stem-3.ext`, …
+pub fn free_default_path(base: &Path) -> PathBuf {
+    let taken = |p: &Path| p.exists() || partial_path(p).exists();
+    if !taken(base) {
+        return base.to_path_buf();
+    }
+    let stem = base.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let ext = base.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
+    let dir = base.parent().unwrap_or_else(|| Path::new(""));
+    (2u64..)
+        .map(|k| dir.join(format!("{stem}-{k}{ext}")))
+        .find(|p| !taken(p))
+        .unwrap_or_else(|| base.to_path_buf())
+}
+
+/// The file behind a [`Writer::create`] recording: fsync and rename at finish.
+#[derive(Debug)]
+struct Lifecycle {
+    /// A second handle on the open `.partial` file, for fsync.
+    file: File,
+    partial: PathBuf,
+    target: PathBuf,
 }
 
 /// What a finished recording holds.
@@ -67,12 +111,18 @@ pub struct Writer<W: Write + Seek = BufWriter<File>> {
     buf: Vec<u8>,
     chunk_size_bytes: u64,
     bytes_in_chunk: u64,
-    last_log_time_ns: Option<u64>,
-    case_slots: BTreeMap<u32, u64>,
+    /// Last log_time per case (and `u32::MAX + 1` for sweep-level messages).
+    last_log_time_ns: BTreeMap<u64, u64>,
+    /// First slot after the planned cases: sweep-level messages go there.
+    sweep_slot: u64,
     sequence: u32,
     message_count: u64,
     interrupt: Arc<AtomicBool>,
+    lifecycle: Option<Lifecycle>,
 }
+
+/// The key of sweep-level messages in `last_log_time_ns`.
+const SWEEP_KEY: u64 = 1 << 32;
 
 impl<W: Write + Seek> std::fmt::Debug for Writer<W> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -86,29 +136,79 @@ impl<W: Write + Seek> std::fmt::Debug for Writer<W> {
 }
 
 impl Writer<BufWriter<File>> {
-    /// Create (truncate) the recording at `path` and write its `gearsfd` metadata record.
+    /// Start the recording `path` (the recording lifecycle): the file written is `path.partial`, created
+    /// with create-new — that creation is the lock against a second writer. An existing `path` or
+    /// `path.partial` is refused ([`RecordError::Exists`]) unless `options.replace`. The header, the
+    /// `gearsfd` metadata record (with the plan) and the channels are written and fsynced before this
+    /// returns. [`Writer::finish`] fsyncs and renames `path.partial` to `path`.
     pub fn create(
         path: impl AsRef<Path>,
         run: &RunInfo,
         options: WriterOptions,
     ) -> Result<Self, RecordError> {
-        let path = path.as_ref();
+        let target = path.as_ref().to_path_buf();
+        let partial = partial_path(&target);
+        let io = |p: &Path| {
+            let p = p.to_path_buf();
+            move |source| RecordError::Io { path: p, source }
+        };
+        if !options.replace {
+            for (p, is_partial) in [(&target, false), (&partial, true)] {
+                if p.exists() {
+                    return Err(RecordError::Exists { path: p.clone(), partial: is_partial });
+                }
+            }
+        } else if partial.exists() {
+            std::fs::remove_file(&partial).map_err(io(&partial))?;
+        }
         let file =
-            File::create(path).map_err(|source| RecordError::Io { path: path.to_path_buf(), source })?;
-        Self::new(BufWriter::new(file), path, run, options)
+            std::fs::OpenOptions::new().write(true).create_new(true).open(&partial).map_err(|source| {
+                if source.kind() == std::io::ErrorKind::AlreadyExists {
+                    RecordError::Exists { path: partial.clone(), partial: true }
+                } else {
+                    RecordError::Io { path: partial.clone(), source }
+                }
+            })?;
+        let sync = file.try_clone().map_err(io(&partial))?;
+        let mut w = Self::new(BufWriter::new(file), &partial, run, options)?;
+        w.flush()?;
+        sync.sync_all().map_err(io(&partial))?;
+        w.lifecycle = Some(Lifecycle { file: sync, partial, target });
+        Ok(w)
     }
 
     /// Finish the file: close the last chunk, write the end record, the summary section and
-    /// footer, and flush everything to the operating system.
-    pub fn finish(self) -> Result<WriteSummary, RecordError> {
+    /// footer, flush and fsync, and rename `FILE.partial` to `FILE` (files from [`Writer::create`]).
+    pub fn finish(mut self) -> Result<WriteSummary, RecordError> {
         let path = self.path.clone();
+        let lifecycle = self.lifecycle.take();
         let (buffered, summary) = self.finish_into_inner()?;
         buffered
             .into_inner()
             .map_err(|e| RecordError::Io { path: path.clone(), source: e.into_error() })?
             .flush()
-            .map_err(|source| RecordError::Io { path, source })?;
+            .map_err(|source| RecordError::Io { path: path.clone(), source })?;
+        if let Some(l) = lifecycle {
+            l.file.sync_all().map_err(|source| RecordError::Io { path: l.partial.clone(), source })?;
+            std::fs::rename(&l.partial, &l.target)
+                .map_err(|source| RecordError::Io { path: l.target.clone(), source })?;
+            // make the rename itself durable
+            if let Some(dir) = l.target.parent().filter(|d| !d.as_os_str().is_empty())
+                && let Ok(d) = File::open(dir)
+            {
+                let _ = d.sync_all();
+            }
+        }
         Ok(summary)
+    }
+
+    /// fsync what has been flushed (no-op for sinks without a file).
+    pub fn sync(&mut self) -> Result<(), RecordError> {
+        self.flush()?;
+        if let Some(l) = &self.lifecycle {
+            l.file.sync_data().map_err(|source| RecordError::Io { path: l.partial.clone(), source })?;
+        }
+        Ok(())
     }
 }
 
@@ -132,12 +232,18 @@ impl<W: Write + Seek> Writer<W> {
         let mut mcap = mcap::Writer::with_options(sink, write_options).map_err(mcap_err)?;
 
         // Metadata first, right after the header: a truncated file still names its producer.
-        let metadata = BTreeMap::from([
+        let mut metadata = BTreeMap::from([
             ("software_version".to_owned(), env!("CARGO_PKG_VERSION").to_owned()),
             ("schema_version".to_owned(), SCHEMA_VERSION.to_owned()),
             ("command_line".to_owned(), run.command_line.clone()),
             ("config_toml".to_owned(), run.config_toml.clone()),
         ]);
+        if let Some(p) = &run.preset {
+            metadata.insert("preset".to_owned(), p.clone());
+        }
+        if let Some(p) = &run.plan_json {
+            metadata.insert("plan".to_owned(), p.clone());
+        }
         mcap.write_metadata(&Metadata { name: METADATA_NAME.to_owned(), metadata }).map_err(mcap_err)?;
 
         // All channels up front, so channel ids are the same in every recording.
@@ -156,11 +262,12 @@ impl<W: Write + Seek> Writer<W> {
             buf: Vec::with_capacity(64 * 1024),
             chunk_size_bytes: options.chunk_size_bytes.max(1),
             bytes_in_chunk: 0,
-            last_log_time_ns: None,
-            case_slots: BTreeMap::new(),
+            last_log_time_ns: BTreeMap::new(),
+            sweep_slot: run.case_slots,
             sequence: 0,
             message_count: 0,
             interrupt: Arc::new(AtomicBool::new(false)),
+            lifecycle: None,
         })
     }
 
@@ -202,7 +309,7 @@ impl<W: Write + Seek> Writer<W> {
             EncodeFailure::NonFinite(field) => RecordError::NonFinite { topic, field },
             EncodeFailure::Json(source) => RecordError::Encode { topic, source },
         })?;
-        let (log_time_ns, new_slot) = self.log_time_for(msg)?;
+        let (key, log_time_ns) = self.log_time_for(msg)?;
         let channel_id =
             *self.channel_ids.get(topic).ok_or_else(|| RecordError::Finished { path: self.path.clone() })?;
         let sequence = self.sequence.wrapping_add(1);
@@ -214,10 +321,7 @@ impl<W: Write + Seek> Writer<W> {
 
         self.sequence = sequence;
         self.message_count += 1;
-        self.last_log_time_ns = Some(log_time_ns);
-        if let Some((case_id, slot)) = new_slot {
-            self.case_slots.insert(case_id, slot);
-        }
+        self.last_log_time_ns.insert(key, log_time_ns);
         self.bytes_in_chunk += self.buf.len() as u64 + MESSAGE_RECORD_OVERHEAD_BYTES;
         if self.bytes_in_chunk >= self.chunk_size_bytes {
             self.flush()?;
@@ -235,32 +339,66 @@ impl<W: Write + Seek> Writer<W> {
         Ok(())
     }
 
-    /// log_time of `msg` under the convention of the module docs, and the case slot it opens.
-    fn log_time_for<M: RecordMessage>(&self, msg: &M) -> Result<(u64, Option<(u32, u64)>), RecordError> {
-        let next_free = self.last_log_time_ns.map_or(0, |t| t.saturating_add(1));
-        let (candidate, new_slot) = match msg.case_id() {
-            None => (next_free, None),
+    /// Copy a message read from another recording (resume, merge) unchanged: same topic, JSON bytes
+    /// and log_time. The message's case must have been announced (its `/case` copied first).
+    pub fn write_raw(
+        &mut self,
+        topic: &str,
+        log_time_ns: u64,
+        case_id: Option<u32>,
+        data: &[u8],
+    ) -> Result<(), RecordError> {
+        let key = match case_id {
+            Some(id) => {
+                if topic != super::CaseInfo::TOPIC && !self.last_log_time_ns.contains_key(&u64::from(id)) {
+                    return Err(RecordError::UnknownCase { topic: "copied message", case_id: id });
+                }
+                u64::from(id)
+            }
+            None => SWEEP_KEY,
+        };
+        let channel_id = *self
+            .channel_ids
+            .get(topic)
+            .ok_or_else(|| RecordError::UnknownTopic { topic: topic.to_owned() })?;
+        let sequence = self.sequence.wrapping_add(1);
+        let header = MessageHeader { channel_id, sequence, log_time: log_time_ns, publish_time: log_time_ns };
+        let path = &self.path;
+        let mcap = self.mcap.as_mut().ok_or_else(|| RecordError::Finished { path: path.clone() })?;
+        mcap.write_to_known_channel(&header, data)
+            .map_err(|source| RecordError::Mcap { path: path.clone(), source })?;
+        self.sequence = sequence;
+        self.message_count += 1;
+        let last = self.last_log_time_ns.entry(key).or_insert(log_time_ns);
+        *last = (*last).max(log_time_ns);
+        self.bytes_in_chunk += data.len() as u64 + MESSAGE_RECORD_OVERHEAD_BYTES;
+        Ok(())
+    }
+
+    /// log_time of `msg` under the convention of the module docs, with the key of its time line (the
+    /// case id, or the sweep level).
+    fn log_time_for<M: RecordMessage>(&self, msg: &M) -> Result<(u64, u64), RecordError> {
+        let (key, slot) = match msg.case_id() {
+            None => (SWEEP_KEY, self.sweep_slot),
             Some(case_id) => {
-                let (slot, new_slot) = match self.case_slots.get(&case_id) {
-                    Some(&slot) => (slot, None),
-                    None if M::TOPIC == CaseInfo::TOPIC => {
-                        let slot = self.case_slots.len() as u64;
-                        (slot, Some((case_id, slot)))
-                    }
-                    None => return Err(RecordError::UnknownCase { topic: M::TOPIC, case_id }),
-                };
-                let candidate = match msg.time_s() {
-                    Some(t_s) => slot.saturating_mul(CASE_WINDOW_NS).saturating_add(time_in_window_ns(t_s)),
-                    None => next_free,
-                };
-                (candidate, new_slot)
+                let key = u64::from(case_id);
+                if M::TOPIC != CaseInfo::TOPIC && !self.last_log_time_ns.contains_key(&key) {
+                    return Err(RecordError::UnknownCase { topic: M::TOPIC, case_id });
+                }
+                (key, key)
             }
         };
-        let log_time = match self.last_log_time_ns {
-            None => candidate,
-            Some(_) => candidate.max(next_free),
+        let base = slot.saturating_mul(CASE_WINDOW_NS);
+        let last = self.last_log_time_ns.get(&key).copied();
+        let candidate = match (msg.time_s(), msg.case_id()) {
+            (Some(t_s), Some(_)) => base.saturating_add(time_in_window_ns(t_s)),
+            _ => last.map_or(base, |t| t.saturating_add(1)),
         };
-        Ok((log_time, new_slot))
+        let log_time = match last {
+            None => candidate,
+            Some(t) => candidate.max(t.saturating_add(1)),
+        };
+        Ok((key, log_time))
     }
 
     /// Finish the file (end record with status `complete`, or `interrupted` if the interrupt

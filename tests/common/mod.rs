@@ -1,5 +1,5 @@
 //! Shared helpers for the integration tests.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
 /// SplitMix64 (Steele, Lea & Flood, OOPSLA 2014), the reference `splitmix64.c` constants: a small
 /// deterministic generator for property tests.
@@ -21,4 +21,49 @@ impl SplitMix64 {
     pub fn range(&mut self, a: f64, b: f64) -> f64 {
         a + (b - a) * self.uniform()
     }
+}
+
+use gearsfd::case::stability::{StabilityOptions, StabilityReport, analyse_case};
+use gearsfd::case::{CaseResult, CaseSink, CaseSpec, Completion, Interrupt, Setup, run_case};
+use gearsfd::config::{DamperKind, RunConfig};
+
+/// One case of `cfg` at `speed` with `damper`, from the configured start, streamed to `sink`.
+pub fn simulate(
+    cfg: &RunConfig,
+    setup: &Setup,
+    speed: f64,
+    damper: DamperKind,
+    sink: &mut dyn CaseSink,
+) -> CaseResult {
+    let mut spec = CaseSpec::single(cfg, setup, speed);
+    spec.damper = damper;
+    match run_case(cfg, setup, &spec, sink, &Interrupt::never()).unwrap() {
+        Completion::Done(r) => r,
+        Completion::Interrupted => panic!("not interrupted"),
+    }
+}
+
+/// `gearsfd stability` as a function: 200 stroboscopic points, then `lyapunov_periods` settle +
+/// accumulated periods of all 16 exponents.
+pub fn analyse(
+    cfg: &RunConfig,
+    setup: &Setup,
+    speed: f64,
+    damper: DamperKind,
+    lyapunov_periods: u32,
+) -> StabilityReport {
+    let mut spec = CaseSpec::single(cfg, setup, speed);
+    spec.damper = damper;
+    spec.window.poincare_points = spec.window.poincare_points.max(200);
+    let Completion::Done(r) =
+        run_case(cfg, setup, &spec, &mut gearsfd::case::NoSink, &Interrupt::never()).unwrap()
+    else {
+        panic!("not interrupted")
+    };
+    let opts = StabilityOptions::single(lyapunov_periods, None, 8);
+    let Completion::Done(p) = analyse_case(cfg, setup, damper, &r, None, &opts, &Interrupt::never()).unwrap()
+    else {
+        panic!("not interrupted")
+    };
+    StabilityReport::of(cfg, &r, &p, 8)
 }

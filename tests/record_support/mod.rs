@@ -7,10 +7,12 @@ use std::collections::BTreeMap;
 use std::f64::consts::PI;
 
 use gearsfd::record::{
-    Bifurcation, BifurcationEvent, BifurcationKind, CaseInfo, CaseSummary, CavitationModel, DamperId,
-    Direction, FloquetMethod, FloquetResult, Jump, LyapunovHistory, LyapunovResult, MeshForceStats,
-    MotionClass, PoincareSet, RecordError, RunInfo, STATE_DIM, SfdPressure, StateBlock, StateNames, StateRow,
-    SweepDirection, SweepResult, Writer,
+    Bifurcation, BifurcationEvent, BifurcationKind, BistableRange, BistableReason, CaseFailure, CaseInfo,
+    CaseStart, CaseSummary, CavitationModel, ClassRange, Damper, DamperId, Direction, EventSource,
+    FailureKind, FilmStats, FloquetMethod, FloquetResult, FloquetRole, ImpactRegime, Jump, LyapunovHistory,
+    LyapunovResult, MeshForceStats, MotionClass, PoincareSet, RecordError, RunInfo, STATE_DIM, SfdPressure,
+    SpeedRange, StabilityChange, StateBlock, StateNames, StateRow, SupportForceStats, SweepDirection,
+    SweepMax, SweepResult, TransientEndedBy, TransientInfo, Writer,
 };
 
 /// Floats that must survive a round trip bit for bit.
@@ -21,6 +23,9 @@ pub fn run_info() -> RunInfo {
     RunInfo {
         command_line: "gearsfd sweep --config demo.toml".to_owned(),
         config_toml: "[sweep]\nspeed_rpm = [1000.0, 8000.0]\n\n[sfd]\nenabled = true\n".to_owned(),
+        preset: Some("default".to_owned()),
+        plan_json: Some("{\"kind\":\"sweep\"}".to_owned()),
+        case_slots: 64,
     }
 }
 
@@ -39,6 +44,12 @@ pub fn case(case_id: u32, speed_rpm: f64) -> CaseInfo {
         steps_per_period: 640,
         state_samples_per_period: 32,
         state_recorded_periods: 64,
+        damper: Some(Damper::Sfd),
+        chain: Some(0),
+        point_index: Some(case_id),
+        start: Some(CaseStart::Handover),
+        window_periods: Some(200),
+        poincare_points: Some(200),
     }
 }
 
@@ -121,6 +132,12 @@ pub fn floquet(case_id: u32) -> FloquetResult {
         orbit_residual: 1e-12,
         newton_iterations: 4,
         precision: 3e-9,
+        role: Some(FloquetRole::Family),
+        periodic_orbit: Some(true),
+        continued: Some(true),
+        orbit_state: Some(
+            AWKWARD.iter().chain(AWKWARD.iter()).copied().collect::<Vec<_>>().try_into().unwrap_or([0.0; 16]),
+        ),
     }
 }
 
@@ -140,6 +157,9 @@ pub fn lyapunov(case_id: u32) -> LyapunovResult {
             time_s: vec![0.125, 0.25, 0.5],
             exponents_1_s: (0..3).map(|i| vec![-(i as f64) * 0.5; k]).collect(),
         },
+        spread_1_s: Some(vec![0.1 + 0.2, 0.5, 1e-300, 0.0]),
+        extensions: Some(2),
+        from_orbit: Some(false),
     }
 }
 
@@ -150,6 +170,22 @@ pub fn summary(case_id: u32) -> CaseSummary {
         dynamic_factor: 1.93,
         separated_fraction: 0.0,
         back_contact_fraction: -0.0,
+        dte_ppv_um: Some(9.5),
+        impact_regime: Some(ImpactRegime::SingleSided),
+    };
+    let ppv = BTreeMap::from([
+        ("x1_m".to_owned(), 12.5),
+        ("y1_m".to_owned(), 0.1 + 0.2),
+        ("x2_m".to_owned(), 8.0),
+        ("y2_m".to_owned(), 7.0),
+        ("x4_m".to_owned(), 3.0),
+        ("y4_m".to_owned(), 1e-300),
+    ]);
+    let force = SupportForceStats {
+        mean_n: [-970.5, -2666.7],
+        ppv_n: [569.0, 1e-300],
+        rms_dynamic_n: 480.8,
+        max_n: 3774.1,
     };
     CaseSummary {
         case_id,
@@ -168,6 +204,37 @@ pub fn summary(case_id: u32) -> CaseSummary {
         mesh_force_stage2: MeshForceStats { mean_n: 4400.0, ..stats },
         squeeze_reynolds_number: Some(12.0),
         steps: 123_456,
+        ppv_recorded_um: Some(ppv.iter().map(|(k, v)| (k.clone(), v * 0.999)).collect()),
+        window_periods: Some(200),
+        transient: Some(TransientInfo {
+            periods: 75,
+            duration_s: 0.1 + 0.2,
+            ended_by: TransientEndedBy::PoincareSettled,
+            settled: true,
+            settle_period_n: Some(2),
+            extended_periods: 0,
+        }),
+        motion_reason: Some("stable_orbit".to_owned()),
+        clusters: Some(1),
+        divergence_rate: Some(-0.0),
+        correlation_dimension: Some(1.0 / 3.0),
+        support_force: Some([force.clone(), force.clone(), force]),
+        film: Some([
+            FilmStats { max_eccentricity_ratio: Some(0.41), max_force_n: 120.5, dissipated_power_w: 3.25 },
+            FilmStats { max_eccentricity_ratio: Some(0.39), max_force_n: 1e-300, dissipated_power_w: 0.0 },
+        ]),
+        end_state: Some(
+            AWKWARD.iter().chain(AWKWARD.iter()).copied().collect::<Vec<_>>().try_into().unwrap_or([0.0; 16]),
+        ),
+    }
+}
+
+pub fn failure(case_id: u32) -> CaseFailure {
+    CaseFailure {
+        case_id,
+        kind: FailureKind::FilmEccentricityLimit,
+        message: "damper 1 at t = 1.2e-2 s: SFD-002 eccentricity ratio 0.95 reached the limit eps_max = 0.95"
+            .to_owned(),
     }
 }
 
@@ -177,28 +244,60 @@ pub fn summary_minimal(case_id: u32) -> CaseSummary {
         period_n: None,
         lambda_max_1_s: None,
         squeeze_reynolds_number: None,
+        ppv_recorded_um: None,
+        divergence_rate: None,
+        correlation_dimension: None,
+        film: None,
         ..summary(case_id)
     }
 }
 
 pub fn sweep(case_ids: Vec<u32>) -> SweepResult {
+    let n = case_ids.len().min(3);
     SweepResult {
+        damper: Damper::Sfd,
         label: "with_sfd".to_owned(),
-        speeds_rpm: vec![1000.0, 2000.0, 3000.0],
-        case_ids,
-        bistable_ranges_rpm: vec![[1500.0, 2500.0]],
-        jumps: vec![Jump {
-            speed_rpm: 2000.0,
+        speeds_rpm: vec![1000.0, 2000.0, 3000.0][..n].to_vec(),
+        forward_case_ids: case_ids[..n].to_vec(),
+        backward_case_ids: vec![],
+        failed_case_ids: vec![],
+        class_ranges: vec![ClassRange {
             direction: Direction::Forward,
+            class: MotionClass::Periodic,
+            period_n: Some(1),
+            lo_rpm: 1000.0,
+            hi_rpm: 3000.0,
+        }],
+        chaotic_ranges: vec![SpeedRange { direction: Direction::Backward, lo_rpm: 2000.0, hi_rpm: 2000.0 }],
+        bistable_ranges: vec![BistableRange {
+            lo_rpm: 1500.0,
+            hi_rpm: 2500.0,
+            reason: BistableReason::Orbit,
+        }],
+        jumps: vec![Jump {
+            direction: Direction::Forward,
+            from_rpm: 1000.0,
+            to_rpm: 2000.0,
             coordinate: "x1_m".to_owned(),
             from_ppv_um: 5.0,
             to_ppv_um: 25.0,
         }],
         bifurcation_events: vec![BifurcationEvent {
+            direction: Direction::Backward,
             speed_lo_rpm: 2000.0,
             speed_hi_rpm: 3000.0,
-            direction: Direction::Backward,
             bifurcation: BifurcationKind::PeriodDoubling,
+            change: StabilityChange::Loss,
+            source: EventSource::StabilityChange,
+            critical_multiplier: [-1.02, 0.0],
+            refined_speed_rpm: Some(2512.5),
+            refined_multiplier: Some([-1.0 - 1e-3, 1e-300]),
+        }],
+        maxima: vec![SweepMax {
+            quantity: "x1_m".to_owned(),
+            direction: Direction::Forward,
+            speed_rpm: 2000.0,
+            value: 25.0,
         }],
     }
 }
@@ -237,6 +336,10 @@ pub fn write_recording<W: std::io::Write + std::io::Seek>(
         writer.write(&summary(case_id))?;
         n += 4;
     }
+    // one failed point
+    writer.write(&case(n_cases, 9000.0))?;
+    writer.write(&failure(n_cases))?;
+    n += 2;
     writer.write(&sweep((0..n_cases).collect()))?;
     Ok(n + 1)
 }

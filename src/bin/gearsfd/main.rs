@@ -1,9 +1,12 @@
 //! `gearsfd` — the producer: simulates the two-stage gear transmission on squeeze-film dampers.
 //!
 //! Thin CLI (house style §9): parsing here, one module per subcommand, results on stdout, diagnostics on
-//! stderr, and `main` alone decides the exit code (2 for usage errors, 1 for failures).
+//! stderr, and `main` alone maps outcomes to exit codes: 0 complete, 1 failure, 2 usage, 3 finished with
+//! failed points, 130 interrupted by the user. A closed stdout pipe exits 0 silently when everything
+//! else succeeded.
 
 mod case_args;
+mod output;
 mod params;
 mod run;
 mod sfd;
@@ -22,7 +25,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Print the complete default configuration (TOML); edit it and pass it back with --config.
+    /// Print a complete configuration (TOML): the default set or a preset; edit it and pass it back with
+    /// --config.
     Params(params::Args),
     /// Simulate one input speed and print a JSON summary.
     Run(run::Args),
@@ -32,8 +36,31 @@ enum Command {
     Stability(stability::Args),
 }
 
+/// How a command ended (errors are separate: exit 1, or 2 for usage).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// Everything finished.
+    Complete,
+    /// Finished, but some points failed (recorded as failed).
+    FailedPoints,
+    /// Interrupted by the user (Ctrl-C); what finished is kept.
+    Interrupted,
+}
+
+/// A usage error found after parsing (a flag value out of range): exit code 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct Usage(pub String);
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
     let result = match cli.command {
         Command::Params(a) => params::main(a),
         Command::Run(a) => run::main(a),
@@ -41,10 +68,13 @@ fn main() -> ExitCode {
         Command::Stability(a) => stability::main(a),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(Outcome::Complete) => ExitCode::SUCCESS,
+        Ok(Outcome::FailedPoints) => ExitCode::from(3),
+        Ok(Outcome::Interrupted) => ExitCode::from(130),
+        Err(e) if output::is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("gearsfd: error: {e:#}");
-            ExitCode::FAILURE
+            if e.downcast_ref::<Usage>().is_some() { ExitCode::from(2) } else { ExitCode::FAILURE }
         }
     }
 }

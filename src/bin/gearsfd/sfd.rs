@@ -1,6 +1,8 @@
 //! `gearsfd sfd`: the damper-design helper — film force, peak pressure and cavitated fraction at one journal
 //! state, from the exact FEM and the configured evaluator.
-use crate::case_args::load_config;
+use crate::Outcome;
+use crate::case_args::ConfigArgs;
+use crate::output::print_json;
 use anyhow::Context;
 use gearsfd::sfd::{SfdForceModel, closed_form, film_state_from_polar};
 use std::io::Write;
@@ -36,22 +38,23 @@ pub struct Args {
     /// Journal y velocity (m/s).
     #[arg(long, allow_negative_numbers = true)]
     pub vy_m_s: Option<f64>,
-    /// Configuration whose `[sfd]` section is used (default: the embedded one).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub config: ConfigArgs,
     /// Write the pressure field as CSV (theta_rad, z_m, p_pa).
     #[arg(long)]
     pub csv: Option<PathBuf>,
 }
 
-pub fn main(a: Args) -> anyhow::Result<()> {
-    let cfg = load_config(a.config.as_ref())?;
+pub fn main(a: Args) -> anyhow::Result<Outcome> {
+    let cfg = gearsfd::config::RunConfig::from_toml(a.config.load("default")?.0)?;
     let c = cfg.sfd.clearance_m;
     let (x, y, vx, vy) = if a.x_m.is_some() || a.y_m.is_some() || a.vx_m_s.is_some() || a.vy_m_s.is_some() {
         (a.x_m.unwrap_or(0.0), a.y_m.unwrap_or(0.0), a.vx_m_s.unwrap_or(0.0), a.vy_m_s.unwrap_or(0.0))
     } else {
         let eps = a.eps.unwrap_or(0.0);
-        anyhow::ensure!(eps.is_finite() && (0.0..1.0).contains(&eps), "--eps = {eps}: must be in [0, 1)");
+        if !(eps.is_finite() && (0.0..1.0).contains(&eps)) {
+            return Err(crate::Usage(format!("--eps = {eps}: must be in [0, 1)")).into());
+        }
         film_state_from_polar(
             eps,
             a.attitude_deg.unwrap_or(0.0).to_radians(),
@@ -76,7 +79,7 @@ pub fn main(a: Args) -> anyhow::Result<()> {
         "short_bearing_centred_damping_2pi_n_s_m": closed_form::short_bearing_centred_damping_n_s_m(&cfg.sfd),
         "l_over_d": cfg.sfd.length_m / (2.0 * cfg.sfd.radius_m),
     });
-    println!("{}", serde_json::to_string_pretty(&out)?);
+    print_json(&out)?;
     if let Some(path) = a.csv {
         let mut w = std::io::BufWriter::new(
             std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
@@ -96,5 +99,5 @@ pub fn main(a: Args) -> anyhow::Result<()> {
         }
         w.flush()?;
     }
-    Ok(())
+    Ok(Outcome::Complete)
 }

@@ -1,13 +1,17 @@
 //! `gearsfd stability`.
 use crate::case_args::CaseArgs;
-use gearsfd::sweep::{Setup, StabilityOptions, analyse};
+use crate::output::print_json;
+use crate::{Outcome, Usage};
+use gearsfd::case::stability::{StabilityOptions, StabilityReport, analyse_case};
+use gearsfd::case::{CaseSpec, Completion, Interrupt, NoSink, Setup, run_case};
+use gearsfd::record::install_ctrl_c;
 
 /// Arguments of `gearsfd stability`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     #[command(flatten)]
     pub case: CaseArgs,
-    /// System periods accumulated for the Lyapunov spectrum.
+    /// System periods accumulated for the Lyapunov spectrum (after as many settling periods).
     #[arg(long, default_value_t = 1000)]
     pub lyapunov_periods: u32,
     /// Compute only the first k Lyapunov exponents (default: all 16).
@@ -18,21 +22,33 @@ pub struct Args {
     pub max_period: u32,
 }
 
-pub fn main(a: Args) -> anyhow::Result<()> {
-    anyhow::ensure!(a.lyapunov_periods >= 1, "--lyapunov-periods = 0: must be ≥ 1");
-    if let Some(k) = a.exponents {
-        anyhow::ensure!((1..=16).contains(&k), "--exponents = {k}: must be in 1…16");
+pub fn main(a: Args) -> anyhow::Result<Outcome> {
+    if a.lyapunov_periods == 0 {
+        return Err(Usage("--lyapunov-periods = 0: must be ≥ 1".into()).into());
     }
-    anyhow::ensure!((1..=64).contains(&a.max_period), "--max-period = {}: must be in 1…64", a.max_period);
-    let (speed, cfg) = a.case.resolve(|_| Ok(()))?;
+    if let Some(k) = a.exponents
+        && !(1..=16).contains(&k)
+    {
+        return Err(Usage(format!("--exponents = {k}: must be in 1…16")).into());
+    }
+    if !(1..=16).contains(&a.max_period) {
+        return Err(Usage(format!("--max-period = {}: must be in 1…16", a.max_period)).into());
+    }
+    let (speed, cfg, _) = a.case.resolve(|_| Ok(()))?;
     let setup = Setup::new(&cfg)?;
-    let opts = StabilityOptions {
-        lyapunov_periods: a.lyapunov_periods,
-        exponents: a.exponents,
-        max_period: a.max_period,
-        ..StabilityOptions::default()
+    let mut spec = CaseSpec::single(&cfg, &setup, speed);
+    spec.window.poincare_points = spec.window.poincare_points.max(200);
+    let interrupt = Interrupt::from_flag(install_ctrl_c()?);
+    let r = match run_case(&cfg, &setup, &spec, &mut NoSink, &interrupt)? {
+        Completion::Done(r) => r,
+        Completion::Interrupted => return Ok(Outcome::Interrupted),
     };
-    let r = analyse(&cfg, &setup, speed, true, &opts)?;
-    println!("{}", serde_json::to_string_pretty(&r)?);
-    Ok(())
+    let opts = StabilityOptions::single(a.lyapunov_periods, a.exponents, a.max_period);
+    match analyse_case(&cfg, &setup, spec.damper, &r, None, &opts, &interrupt)? {
+        Completion::Done(p) => {
+            print_json(&StabilityReport::of(&cfg, &r, &p, a.max_period))?;
+            Ok(Outcome::Complete)
+        }
+        Completion::Interrupted => Ok(Outcome::Interrupted),
+    }
 }

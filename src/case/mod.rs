@@ -1,0 +1,813 @@
+//! One simulated case: a speed, a damper, a start state → transient, analysis span, summary; and the
+//! stability of a finished case ([`stability`]).
+//!
+//! A case integrates the dimensionless model (seed Eq. (23)) from τ = 0 — excitation phase 0 — through
+//! its transient and then a span of whole system periods T = (z2/gcd(z2, z3)) Tm1, so it always ends at
+//! phase 0. Its end state is where the next speed of a continuation chain starts (the hand-over).
+
+pub mod sink;
+pub mod stability;
+mod window;
+
+pub use sink::{CaseSink, NoSink, SinkError};
+
+use crate::analysis::{AnalysisError, TransientEnd as StrobeEnd, TransientSettings, run_transient};
+use crate::config::{DamperKind, InitialState, Method, RunConfig};
+use crate::integrate::{
+    DenseOutput, Dopri5, EvalKind, IntegrateError, Limits, OdeSystem, Rk4, State, StepInfo, Stepper,
+    Tolerances, integrate,
+};
+use crate::model::{DIM, GearRotor, LinearDamper, SupportForce, modes};
+use crate::sfd::{SfdError, SfdForceModel};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use window::{Range, SpanLayout, SupportCoefficients, WindowObserver};
+
+/// The lateral displacements whose peak-to-peak values are reported, by their state names.
+pub const LATERAL: [&str; 6] = ["x1_m", "y1_m", "x2_m", "y2_m", "x4_m", "y4_m"];
+
+/// Indices of [`LATERAL`] in the state vector.
+pub const LATERAL_INDEX: [usize; 6] = [0, 2, 4, 6, 8, 10];
+
+/// A shared interrupt flag (set by Ctrl-C): long computations poll it at period boundaries and stop.
+#[derive(Debug, Clone, Default)]
+pub struct Interrupt(Arc<AtomicBool>);
+
+impl Interrupt {
+    /// A flag that is never set.
+    pub fn never() -> Self {
+        Self::default()
+    }
+
+    /// Wrap a flag (e.g. from [`crate::record::install_ctrl_c`]).
+    pub fn from_flag(flag: Arc<AtomicBool>) -> Self {
+        Self(flag)
+    }
+
+    /// Set the flag.
+    pub fn set(&self) {
+        self.0.store(true, Ordering::SeqCst);
+    }
+
+    /// Whether the flag is set.
+    pub fn is_set(&self) -> bool {
+        self.0.load(Ordering::SeqCst)
+    }
+
+    /// The underlying flag.
+    pub fn flag(&self) -> Arc<AtomicBool> {
+        Arc::clone(&self.0)
+    }
+}
+
+/// A computation that either finished or was stopped by an [`Interrupt`] (a normal outcome, not an error).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Completion<T> {
+    /// Finished.
+    Done(T),
+    /// Stopped at a period boundary because the interrupt flag was set.
+    Interrupted,
+}
+
+impl<T> Completion<T> {
+    /// Map the finished value.
+    pub fn map<U>(self, f: impl FnOnce(T) -> U) -> Completion<U> {
+        match self {
+            Self::Done(t) => Completion::Done(f(t)),
+            Self::Interrupted => Completion::Interrupted,
+        }
+    }
+}
+
+/// Why a case failed (the kind a sweep records for a failed point).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FailureKind {
+    /// A damper journal reached the eccentricity limit `sfd.eps_max` (the film closed).
+    FilmEccentricityLimit,
+    /// The state became NaN or infinite.
+    NonFiniteState,
+    /// The integrator's step budget was exhausted.
+    StepLimit,
+    /// The adaptive step size underflowed.
+    StepSizeUnderflow,
+    /// An inner solver (film solve, eigenvalues) failed.
+    Solver,
+    /// The recording sink stopped.
+    Recording,
+    /// Anything else.
+    Other,
+}
+
+/// Errors of a case run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CaseError {
+    /// The integration failed.
+    #[error("integration failed at {speed_rpm} rpm: {source}")]
+    Integrate {
+        /// Speed of the case.
+        speed_rpm: f64,
+        /// The integrator's error.
+        source: IntegrateError,
+    },
+    /// A transient or section analysis failed.
+    #[error("at {speed_rpm} rpm: {source}")]
+    Analysis {
+        /// Speed of the case.
+        speed_rpm: f64,
+        /// The analysis error.
+        source: AnalysisError,
+    },
+    /// The output sink stopped.
+    #[error("at {speed_rpm} rpm: {source}")]
+    Sink {
+        /// Speed of the case.
+        speed_rpm: f64,
+        /// The sink's error.
+        source: SinkError,
+    },
+    /// The squeeze-film damper could not be built.
+    #[error("building the squeeze-film damper: {0}")]
+    Damper(#[from] SfdError),
+    /// The linearised model could not be analysed.
+    #[error("linearised model: {0}")]
+    Modes(crate::integrate::EvalError),
+    /// A case asked for a damper the setup was not prepared for.
+    #[error("damper {damper:?} was not prepared by this setup (prepared: {prepared:?})")]
+    DamperNotPrepared {
+        /// The damper asked for.
+        damper: DamperKind,
+        /// The dampers prepared.
+        prepared: Vec<DamperKind>,
+    },
+}
+
+impl CaseError {
+    /// The failure kind recorded for a failed sweep point.
+    pub fn kind(&self) -> FailureKind {
+        match self {
+            Self::Integrate { source, .. }
+            | Self::Analysis { source: AnalysisError::Integrate(source), .. } => integrate_kind(source),
+            Self::Analysis { source: AnalysisError::Eval(e), .. } => eval_kind(e.kind),
+            Self::Analysis { .. } | Self::Modes(_) => FailureKind::Solver,
+            Self::Sink { .. } => FailureKind::Recording,
+            Self::Damper(_) | Self::DamperNotPrepared { .. } => FailureKind::Other,
+        }
+    }
+}
+
+fn eval_kind(k: EvalKind) -> FailureKind {
+    match k {
+        EvalKind::DomainLimit => FailureKind::FilmEccentricityLimit,
+        EvalKind::NonFinite => FailureKind::NonFiniteState,
+        EvalKind::Solver => FailureKind::Solver,
+        EvalKind::Other => FailureKind::Other,
+    }
+}
+
+/// The failure kind of an integration error.
+pub fn integrate_kind(e: &IntegrateError) -> FailureKind {
+    match e {
+        IntegrateError::Eval(e) => eval_kind(e.kind),
+        IntegrateError::NonFiniteState { .. } => FailureKind::NonFiniteState,
+        IntegrateError::StepLimit { .. } => FailureKind::StepLimit,
+        IntegrateError::StepSizeUnderflow { .. } => FailureKind::StepSizeUnderflow,
+        IntegrateError::DimensionMismatch { .. } | IntegrateError::InvalidSetting { .. } => {
+            FailureKind::Other
+        }
+    }
+}
+
+/// What a configuration needs once, before any case: the dampers (the SFD's fast tables are built here)
+/// and the linearised model's extreme frequencies.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    /// The squeeze-film damper model (shared by both locations), when a case may use it.
+    sfd: Option<SfdForceModel>,
+    /// Dampers prepared.
+    prepared: Vec<DamperKind>,
+    /// Highest linearised natural frequency (Hz), for the automatic RK4 step.
+    pub f_max_hz: f64,
+    /// Slowest linearised decay rate without film (1/s), for the automatic transient.
+    pub slowest_decay_rate_1_s: f64,
+    /// Time spent building the dampers (s).
+    pub damper_build_s: f64,
+}
+
+impl Setup {
+    /// Prepare `cfg` for cases with its own damper (`supports.damper`).
+    pub fn new(cfg: &RunConfig) -> Result<Self, CaseError> {
+        Self::for_dampers(cfg, &[cfg.damper])
+    }
+
+    /// Prepare `cfg` for cases with any of `dampers` (cases without film need no preparation).
+    pub fn for_dampers(cfg: &RunConfig, dampers: &[DamperKind]) -> Result<Self, CaseError> {
+        let start = std::time::Instant::now();
+        // Same design at both locations: build once, share the tables.
+        let sfd = if dampers.contains(&DamperKind::Sfd) { Some(SfdForceModel::new(&cfg.sfd)?) } else { None };
+        let damper_build_s = start.elapsed().as_secs_f64();
+        let f = modes::natural_frequencies_hz(&cfg.gears).map_err(CaseError::Modes)?;
+        let rate = modes::slowest_decay_rate_1_s(&cfg.gears).map_err(CaseError::Modes)?;
+        let mut prepared = dampers.to_vec();
+        prepared.sort_by_key(|d| *d as u8);
+        prepared.dedup();
+        Ok(Self {
+            sfd,
+            prepared,
+            f_max_hz: f.last().copied().unwrap_or(0.0),
+            slowest_decay_rate_1_s: rate,
+            damper_build_s,
+        })
+    }
+
+    /// Film-force providers at gear 1 and the intermediate shaft for `damper` (`None` = no film).
+    pub fn dampers(
+        &self,
+        cfg: &RunConfig,
+        damper: DamperKind,
+    ) -> Result<[Option<Box<dyn SupportForce>>; 2], CaseError> {
+        // "No film" needs no preparation.
+        if damper != DamperKind::None && !self.prepared.contains(&damper) {
+            return Err(CaseError::DamperNotPrepared { damper, prepared: self.prepared.clone() });
+        }
+        Ok(match damper {
+            DamperKind::None => [None, None],
+            DamperKind::Linear => cfg
+                .linear_damping_n_s_m
+                .map(|c| Some(Box::new(LinearDamper { damping_n_s_m: c }) as Box<dyn SupportForce>)),
+            DamperKind::Sfd => match &self.sfd {
+                Some(m) => [Some(Box::new(m.clone())), Some(Box::new(m.clone()))],
+                None => return Err(CaseError::DamperNotPrepared { damper, prepared: self.prepared.clone() }),
+            },
+        })
+    }
+
+    /// The gear model at `speed_rpm` with `damper`.
+    pub fn model(&self, cfg: &RunConfig, speed_rpm: f64, damper: DamperKind) -> Result<GearRotor, CaseError> {
+        Ok(GearRotor::new(&cfg.gears, speed_rpm, self.dampers(cfg, damper)?))
+    }
+
+    /// RK4 steps per system period: the configured number, or at least `steps_per_mode_period` steps per
+    /// period of the highest linearised natural frequency, rounded up to an integer per system period.
+    pub fn rk4_steps_per_period(&self, cfg: &RunConfig, speed_rpm: f64) -> u32 {
+        if let Some(n) = cfg.integrator.steps_per_period {
+            return n;
+        }
+        let t = cfg.gears.system_period_s(speed_rpm);
+        ((f64::from(cfg.integrator.steps_per_mode_period) * self.f_max_hz * t).ceil() as u32).max(1)
+    }
+
+    /// The automatic transient: 5 time constants of the slowest linearised mode without film (a
+    /// conservative bound: film damping only adds to it), or `integrator.transient_s`.
+    pub fn transient_s(&self, cfg: &RunConfig) -> f64 {
+        cfg.integrator.transient_s.unwrap_or(5.0 / self.slowest_decay_rate_1_s)
+    }
+}
+
+/// Where a case starts (always at τ = 0, excitation phase 0).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Start {
+    /// The configured initial state (`integrator.initial_state`: static equilibrium or the seed's 0.1).
+    Configured,
+    /// A hand-over state: the dimensionless end state of the previous point of a chain.
+    Handover([f64; DIM]),
+}
+
+/// How long a transient may last.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TransientSpec {
+    /// Longest transient before the extension (system periods).
+    pub cap_periods: u64,
+    /// Shortest transient (system periods): the settle test starts after it.
+    pub min_periods: u64,
+    /// An unsettled transient at its cap is extended up to this multiple of the cap (1 = none).
+    pub extension: u32,
+    /// Settle tolerance (relative to the state's norm; also used as the absolute floor).
+    pub settle_tolerance: f64,
+    /// Largest period multiple n of the settle test (points repeat after n periods).
+    pub max_settle_n: usize,
+    /// How a cap is reported (`time_constants` for a fresh start, `cap` under continuation).
+    pub fresh: bool,
+}
+
+impl TransientSpec {
+    /// The full automatic transient from the configured start: `integrator.transient_s` (or 5 time
+    /// constants), ended early once successive stroboscopic points repeat with period n ≤ 8; no extension.
+    pub fn fresh(cfg: &RunConfig, setup: &Setup, speed_rpm: f64) -> Self {
+        let t = cfg.gears.system_period_s(speed_rpm);
+        Self {
+            cap_periods: (setup.transient_s(cfg) / t).ceil() as u64,
+            min_periods: 2,
+            extension: 1,
+            settle_tolerance: cfg.integrator.settle_tolerance,
+            max_settle_n: 8,
+            fresh: true,
+        }
+    }
+
+    /// The transient of a continuation point (`[study]`: `transient_cap_s`, `transient_extension`).
+    pub fn continuation(cfg: &RunConfig, setup: &Setup, speed_rpm: f64) -> Self {
+        let t = cfg.gears.system_period_s(speed_rpm);
+        let cap_s = cfg.study.transient_cap_s.value().unwrap_or_else(|| setup.transient_s(cfg));
+        Self {
+            cap_periods: (cap_s / t).ceil() as u64,
+            min_periods: 2,
+            extension: cfg.study.transient_extension.max(1),
+            settle_tolerance: cfg.integrator.settle_tolerance,
+            max_settle_n: 8,
+            fresh: false,
+        }
+    }
+}
+
+/// How the span after the transient is analysed and recorded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct WindowSpec {
+    /// Statistics and peak-to-peak values over the last `window_periods` periods.
+    pub window_periods: u32,
+    /// State history recorded over the last `recorded_periods` periods.
+    pub recorded_periods: u32,
+    /// Samples per period of the history.
+    pub samples_per_period: u32,
+    /// Stroboscopic points at the ends of the last `poincare_points` periods.
+    pub poincare_points: u32,
+}
+
+impl WindowSpec {
+    /// The `[output]` section of `cfg`, with one stroboscopic point per window period.
+    pub fn output(cfg: &RunConfig) -> Self {
+        let o = &cfg.output;
+        Self {
+            window_periods: o.window_periods,
+            recorded_periods: o.recorded_periods,
+            samples_per_period: o.samples_per_period,
+            poincare_points: o.window_periods,
+        }
+    }
+
+    /// The `[study]` section of `cfg`.
+    pub fn study(cfg: &RunConfig) -> Self {
+        let s = &cfg.study;
+        Self {
+            window_periods: s.window_periods,
+            recorded_periods: s.recorded_periods,
+            samples_per_period: cfg.output.samples_per_period,
+            poincare_points: s.poincare_points,
+        }
+    }
+
+    /// Periods integrated after the transient: the longest of the three parts (they all end together).
+    pub fn span_periods(&self) -> u32 {
+        self.window_periods.max(self.recorded_periods).max(self.poincare_points).max(1)
+    }
+}
+
+/// One case to run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CaseSpec {
+    /// Input speed (rpm).
+    pub speed_rpm: f64,
+    /// Damper at both locations.
+    pub damper: DamperKind,
+    /// Start state.
+    pub start: Start,
+    /// Transient.
+    pub transient: TransientSpec,
+    /// Analysis span.
+    pub window: WindowSpec,
+}
+
+impl CaseSpec {
+    /// The single case of `gearsfd run`: the configured damper and start, the full transient, the
+    /// `[output]` window.
+    pub fn single(cfg: &RunConfig, setup: &Setup, speed_rpm: f64) -> Self {
+        Self {
+            speed_rpm,
+            damper: cfg.damper,
+            start: Start::Configured,
+            transient: TransientSpec::fresh(cfg, setup, speed_rpm),
+            window: WindowSpec::output(cfg),
+        }
+    }
+}
+
+/// Mean, minimum and maximum of a quantity over the analysis window.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Stat {
+    #[allow(missing_docs)]
+    pub mean: f64,
+    #[allow(missing_docs)]
+    pub min: f64,
+    #[allow(missing_docs)]
+    pub max: f64,
+}
+
+fn stat(r: &Range, scale: f64) -> Stat {
+    Stat { mean: r.mean() * scale, min: r.min * scale, max: r.max * scale }
+}
+
+/// Tooth-impact regime of a stage over the window (Kahraman & Singh, JSV 142 (1990) 49–75).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ImpactRegime {
+    /// The teeth stay in drive-side contact.
+    None,
+    /// The teeth separate but never touch the back side.
+    SingleSided,
+    /// The teeth separate and hit the back side.
+    DoubleSided,
+}
+
+/// Mesh results of one stage.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StageSummary {
+    /// Relative mesh displacement x_r along the line of action (µm) — the dynamic transmission error.
+    pub deflection_um: Stat,
+    /// Peak-to-peak of x_r (µm).
+    pub dte_ppv_um: f64,
+    /// Dynamic mesh force (N).
+    pub mesh_force_n: Stat,
+    /// Static mesh force T1/Rb1 (stage 1) or T1 Rb2/(Rb1 Rb3) (stage 2), N.
+    pub static_force_n: f64,
+    /// max dynamic / static mesh force.
+    pub dynamic_factor: f64,
+    /// Fraction of time with the teeth separated (|x_r| < b).
+    pub separated_fraction: f64,
+    /// Fraction of time in back-side contact (x_r ≤ −b).
+    pub back_side_fraction: f64,
+    /// Impact regime.
+    pub impact_regime: ImpactRegime,
+}
+
+/// How the transient ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TransientEnd {
+    /// Successive stroboscopic points repeated with period n ≤ 8 to the settle tolerance.
+    PoincareSettled,
+    /// The full automatic transient (or `integrator.transient_s`) elapsed.
+    TimeConstants,
+    /// The continuation cap (possibly extended) elapsed.
+    Cap,
+}
+
+/// How the transient ended, with its length.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TransientSummary {
+    /// Discarded duration (s).
+    pub duration_s: f64,
+    /// Discarded system periods.
+    pub periods: u64,
+    /// Why it ended.
+    pub ended_by: TransientEnd,
+    /// Whether the stroboscopic points repeated (never true for a transient that ended at its cap).
+    pub settled: bool,
+    /// Period multiple n of the repetition, when settled.
+    pub settle_period_n: Option<u32>,
+    /// Periods added beyond the cap by the extension.
+    pub extended_periods: u64,
+}
+
+/// Work done.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct StepSummary {
+    /// Accepted steps.
+    pub accepted: u64,
+    /// Rejected steps.
+    pub rejected: u64,
+    /// Right-hand-side evaluations.
+    pub rhs_evals: u64,
+}
+
+impl StepSummary {
+    fn add(&mut self, s: &crate::integrate::Stats) {
+        self.accepted += s.accepted;
+        self.rejected += s.rejected;
+        self.rhs_evals += s.rhs_evals;
+    }
+}
+
+/// Film results at one damper.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FilmSummary {
+    /// Largest eccentricity ratio e/c over the window (SFD only).
+    pub max_eccentricity_ratio: Option<f64>,
+    /// Largest film force magnitude (N).
+    pub max_force_n: f64,
+    /// Mean power dissipated by the film, −⟨F·v⟩ (W); ≥ 0 for a passive film.
+    pub dissipated_power_w: f64,
+    /// Energy dissipated per system period (J).
+    pub work_per_period_j: f64,
+}
+
+/// The force a support transmits to the housing, k x + c ẋ − F_film (squirrel cage and film in
+/// parallel; the gear-4 bearing without film), over the window, from the step ends.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SupportForceSummary {
+    /// Mean force (x, y), N — the static load.
+    pub mean_n: [f64; 2],
+    /// Peak-to-peak of the x and y components (N).
+    pub ppv_n: [f64; 2],
+    /// RMS of the dynamic part |F − F̄| (N).
+    pub rms_dynamic_n: f64,
+    /// Largest magnitude |F| (N).
+    pub max_n: f64,
+}
+
+/// Summary of one case (printed as JSON by `gearsfd run`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CaseSummary {
+    /// Input speed (rpm).
+    pub speed_rpm: f64,
+    /// Damper model at both locations.
+    pub damper_kind: DamperKind,
+    /// Damper description ("none" or the damper's own description).
+    pub damper: String,
+    /// `"corrected"` or `"as_printed"`.
+    pub equations: crate::model::Equations,
+    /// `"rk4"` or `"dopri5"`.
+    pub method: &'static str,
+    /// RK4 steps per system period (0 for dopri5).
+    pub steps_per_period: u32,
+    /// Mesh frequencies of stage 1 and 2 (Hz).
+    pub mesh_frequency_hz: [f64; 2],
+    /// System period T = (z2/gcd(z2, z3)) Tm1 (s).
+    pub system_period_s: f64,
+    /// The discarded transient.
+    pub transient: TransientSummary,
+    /// System periods analysed (statistics window) after the transient.
+    pub analysis_periods: u32,
+    /// System periods of recorded history.
+    pub recorded_periods: u32,
+    /// Peak-to-peak value of each lateral displacement over the window, from the dense output (µm).
+    pub ppv_um: BTreeMap<&'static str, f64>,
+    /// Peak-to-peak value of each lateral displacement over the recorded samples (µm).
+    pub ppv_recorded_um: BTreeMap<&'static str, f64>,
+    /// Stage 1 and stage 2 mesh results.
+    pub stages: [StageSummary; 2],
+    /// Force transmitted to the housing at damper 1 (gear 1), damper 2 (intermediate shaft) and the
+    /// gear-4 bearing.
+    pub support_force: [SupportForceSummary; 3],
+    /// Film results at gear 1 and the intermediate shaft (absent without dampers).
+    pub film: Option<[FilmSummary; 2]>,
+    /// Squeeze-film Reynolds number ρ ω_m1 c²/μ with the stage-1 mesh frequency (SFD only; the
+    /// inertia-free Reynolds equation is optimistic when it is not small).
+    pub squeeze_reynolds_number: Option<f64>,
+    /// Integration work (transient + analysis).
+    pub steps: StepSummary,
+}
+
+/// Everything a case produces besides the streamed samples.
+#[derive(Debug, Clone)]
+pub struct CaseResult {
+    /// The summary.
+    pub summary: CaseSummary,
+    /// Dimensionless state at the end, at phase 0 (the next speed of a chain starts here at τ = 0).
+    pub end_state: [f64; DIM],
+    /// Dimensionless stroboscopic points of the last `poincare_points` periods (the last is `end_state`).
+    pub poincare: Vec<[f64; DIM]>,
+    /// RK4 steps per period used (0 for dopri5).
+    pub steps_per_period: u32,
+}
+
+enum AnyStepper {
+    Rk4(Rk4),
+    Dopri5(Dopri5),
+}
+
+impl DenseOutput for AnyStepper {
+    fn interpolate(&self, t: f64, out: &mut [f64]) {
+        match self {
+            Self::Rk4(s) => s.interpolate(t, out),
+            Self::Dopri5(s) => s.interpolate(t, out),
+        }
+    }
+}
+
+impl<S: OdeSystem + ?Sized> Stepper<S> for AnyStepper {
+    fn name(&self) -> &'static str {
+        match self {
+            Self::Rk4(s) => Stepper::<S>::name(s),
+            Self::Dopri5(s) => Stepper::<S>::name(s),
+        }
+    }
+    fn init(&mut self, sys: &mut S, state: &State) -> Result<u32, IntegrateError> {
+        match self {
+            Self::Rk4(s) => s.init(sys, state),
+            Self::Dopri5(s) => s.init(sys, state),
+        }
+    }
+    fn step(&mut self, sys: &mut S, state: &mut State, t_end: f64) -> Result<StepInfo, IntegrateError> {
+        match self {
+            Self::Rk4(s) => s.step(sys, state, t_end),
+            Self::Dopri5(s) => s.step(sys, state, t_end),
+        }
+    }
+}
+
+/// Simulate one case and stream its history and stroboscopic points to `sink`.
+pub fn run_case(
+    cfg: &RunConfig,
+    setup: &Setup,
+    spec: &CaseSpec,
+    sink: &mut dyn CaseSink,
+    interrupt: &Interrupt,
+) -> Result<Completion<CaseResult>, CaseError> {
+    let speed_rpm = spec.speed_rpm;
+    let fail = |source| CaseError::Integrate { speed_rpm, source };
+    let ds = setup.dampers(cfg, spec.damper)?;
+    let damper = ds[0].as_ref().map_or_else(|| "none".to_string(), |d| d.describe());
+    let observer_dampers = ds.clone();
+    let mut m = GearRotor::new(&cfg.gears, speed_rpm, ds);
+    let period = m.period();
+    let wn = m.c.omega_n;
+    let period_s = period / wn;
+    let y0 = match &spec.start {
+        Start::Handover(y) => *y,
+        Start::Configured => match cfg.integrator.initial_state {
+            InitialState::Static => m.static_state(),
+            InitialState::Seed => [0.1; DIM],
+        },
+    };
+    let ig = &cfg.integrator;
+    let mut n_steps = 0;
+    let mut stepper = match ig.method {
+        Method::Rk4 => {
+            n_steps = setup.rk4_steps_per_period(cfg, speed_rpm);
+            AnyStepper::Rk4(Rk4::with_steps_per_period(DIM, period, n_steps).map_err(fail)?)
+        }
+        Method::Dopri5 => AnyStepper::Dopri5(
+            Dopri5::new(DIM, Tolerances { abstol: ig.abstol, reltol: ig.reltol })
+                .map_err(fail)?
+                .with_max_step(period / 8.0),
+        ),
+    };
+    let method = Stepper::<GearRotor>::name(&stepper);
+    let limits = Limits { max_steps: ig.max_steps };
+    let mut steps = StepSummary::default();
+    let mut st = State::new(0.0, y0.to_vec());
+
+    // Transient (DESIGN: whichever comes first of the cap and repeating stroboscopic points; report which).
+    let tr = &spec.transient;
+    let stop = || interrupt.is_set();
+    let mut settings = TransientSettings::new(period, tr.cap_periods.max(tr.min_periods));
+    settings.min_periods = tr.min_periods;
+    settings.rel_tol = tr.settle_tolerance;
+    settings.abs_tol = tr.settle_tolerance;
+    settings.max_n = tr.max_settle_n;
+    let analysis_fail = |source| CaseError::Analysis { speed_rpm, source };
+    let mut transient_periods = 0u64;
+    let mut extended_periods = 0u64;
+    let mut settle_n = None;
+    loop {
+        let report =
+            run_transient(&mut m, &mut stepper, &mut st, &settings, &limits, &stop).map_err(analysis_fail)?;
+        transient_periods += report.periods;
+        steps.add(&report.stats);
+        match report.end {
+            StrobeEnd::Settled { n } => {
+                settle_n = Some(n as u32);
+                break;
+            }
+            StrobeEnd::Stopped => return Ok(Completion::Interrupted),
+            StrobeEnd::MaxDuration => {
+                let limit = tr.cap_periods.saturating_mul(u64::from(tr.extension));
+                if transient_periods >= limit {
+                    break;
+                }
+                // Extend: another run of the settle test, up to the extension limit.
+                let more = (limit - transient_periods).min(tr.cap_periods.max(1));
+                extended_periods += more;
+                settings.max_periods = more;
+                settings.min_periods = tr.min_periods.min(more);
+            }
+        }
+    }
+    // The transient ends at a whole number of periods: restart the clock at τ = 0 (phase 0), so the span and
+    // everything after it do not depend on the transient's length.
+    st.t = 0.0;
+    let transient = TransientSummary {
+        duration_s: transient_periods as f64 * period_s,
+        periods: transient_periods,
+        ended_by: match (settle_n, tr.fresh) {
+            (Some(_), _) => TransientEnd::PoincareSettled,
+            (None, true) => TransientEnd::TimeConstants,
+            (None, false) => TransientEnd::Cap,
+        },
+        settled: settle_n.is_some(),
+        settle_period_n: settle_n,
+        extended_periods: if settle_n.is_some() { 0 } else { extended_periods },
+    };
+
+    let w = &spec.window;
+    let layout = SpanLayout {
+        span: w.span_periods(),
+        window: w.window_periods.max(1),
+        recorded: w.recorded_periods,
+        poincare: w.poincare_points,
+        samples_per_period: w.samples_per_period.max(1),
+    };
+    let g = &cfg.gears;
+    let supports = SupportCoefficients {
+        stiffness_n_m: [g.cage_stiffness_n_m[0], g.cage_stiffness_n_m[1], g.gear4_stiffness_n_m],
+        damping_n_s_m: [g.cage_damping_n_s_m[0], g.cage_damping_n_s_m[1], g.gear4_damping_n_s_m],
+    };
+    let clearance_m = (spec.damper == DamperKind::Sfd).then_some(cfg.sfd.clearance_m);
+    let mut obs =
+        WindowObserver::new(m.c.clone(), sink, layout, st.t, &stop, observer_dampers, clearance_m, supports);
+    let sink_fail = |source| CaseError::Sink { speed_rpm, source };
+    obs.start(&st.y).map_err(sink_fail)?;
+    let ws = obs.window_start();
+    let t_end = f64::from(layout.span) * period;
+    for t in [ws, t_end] {
+        if st.t < t {
+            let out = integrate(&mut m, &mut stepper, &mut st, t, &limits, &mut obs).map_err(fail)?;
+            steps.add(&out.stats);
+        }
+        if let Some(e) = obs.sink_error.take() {
+            return Err(sink_fail(e));
+        }
+        if obs.interrupted {
+            return Ok(Completion::Interrupted);
+        }
+    }
+    let b1 = m.c.b1;
+    let ppv_um = LATERAL.iter().zip(&obs.lateral).map(|(n, r)| (*n, r.ppv() * b1 * 1e6)).collect();
+    // From the recorded (physical) samples: max − min, then µm — what a reader of the file recomputes.
+    let ppv_recorded_um =
+        LATERAL.iter().zip(&obs.recorded_lateral).map(|(n, r)| (*n, r.ppv() * 1e6)).collect();
+    let statics = g.static_mesh_forces_n();
+    let stages = [0, 1].map(|s| {
+        let f = stat(&obs.force[s], 1.0);
+        let separated = obs.separated[s] / obs.total;
+        let back = obs.back[s] / obs.total;
+        StageSummary {
+            deflection_um: stat(&obs.xr[s], 1e6),
+            dte_ppv_um: obs.xr[s].ppv() * 1e6,
+            mesh_force_n: f,
+            static_force_n: statics[s],
+            dynamic_factor: f.max / statics[s],
+            separated_fraction: separated,
+            back_side_fraction: back,
+            impact_regime: if back > 0.0 {
+                ImpactRegime::DoubleSided
+            } else if separated > 0.0 {
+                ImpactRegime::SingleSided
+            } else {
+                ImpactRegime::None
+            },
+        }
+    });
+    let support_force = [0, 1, 2].map(|k| {
+        let [fx, fy] = &obs.transmitted[k];
+        let (mx, my) = (fx.mean(), fy.mean());
+        // RMS of |F − F̄| from the component variances.
+        let rms = (fx.rms_dynamic().powi(2) + fy.rms_dynamic().powi(2)).sqrt();
+        SupportForceSummary {
+            mean_n: [mx, my],
+            ppv_n: [fx.ppv(), fy.ppv()],
+            rms_dynamic_n: rms,
+            max_n: obs.transmitted_abs[k].max,
+        }
+    });
+    let has_film = obs.dampers.iter().any(Option::is_some);
+    let window_s = f64::from(layout.window) * period_s;
+    let film = has_film.then(|| {
+        [0, 1].map(|k| FilmSummary {
+            max_eccentricity_ratio: obs.clearance_m.map(|_| obs.film_eps[k]),
+            max_force_n: obs.film_force[k],
+            dissipated_power_w: obs.film_work_j[k] / window_s,
+            work_per_period_j: obs.film_work_j[k] / f64::from(layout.window),
+        })
+    });
+    let squeeze_reynolds_number = (spec.damper == DamperKind::Sfd).then(|| {
+        let wm = g.mesh_frequencies_rad_s(speed_rpm)[0];
+        cfg.oil_density_kg_m3 * wm * cfg.sfd.clearance_m.powi(2) / cfg.sfd.viscosity_pa_s
+    });
+    let poincare = std::mem::take(&mut obs.strobe);
+    let mut end_state = [0.0; DIM];
+    end_state.copy_from_slice(&st.y);
+    let summary = CaseSummary {
+        speed_rpm,
+        damper_kind: spec.damper,
+        damper,
+        equations: g.equations,
+        method,
+        steps_per_period: n_steps,
+        mesh_frequency_hz: g.mesh_frequencies_rad_s(speed_rpm).map(|w| w / std::f64::consts::TAU),
+        system_period_s: period_s,
+        transient,
+        analysis_periods: layout.window,
+        recorded_periods: layout.recorded,
+        ppv_um,
+        ppv_recorded_um,
+        stages,
+        support_force,
+        film,
+        squeeze_reynolds_number,
+        steps,
+    };
+    Ok(Completion::Done(CaseResult { summary, end_state, poincare, steps_per_period: n_steps }))
+}

@@ -1,0 +1,785 @@
+//! Stability of a finished case (seed §3): motion class from its stroboscopic points, Floquet multipliers
+//! of the attractor's periodic orbit (shooting) and of a continued orbit family, Lyapunov exponents with
+//! adaptive extension (seed §3.1), and the seed's steady-state monodromy (seed §3.2) for comparison.
+//!
+//! [`point_stability`] is generic over any periodically forced [`Jacobian`] system (the continuation tests
+//! run it on Duffing and Mathieu oscillators); [`analyse_case`] applies it to a finished gear case and
+//! converts to SI units.
+//!
+//! Decisions, in order:
+//! 1. The stroboscopic set is classified without λ ([`classify_motion`]): exact repetition with period n, a
+//!    finite set (at most half as many clusters as points) or a continuum.
+//! 2. Shooting for the attractor's orbit tries only the n the points suggest — all n ≤ `max_period` only
+//!    when the set is finite — from the case's end state (Newton from a point on the attractor).
+//! 3. The family orbit is the previous point's family orbit continued by shooting with the same n (kept
+//!    while Newton converges, stable or not); without one, the attractor's orbit starts a new family.
+//! 4. Lyapunov exponents start on the attractor's orbit when it converged stable, else from the end state.
+//!    Whenever the first estimate gives λ1 > 0 the accumulation doubles until two successive estimates
+//!    agree within `agreement` or `max_periods` are reached (a strongly non-normal tangent map needs long
+//!    runs before a positive estimate can be trusted).
+//! 5. Chaotic only if λ1 > max(2 × spread, floor) **and** the section is a continuum whose nearest
+//!    neighbours diverge with a correlation dimension above `min_correlation_dimension` (Grassberger &
+//!    Procaccia 1983); quasi-periodic when the section is a continuum and λ1 ≈ 0 within the same bound.
+
+use super::{CaseError, CaseResult, Completion, Interrupt, Setup};
+use crate::analysis::{
+    AnalysisError, ClassifySettings, FloquetResult as Shot, Integrator, LyapunovRun, LyapunovSettings,
+    MotionClass, MultiplierOptions, Multipliers, ShootingSettings, Stability, classify_motion,
+    find_periodic_orbit, monodromy, shoot_period,
+};
+use crate::config::{DamperKind, RunConfig};
+use crate::integrate::{Jacobian, Limits};
+use crate::model::DIM;
+use serde::Serialize;
+
+/// Lyapunov settings of a point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LyapunovOptions {
+    /// Number of exponents (1 … dim).
+    pub exponents: usize,
+    /// Settling periods of the tangent frame.
+    pub settle_periods: u32,
+    /// Accumulated periods of the first estimate.
+    pub periods: u32,
+    /// Largest accumulation of the extension (= `periods` for none).
+    pub max_periods: u32,
+    /// Relative agreement of two successive λ1 estimates that ends the extension.
+    pub agreement: f64,
+    /// Points kept in the convergence history.
+    pub history_points: u32,
+}
+
+/// What to compute for a finished case.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StabilityOptions {
+    /// Lyapunov exponents (None = skip).
+    pub lyapunov: Option<LyapunovOptions>,
+    /// Largest period multiple n tried by shooting.
+    pub max_period: u32,
+    /// Chaos floor for λ1, in 1/(the system's time unit).
+    pub chaos_floor: f64,
+    /// Smallest correlation dimension of a chaotic section.
+    pub min_correlation_dimension: f64,
+    /// Thresholds of the section classification.
+    pub classify: ClassifySettings,
+    /// Newton settings (period, integrator and limits are filled in per case).
+    pub newton_iterations: u32,
+    /// Step halvings of Newton's line search.
+    pub newton_backtracks: u32,
+}
+
+impl StabilityOptions {
+    /// The single-case analysis of `gearsfd stability` / `run --stability`: `exponents` exponents (16 by
+    /// default) over `periods` accumulated periods after as many settling periods, no extension.
+    pub fn single(periods: u32, exponents: Option<usize>, max_period: u32) -> Self {
+        let p = periods.max(1);
+        Self {
+            lyapunov: Some(LyapunovOptions {
+                exponents: exponents.unwrap_or(DIM),
+                settle_periods: p,
+                periods: p,
+                max_periods: p,
+                agreement: 0.1,
+                history_points: 100,
+            }),
+            max_period,
+            chaos_floor: 0.0,
+            min_correlation_dimension: 1.2,
+            classify: ClassifySettings::default(),
+            newton_iterations: 12,
+            newton_backtracks: 10,
+        }
+    }
+
+    /// The per-point analysis of a study (`[study]` keys), with the chaos floor converted from 1/s to the
+    /// model's time unit by `time_scale_s` (= 1/ωn).
+    pub fn study(cfg: &RunConfig, time_scale_s: f64) -> Self {
+        let s = &cfg.study;
+        Self {
+            lyapunov: s.lyapunov.then_some(LyapunovOptions {
+                exponents: s.lyapunov_exponents as usize,
+                settle_periods: s.lyapunov_settle_periods,
+                periods: s.lyapunov_periods,
+                max_periods: s.lyapunov_max_periods,
+                agreement: s.lyapunov_agreement,
+                history_points: 100,
+            }),
+            max_period: s.max_period,
+            chaos_floor: s.chaos_floor_1_s * time_scale_s,
+            min_correlation_dimension: s.chaos_min_correlation_dimension,
+            classify: ClassifySettings::default(),
+            newton_iterations: 12,
+            newton_backtracks: 6,
+        }
+    }
+}
+
+/// Why a point's section is classified as it is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MotionReason {
+    /// Shooting converged on the attractor's orbit and all |μ| < 1.
+    StableOrbit,
+    /// The stroboscopic points repeat with period n (shooting did not confirm a stable orbit).
+    PointsRepeat,
+    /// Few distinct clusters: a period above `max_period`, or not settled.
+    FiniteSet,
+    /// λ1 > max(2 × spread, floor), neighbours diverge and the correlation dimension is above the bound.
+    PositiveExponentAndStrangeSet,
+    /// No Lyapunov exponents: neighbours diverge and the correlation dimension is above the bound.
+    StrangeSet,
+    /// A continuum with λ1 ≈ 0 (or without exponents, no divergence): a torus.
+    ClosedCurve,
+    /// λ1 > 0 but the section is a closed curve or its neighbours do not diverge.
+    PositiveExponentRegularSet,
+    /// λ1 < 0 but the points do not repeat: not settled.
+    NegativeExponentNotPeriodic,
+    /// Neighbours diverge but λ1 ≈ 0.
+    DivergingWithoutExponent,
+    /// Too few points for the geometric tests.
+    TooFewPoints,
+}
+
+/// Motion classes (DESIGN: period-n, quasi-periodic, chaotic; unresolved when the evidence conflicts).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Class {
+    /// Period-n motion.
+    Periodic,
+    /// Quasi-periodic motion (a torus: the section is a closed curve).
+    QuasiPeriodic,
+    /// Chaotic motion.
+    Chaotic,
+    /// Not decidable from the evidence (see the reason).
+    Unresolved,
+}
+
+impl MotionReason {
+    /// The name written to files (snake case, as serialised).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::StableOrbit => "stable_orbit",
+            Self::PointsRepeat => "points_repeat",
+            Self::FiniteSet => "finite_set",
+            Self::PositiveExponentAndStrangeSet => "positive_exponent_and_strange_set",
+            Self::StrangeSet => "strange_set",
+            Self::ClosedCurve => "closed_curve",
+            Self::PositiveExponentRegularSet => "positive_exponent_regular_set",
+            Self::NegativeExponentNotPeriodic => "negative_exponent_not_periodic",
+            Self::DivergingWithoutExponent => "diverging_without_exponent",
+            Self::TooFewPoints => "too_few_points",
+        }
+    }
+}
+
+/// The motion class of a point with its evidence.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Motion {
+    /// Class.
+    pub class: Class,
+    /// Period multiple n of periodic motion.
+    pub period_n: Option<u32>,
+    /// Why.
+    pub reason: MotionReason,
+    /// Distinct clusters of the stroboscopic points.
+    pub clusters: usize,
+    /// Points used.
+    pub points: usize,
+    /// Nearest-neighbour divergence rate per point (continuum only).
+    pub divergence_rate: Option<f64>,
+    /// Correlation dimension (continuum only).
+    pub correlation_dimension: Option<f64>,
+}
+
+/// A converged periodic orbit with its multipliers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Orbit {
+    /// Period multiple n (the orbit has period nT).
+    pub n: u32,
+    /// Point on the orbit at phase 0.
+    pub y0: Vec<f64>,
+    /// Floquet multipliers of the monodromy over nT.
+    pub multipliers: Multipliers,
+    /// ‖φ_nT(y0) − y0‖.
+    pub residual: f64,
+    /// Residual relative to the orbit's size.
+    pub relative_residual: f64,
+    /// Newton iterations.
+    pub iterations: u32,
+}
+
+/// Where a family continues from: the previous point's family orbit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FamilySeed {
+    /// Period multiple.
+    pub n: u32,
+    /// Point on the orbit at phase 0.
+    pub y0: Vec<f64>,
+}
+
+impl Orbit {
+    /// The seed that continues this orbit at the next parameter value.
+    pub fn seed(&self) -> FamilySeed {
+        FamilySeed { n: self.n, y0: self.y0.clone() }
+    }
+}
+
+/// The orbit family at a point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Family {
+    /// The orbit.
+    pub orbit: Orbit,
+    /// Continued from the previous point's family (`false`: a new family started from the attractor).
+    pub continued: bool,
+}
+
+/// The seed's steady-state monodromy (seed §3.2): Φ(nT) from the end state, not a converged orbit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SteadyState {
+    /// Period multiple n (the class's period for periodic motion, 1 otherwise).
+    pub n: u32,
+    /// Multipliers.
+    pub multipliers: Multipliers,
+    /// Return residual ‖φ_nT(y) − y‖.
+    pub residual: f64,
+    /// Residual relative to the trajectory's size.
+    pub relative_residual: f64,
+    /// Whether the motion is periodic (otherwise these are not multipliers of an orbit and never used for
+    /// events).
+    pub periodic_orbit: bool,
+}
+
+/// Lyapunov exponents of a point, in 1/(the system's time unit).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Exponents {
+    /// Exponents, descending.
+    pub values: Vec<f64>,
+    /// Spread of each (max − min of its running estimate over the last half of the history: a full range).
+    pub spread: Vec<f64>,
+    /// Σλ.
+    pub sum: f64,
+    /// ⟨tr J⟩ along the accumulated trajectory.
+    pub mean_trace: f64,
+    /// Settling periods.
+    pub settle_periods: u32,
+    /// Accumulated periods.
+    pub periods: u32,
+    /// Doublings of the accumulation by the extension.
+    pub extensions: u32,
+    /// (time since the start of accumulation, exponents) in the QR order.
+    pub history: Vec<(f64, Vec<f64>)>,
+    /// Started on the attractor's converged orbit (else from the end state).
+    pub from_orbit: bool,
+}
+
+impl Exponents {
+    /// λ1 and its spread.
+    pub fn leading(&self) -> (f64, f64) {
+        (
+            self.values.first().copied().unwrap_or(f64::NAN),
+            self.spread.first().copied().unwrap_or(f64::INFINITY),
+        )
+    }
+}
+
+/// Everything [`point_stability`] finds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointStability {
+    /// Motion class.
+    pub motion: Motion,
+    /// The attractor's periodic orbit, when shooting converged.
+    pub attractor: Option<Orbit>,
+    /// Period multiples tried for the attractor and the best relative residual when none converged.
+    pub attractor_tries: (Vec<u32>, f64),
+    /// The continued orbit family.
+    pub family: Option<Family>,
+    /// The seed's steady-state monodromy.
+    pub steady_state: SteadyState,
+    /// Lyapunov exponents.
+    pub lyapunov: Option<Exponents>,
+}
+
+/// The numerical settings of one system for [`point_stability`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SystemSettings {
+    /// Forcing period T (system time).
+    pub period: f64,
+    /// Integrator of the tangent systems.
+    pub integrator: Integrator,
+    /// Step limit per integration call.
+    pub limits: Limits,
+}
+
+fn shooting(sys: &SystemSettings, opts: &StabilityOptions) -> ShootingSettings {
+    let mut ss = ShootingSettings::new(sys.period);
+    ss.max_periods = opts.max_period;
+    ss.max_iterations = opts.newton_iterations;
+    ss.max_backtracks = opts.newton_backtracks;
+    ss.integrator = sys.integrator;
+    ss.limits = sys.limits;
+    ss
+}
+
+fn orbit_of(
+    attempt_y: Vec<f64>,
+    n: u32,
+    iterations: u32,
+    mono: &crate::analysis::Monodromy,
+) -> Result<Orbit, AnalysisError> {
+    let multipliers = Multipliers::of(mono, &MultiplierOptions::default())?;
+    let residual = mono.y_end.iter().zip(&attempt_y).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+    Ok(Orbit {
+        n,
+        relative_residual: residual / mono.extent.max(f64::MIN_POSITIVE),
+        residual,
+        y0: attempt_y,
+        multipliers,
+        iterations,
+    })
+}
+
+/// Shoot period `n` from `guess` at phase 0.
+fn shoot<S: Jacobian + ?Sized>(
+    sys: &mut S,
+    guess: &[f64],
+    n: u32,
+    ss: &ShootingSettings,
+) -> Result<(Option<Orbit>, f64), AnalysisError> {
+    let (attempt, mono) = shoot_period(sys, 0.0, guess, n, ss)?;
+    let rel = attempt.relative_residual;
+    let Some(mut m) = mono else { return Ok((None, rel)) };
+    // An nT orbit that already closes after a divisor d of n has minimal period dT (e.g. a period-1 orbit
+    // found by shooting over 2T): report it with its monodromy over dT.
+    let tol = ss.abs_tol + ss.rel_tol * m.extent;
+    let close =
+        |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt() <= tol;
+    let mut n = n;
+    if let Some(d) = (1..n).find(|d| n.is_multiple_of(*d) && close(&m.strobe[*d as usize], &m.strobe[0])) {
+        m = monodromy(sys, 0.0, &attempt.y, ss.period, d, &ss.integrator, &ss.limits)?;
+        n = d;
+    }
+    Ok((Some(orbit_of(attempt.y, n, attempt.iterations, &m)?), rel))
+}
+
+/// Relative return distance below which a stroboscopic set counts as converging to a period-n orbit.
+const NEAR_RETURN_TOL: f64 = 1e-3;
+
+/// The smallest n ≤ `max_n` for which the last point returns close to the point n periods before it,
+/// `‖p_K − p_{K−n}‖ ≤ tol · max(‖p_K‖, spread)`, and the return distances over the last 2n points are not
+/// growing: a set still settling onto a period-n orbit (its points are then distinct to the cluster
+/// tolerance, but Newton from the last point converges to the orbit).
+fn near_return_period(points: &[Vec<f64>], max_n: u32, tol: f64) -> Option<u32> {
+    let k = points.len();
+    let d = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt();
+    let last = points.last()?;
+    let scale = last.iter().map(|v| v * v).sum::<f64>().sqrt().max(f64::MIN_POSITIVE);
+    (1..=max_n as usize)
+        .find(|&n| {
+            if k < 2 * n + 1 {
+                return false;
+            }
+            let now = d(&points[k - 1], &points[k - 1 - n]);
+            let before = d(&points[k - 1 - n], &points[k - 1 - 2 * n]);
+            now <= tol * scale && now <= before
+        })
+        .map(|n| n as u32)
+}
+
+/// Continue a family orbit at the current parameter from `seed` (shooting with the seed's n).
+pub fn continue_family<S: Jacobian + ?Sized>(
+    sys: &mut S,
+    settings: &SystemSettings,
+    opts: &StabilityOptions,
+    seed: &FamilySeed,
+) -> Result<Option<Orbit>, AnalysisError> {
+    Ok(shoot(sys, &seed.y0, seed.n, &shooting(settings, opts))?.0)
+}
+
+/// Stability of a finished case of a periodically forced system: `end_state` at phase 0 (τ = 0) and the
+/// case's stroboscopic `points` (the last is `end_state`).
+pub fn point_stability<S: Jacobian + ?Sized>(
+    sys: &mut S,
+    settings: &SystemSettings,
+    end_state: &[f64],
+    points: &[Vec<f64>],
+    family_seed: Option<&FamilySeed>,
+    opts: &StabilityOptions,
+    interrupt: &Interrupt,
+) -> Result<Completion<PointStability>, AnalysisError> {
+    let period = settings.period;
+    let ss = shooting(settings, opts);
+    let section = classify_motion(points, None, &opts.classify)?;
+    let finite = section.clusters <= section.points / 2;
+    let periodic_points = match section.class {
+        MotionClass::Periodic { n } => Some(n as u32),
+        _ => None,
+    };
+
+    // Attractor: shoot only the suggested n — the points' period, or the period to which they are still
+    // converging — and all n ≤ max_period for a finite set.
+    let suggested = periodic_points.or_else(|| near_return_period(points, opts.max_period, NEAR_RETURN_TOL));
+    let (attractor, attractor_tries) = match suggested {
+        Some(n) if n <= opts.max_period => {
+            let (o, rel) = shoot(sys, end_state, n, &ss)?;
+            (o, (vec![n], rel))
+        }
+        Some(_) => (None, (vec![], f64::NAN)),
+        None if finite => match find_periodic_orbit(sys, 0.0, end_state, &ss)? {
+            Shot::Periodic(o) => {
+                let tried = (1..=o.n).collect();
+                let rel = o.relative_residual;
+                (
+                    Some(Orbit {
+                        n: o.n,
+                        y0: o.y0,
+                        multipliers: o.multipliers,
+                        residual: o.residual,
+                        relative_residual: rel,
+                        iterations: o.iterations,
+                    }),
+                    (tried, rel),
+                )
+            }
+            Shot::NotPeriodic { best_relative_residual, tried_periods, .. } => {
+                (None, (tried_periods, best_relative_residual))
+            }
+        },
+        None => (None, (vec![], f64::NAN)),
+    };
+    if interrupt.is_set() {
+        return Ok(Completion::Interrupted);
+    }
+
+    // Family: continue the previous point's orbit, else start from the attractor's.
+    let continued = match family_seed {
+        Some(seed) => continue_family(sys, settings, opts, seed)?,
+        None => None,
+    };
+    let family = match (continued, &attractor) {
+        (Some(orbit), _) => Some(Family { orbit, continued: true }),
+        (None, Some(a)) => Some(Family { orbit: a.clone(), continued: false }),
+        (None, None) => None,
+    };
+    let stable_attractor = attractor
+        .as_ref()
+        .filter(|o| o.multipliers.stability == Stability::Stable)
+        .map(|o| (o.n, o.y0.clone()));
+
+    // Lyapunov exponents, extended while a positive estimate has not converged.
+    let lyapunov = match &opts.lyapunov {
+        None => None,
+        Some(lo) => {
+            let y_start = stable_attractor.as_ref().map_or(end_state, |(_, y)| y.as_slice());
+            let mut ls = LyapunovSettings::new(period, lo.periods.max(1));
+            ls.exponents = Some(lo.exponents.min(end_state.len()));
+            ls.integrator = settings.integrator;
+            ls.limits = settings.limits;
+            ls.settle_intervals = lo.settle_periods;
+            ls.history_every = (lo.periods / lo.history_points.max(1)).max(1);
+            let mut run = LyapunovRun::new(sys, 0.0, y_start, &ls)?;
+            let stop = || interrupt.is_set();
+            if !run.advance(lo.settle_periods + lo.periods.max(1), &stop)? {
+                return Ok(Completion::Interrupted);
+            }
+            let lead = |r: &LyapunovRun<'_, S>| r.spectrum().max();
+            let mut prev = lead(&run);
+            let mut extensions = 0;
+            if prev > 0.0 {
+                while run.accumulated() < u64::from(lo.max_periods) {
+                    let target = (2 * run.accumulated()).min(u64::from(lo.max_periods));
+                    let more = (target - run.accumulated()) as u32;
+                    if !run.advance(more, &stop)? {
+                        return Ok(Completion::Interrupted);
+                    }
+                    extensions += 1;
+                    let now = lead(&run);
+                    if (now - prev).abs() <= lo.agreement * now.abs() {
+                        break;
+                    }
+                    prev = now;
+                }
+            }
+            let spec = run.spectrum();
+            let mut order: Vec<usize> = (0..spec.exponents.len()).collect();
+            order.sort_by(|&a, &b| spec.exponents[b].total_cmp(&spec.exponents[a]));
+            Some(Exponents {
+                values: order.iter().map(|&i| spec.exponents[i]).collect(),
+                spread: order.iter().map(|&i| spec.spread[i]).collect(),
+                sum: spec.sum,
+                mean_trace: spec.mean_trace,
+                settle_periods: run.settled() as u32,
+                periods: run.accumulated() as u32,
+                extensions,
+                history: spec
+                    .history
+                    .iter()
+                    .map(|h| (h.t - spec.end.t + spec.elapsed, h.exponents.clone()))
+                    .collect(),
+                from_orbit: stable_attractor.is_some(),
+            })
+        }
+    };
+
+    let motion = decide(&section, stable_attractor.as_ref().map(|(n, _)| *n), lyapunov.as_ref(), opts);
+
+    // The seed's method: Φ(nT) from the end state.
+    let n_ss = motion.period_n.unwrap_or(1);
+    let mono = monodromy(sys, 0.0, end_state, period, n_ss, &settings.integrator, &settings.limits)?;
+    let multipliers = Multipliers::of(&mono, &MultiplierOptions::default())?;
+    let res = mono.y_end.iter().zip(end_state).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+    let steady_state = SteadyState {
+        n: n_ss,
+        multipliers,
+        residual: res,
+        relative_residual: res / mono.extent.max(f64::MIN_POSITIVE),
+        periodic_orbit: motion.period_n.is_some(),
+    };
+    Ok(Completion::Done(PointStability {
+        motion,
+        attractor,
+        attractor_tries,
+        family,
+        steady_state,
+        lyapunov,
+    }))
+}
+
+/// The motion class of a stroboscopic set alone (no shooting, no exponents): periodic when the points
+/// repeat, else chaotic only if neighbours diverge with a correlation dimension above the bound.
+pub fn classify_section(points: &[Vec<f64>], opts: &StabilityOptions) -> Result<Motion, AnalysisError> {
+    let section = classify_motion(points, None, &opts.classify)?;
+    Ok(decide(&section, None, None, opts))
+}
+
+/// The decision rules of the module docs.
+fn decide(
+    section: &crate::analysis::MotionReport,
+    stable_attractor: Option<u32>,
+    lyapunov: Option<&Exponents>,
+    opts: &StabilityOptions,
+) -> Motion {
+    let evidence = |class, period_n, reason| Motion {
+        class,
+        period_n,
+        reason,
+        clusters: section.clusters,
+        points: section.points,
+        divergence_rate: section.divergence_rate,
+        correlation_dimension: section.correlation_dimension,
+    };
+    let periodic_points = match section.class {
+        MotionClass::Periodic { n } => Some(n as u32),
+        _ => None,
+    };
+    if let Some(n) = stable_attractor {
+        return evidence(Class::Periodic, Some(n), MotionReason::StableOrbit);
+    }
+    if let Some(n) = periodic_points {
+        return evidence(Class::Periodic, Some(n), MotionReason::PointsRepeat);
+    }
+    if section.clusters <= section.points / 2 {
+        return evidence(Class::Unresolved, None, MotionReason::FiniteSet);
+    }
+    if section.points < opts.classify.min_points {
+        return evidence(Class::Unresolved, None, MotionReason::TooFewPoints);
+    }
+    let diverging = section.divergence_rate.is_some_and(|r| r > opts.classify.divergence_threshold);
+    let strange =
+        diverging && section.correlation_dimension.is_some_and(|d| d > opts.min_correlation_dimension);
+    match lyapunov {
+        Some(l) => {
+            let (l1, spread) = l.leading();
+            let bound = (2.0 * spread).max(opts.chaos_floor);
+            if l1 > bound && strange {
+                evidence(Class::Chaotic, None, MotionReason::PositiveExponentAndStrangeSet)
+            } else if l1 > bound {
+                evidence(Class::Unresolved, None, MotionReason::PositiveExponentRegularSet)
+            } else if l1 < -bound {
+                evidence(Class::Unresolved, None, MotionReason::NegativeExponentNotPeriodic)
+            } else if diverging {
+                evidence(Class::Unresolved, None, MotionReason::DivergingWithoutExponent)
+            } else {
+                evidence(Class::QuasiPeriodic, None, MotionReason::ClosedCurve)
+            }
+        }
+        None if strange => evidence(Class::Chaotic, None, MotionReason::StrangeSet),
+        None if diverging => evidence(Class::Unresolved, None, MotionReason::DivergingWithoutExponent),
+        None => evidence(Class::QuasiPeriodic, None, MotionReason::ClosedCurve),
+    }
+}
+
+/// The numerical settings of the gear model at a case's speed: RK4 at the case's step count for every
+/// tangent system (period boundaries land exactly).
+pub fn gear_settings(cfg: &RunConfig, setup: &Setup, speed_rpm: f64) -> SystemSettings {
+    let t = cfg.gears.system_period_s(speed_rpm) * cfg.gears.omega_n_rad_s();
+    SystemSettings {
+        period: t,
+        integrator: Integrator::Rk4 { steps_per_period: setup.rk4_steps_per_period(cfg, speed_rpm) },
+        limits: Limits { max_steps: cfg.integrator.max_steps },
+    }
+}
+
+/// Stability of a finished gear case (dimensionless analysis; [`StabilityReport`] converts to 1/s).
+pub fn analyse_case(
+    cfg: &RunConfig,
+    setup: &Setup,
+    damper: DamperKind,
+    case: &CaseResult,
+    family_seed: Option<&FamilySeed>,
+    opts: &StabilityOptions,
+    interrupt: &Interrupt,
+) -> Result<Completion<PointStability>, CaseError> {
+    let speed_rpm = case.summary.speed_rpm;
+    let mut m = setup.model(cfg, speed_rpm, damper)?;
+    let settings = gear_settings(cfg, setup, speed_rpm);
+    let points: Vec<Vec<f64>> = case.poincare.iter().map(|p| p.to_vec()).collect();
+    point_stability(&mut m, &settings, &case.end_state, &points, family_seed, opts, interrupt)
+        .map_err(|source| CaseError::Analysis { speed_rpm, source })
+}
+
+/// Floquet multipliers in the printed reports.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FloquetSummary {
+    /// `"shooting"` (a converged periodic orbit) or `"steady_state"` (the seed's method).
+    pub method: &'static str,
+    /// Period multiple n (the monodromy spans nT).
+    pub period_n: u32,
+    /// Multipliers (re, im), by decreasing modulus.
+    pub multipliers: Vec<[f64; 2]>,
+    /// Largest modulus.
+    pub max_modulus: f64,
+    /// Classification (seed §3.2).
+    pub bifurcation: Stability,
+    /// The same in words, with the seed's "generalized Hopf" for Neimark–Sacker.
+    pub bifurcation_label: &'static str,
+    /// ‖φ_nT(y) − y‖ (dimensionless state).
+    pub residual: f64,
+    /// Residual relative to the orbit's size.
+    pub relative_residual: f64,
+    /// Newton iterations (0 for the steady-state method).
+    pub newton_iterations: u32,
+    /// Liouville check |∏μ − exp(∫ tr J)| / exp(∫ tr J).
+    pub liouville_error: f64,
+}
+
+impl FloquetSummary {
+    fn of(method: &'static str, n: u32, m: &Multipliers, residual: f64, rel: f64, iterations: u32) -> Self {
+        Self {
+            method,
+            period_n: n,
+            multipliers: m.values.iter().map(|z| [z.re, z.im]).collect(),
+            max_modulus: m.max_modulus(),
+            bifurcation: m.stability,
+            bifurcation_label: m.stability.label(),
+            residual,
+            relative_residual: rel,
+            newton_iterations: iterations,
+            liouville_error: m.liouville_error,
+        }
+    }
+
+    /// The summary of a shooting-converged orbit.
+    pub fn of_orbit(o: &Orbit) -> Self {
+        Self::of("shooting", o.n, &o.multipliers, o.residual, o.relative_residual, o.iterations)
+    }
+
+    /// The summary of the steady-state monodromy.
+    pub fn of_steady_state(s: &SteadyState) -> Self {
+        Self::of("steady_state", s.n, &s.multipliers, s.residual, s.relative_residual, 0)
+    }
+}
+
+/// Lyapunov spectrum in the printed reports (1/s).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LyapunovSummary {
+    /// Exponents (1/s), descending.
+    pub exponents_1_s: Vec<f64>,
+    /// Exponents per system period (λ T).
+    pub exponents_per_period: Vec<f64>,
+    /// Largest exponent (1/s).
+    pub lambda_max_1_s: f64,
+    /// Spread of each exponent: max − min of its running estimate over the last half of the history (1/s).
+    pub spread_1_s: Vec<f64>,
+    /// Σλ (1/s).
+    pub sum_1_s: f64,
+    /// Time average of tr J (1/s); equals Σλ for the full spectrum up to integration error.
+    pub mean_trace_1_s: f64,
+    /// Accumulated system periods.
+    pub periods: u32,
+    /// Settling periods before accumulation.
+    pub settle_periods: u32,
+    /// Doublings of the accumulation by the extension.
+    pub extensions: u32,
+    /// Running estimates (time since the start of accumulation in s, exponents in 1/s, QR order).
+    #[serde(skip)]
+    pub history: Vec<(f64, Vec<f64>)>,
+}
+
+impl LyapunovSummary {
+    /// Convert from the model's time unit (`wn` = 1/time scale, `period` = T in the model's time).
+    pub fn of(e: &Exponents, wn: f64, period: f64) -> Self {
+        Self {
+            exponents_1_s: e.values.iter().map(|l| l * wn).collect(),
+            exponents_per_period: e.values.iter().map(|l| l * period).collect(),
+            lambda_max_1_s: e.leading().0 * wn,
+            spread_1_s: e.spread.iter().map(|s| s * wn).collect(),
+            sum_1_s: e.sum * wn,
+            mean_trace_1_s: e.mean_trace * wn,
+            periods: e.periods,
+            settle_periods: e.settle_periods,
+            extensions: e.extensions,
+            history: e.history.iter().map(|(t, l)| (t / wn, l.iter().map(|x| x * wn).collect())).collect(),
+        }
+    }
+}
+
+/// The stability report printed by `gearsfd stability` and `run --stability`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StabilityReport {
+    /// Input speed (rpm).
+    pub speed_rpm: f64,
+    /// Damper description.
+    pub damper: String,
+    /// System period (s).
+    pub system_period_s: f64,
+    /// Motion class.
+    pub motion: Motion,
+    /// Lyapunov spectrum.
+    pub lyapunov: Option<LyapunovSummary>,
+    /// Multipliers of the attractor's shooting-converged orbit; absent when shooting did not converge
+    /// (no multipliers are reported for a non-periodic "orbit").
+    pub floquet: Option<FloquetSummary>,
+    /// Why `floquet` is absent, with the best residual reached.
+    pub floquet_note: Option<String>,
+    /// The seed's method for comparison: monodromy over nT from the steady state (n from the motion
+    /// class, 1 otherwise).
+    pub steady_state_floquet: FloquetSummary,
+}
+
+impl StabilityReport {
+    /// The report of a finished gear case.
+    pub fn of(cfg: &RunConfig, case: &CaseResult, p: &PointStability, max_period: u32) -> Self {
+        let wn = cfg.gears.omega_n_rad_s();
+        let period = case.summary.system_period_s * wn;
+        let floquet_note = p.attractor.is_none().then(|| {
+            let (tried, rel) = &p.attractor_tries;
+            match (tried.first(), tried.last()) {
+                (Some(a), Some(b)) => format!(
+                    "shooting did not converge for n = {a}…{b}: best relative residual {rel:.3e}; the motion is \
+                     not periodic with period ≤ {max_period}T"
+                ),
+                _ => "no shooting: the stroboscopic points form a continuum (not periodic)".to_string(),
+            }
+        });
+        Self {
+            speed_rpm: case.summary.speed_rpm,
+            damper: case.summary.damper.clone(),
+            system_period_s: case.summary.system_period_s,
+            motion: p.motion.clone(),
+            lyapunov: p.lyapunov.as_ref().map(|l| LyapunovSummary::of(l, wn, period)),
+            floquet: p.attractor.as_ref().map(FloquetSummary::of_orbit),
+            floquet_note,
+            steady_state_floquet: FloquetSummary::of_steady_state(&p.steady_state),
+        }
+    }
+}

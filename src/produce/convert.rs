@@ -1,0 +1,352 @@
+//! Typed conversions from case and stability results to recording messages (schema version 2). Every
+//! enum is converted by an exhaustive `match`, so a new variant on either side fails to compile here.
+
+use crate::analysis::Stability;
+use crate::case::stability::{Class, Exponents, Family, Orbit, PointStability, SteadyState};
+use crate::case::{CaseResult, FailureKind as CaseFailureKind, ImpactRegime as CaseImpact, TransientEnd};
+use crate::config::{DamperKind, InitialState, Method, RunConfig, SweepDirectionToml};
+use crate::record::{
+    Bifurcation, CaseFailure, CaseInfo, CaseStart, CaseSummary as SummaryMsg, Damper, FailureKind, FilmStats,
+    FloquetMethod, FloquetResult, FloquetRole, ImpactRegime, LyapunovHistory, LyapunovResult, MeshForceStats,
+    MotionClass, STATE_DIM, SupportForceStats, SweepDirection, TransientEndedBy, TransientInfo,
+};
+
+/// The record's name of a damper model.
+pub fn damper(d: DamperKind) -> Damper {
+    match d {
+        DamperKind::Sfd => Damper::Sfd,
+        DamperKind::None => Damper::None,
+        DamperKind::Linear => Damper::Linear,
+    }
+}
+
+/// The damper model of a record name.
+pub fn damper_kind(d: Damper) -> DamperKind {
+    match d {
+        Damper::Sfd => DamperKind::Sfd,
+        Damper::None => DamperKind::None,
+        Damper::Linear => DamperKind::Linear,
+    }
+}
+
+/// The `/case` label of a damper model.
+pub fn label(d: DamperKind) -> &'static str {
+    match d {
+        DamperKind::Sfd => "with_sfd",
+        DamperKind::None => "without_sfd",
+        DamperKind::Linear => "linear_damper",
+    }
+}
+
+/// The record's sweep direction.
+pub fn direction(d: Option<SweepDirectionToml>) -> SweepDirection {
+    match d {
+        Some(SweepDirectionToml::Forward) => SweepDirection::Forward,
+        Some(SweepDirectionToml::Backward) => SweepDirection::Backward,
+        None => SweepDirection::None,
+    }
+}
+
+/// The record's bifurcation type of a multiplier classification.
+pub fn bifurcation(s: Stability) -> Bifurcation {
+    match s {
+        Stability::Stable => Bifurcation::None,
+        Stability::Marginal => Bifurcation::Marginal,
+        Stability::SaddleNode => Bifurcation::SaddleNode,
+        Stability::PeriodDoubling => Bifurcation::PeriodDoubling,
+        Stability::NeimarkSacker => Bifurcation::NeimarkSacker,
+    }
+}
+
+/// The record's motion class.
+pub fn motion_class(c: Class) -> MotionClass {
+    match c {
+        Class::Periodic => MotionClass::Periodic,
+        Class::QuasiPeriodic => MotionClass::QuasiPeriodic,
+        Class::Chaotic => MotionClass::Chaotic,
+        Class::Unresolved => MotionClass::Unclassified,
+    }
+}
+
+/// The record's failure kind.
+pub fn failure_kind(k: CaseFailureKind) -> FailureKind {
+    match k {
+        CaseFailureKind::FilmEccentricityLimit => FailureKind::FilmEccentricityLimit,
+        CaseFailureKind::NonFiniteState => FailureKind::NonFiniteState,
+        CaseFailureKind::StepLimit => FailureKind::StepLimit,
+        CaseFailureKind::StepSizeUnderflow => FailureKind::StepSizeUnderflow,
+        CaseFailureKind::Solver => FailureKind::Solver,
+        CaseFailureKind::Recording | CaseFailureKind::Other => FailureKind::Other,
+    }
+}
+
+fn impact(r: CaseImpact) -> ImpactRegime {
+    match r {
+        CaseImpact::None => ImpactRegime::None,
+        CaseImpact::SingleSided => ImpactRegime::SingleSided,
+        CaseImpact::DoubleSided => ImpactRegime::DoubleSided,
+    }
+}
+
+fn transient_end(e: TransientEnd) -> TransientEndedBy {
+    match e {
+        TransientEnd::PoincareSettled => TransientEndedBy::PoincareSettled,
+        TransientEnd::TimeConstants => TransientEndedBy::TimeConstants,
+        TransientEnd::Cap => TransientEndedBy::Cap,
+    }
+}
+
+/// Where a case of a plan sits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CasePlace {
+    /// Case id (= plan index = log_time slot).
+    pub case_id: u32,
+    /// Chain index, for sweeps.
+    pub chain: Option<u32>,
+    /// Index along the chain.
+    pub point_index: Option<u32>,
+    /// Sweep direction of the chain.
+    pub direction: Option<SweepDirectionToml>,
+    /// The case started from a hand-over state.
+    pub handover: bool,
+}
+
+/// The `/case` message of a case about to run.
+pub fn case_info(
+    cfg: &RunConfig,
+    steps_per_period: u32,
+    place: &CasePlace,
+    spec: &crate::case::CaseSpec,
+) -> CaseInfo {
+    let g = &cfg.gears;
+    let speed_rpm = spec.speed_rpm;
+    let wm = g.mesh_frequencies_rad_s(speed_rpm);
+    let integrator = match cfg.integrator.method {
+        Method::Rk4 => "rk4",
+        Method::Dopri5 => "dopri5",
+    };
+    CaseInfo {
+        case_id: place.case_id,
+        label: label(spec.damper).into(),
+        sweep_direction: direction(place.direction),
+        speed_rpm,
+        mesh_frequency_stage1_hz: wm[0] / std::f64::consts::TAU,
+        mesh_frequency_stage2_hz: wm[1] / std::f64::consts::TAU,
+        system_period_s: g.system_period_s(speed_rpm),
+        length_scale_b1_m: g.half_backlash_m[0],
+        time_scale_s: 1.0 / g.omega_n_rad_s(),
+        integrator: integrator.into(),
+        steps_per_period: if cfg.integrator.method == Method::Rk4 { steps_per_period } else { 0 },
+        state_samples_per_period: spec.window.samples_per_period,
+        state_recorded_periods: spec.window.recorded_periods,
+        damper: Some(damper(spec.damper)),
+        chain: place.chain,
+        point_index: place.point_index,
+        start: Some(if place.handover {
+            CaseStart::Handover
+        } else {
+            match cfg.integrator.initial_state {
+                InitialState::Static => CaseStart::Static,
+                InitialState::Seed => CaseStart::Seed,
+            }
+        }),
+        window_periods: Some(spec.window.window_periods),
+        poincare_points: Some(spec.window.poincare_points),
+    }
+}
+
+/// The `/summary` message of a finished case, with the motion class of its stability analysis (or of
+/// its stroboscopic points alone).
+pub fn summary(
+    case_id: u32,
+    r: &CaseResult,
+    motion: &crate::case::stability::Motion,
+    lambda_max_1_s: Option<f64>,
+) -> SummaryMsg {
+    let s = &r.summary;
+    let to_map = |m: &std::collections::BTreeMap<&'static str, f64>| {
+        m.iter().map(|(k, v)| ((*k).to_string(), *v)).collect::<std::collections::BTreeMap<_, _>>()
+    };
+    let stats = |k: usize| {
+        let st = &s.stages[k];
+        MeshForceStats {
+            mean_n: st.mesh_force_n.mean,
+            max_n: st.mesh_force_n.max,
+            dynamic_factor: st.dynamic_factor,
+            separated_fraction: st.separated_fraction,
+            back_contact_fraction: st.back_side_fraction,
+            dte_ppv_um: Some(st.dte_ppv_um),
+            impact_regime: Some(impact(st.impact_regime)),
+        }
+    };
+    let class = motion_class(motion.class);
+    let t = &s.transient;
+    SummaryMsg {
+        case_id,
+        ppv_um: to_map(&s.ppv_um),
+        motion_class: class,
+        period_n: if class == MotionClass::Periodic { motion.period_n } else { None },
+        lambda_max_1_s,
+        mesh_force_stage1: stats(0),
+        mesh_force_stage2: stats(1),
+        squeeze_reynolds_number: s.squeeze_reynolds_number,
+        steps: s.steps.accepted,
+        ppv_recorded_um: (s.recorded_periods > 0).then(|| to_map(&s.ppv_recorded_um)),
+        window_periods: Some(s.analysis_periods),
+        transient: Some(TransientInfo {
+            periods: t.periods,
+            duration_s: t.duration_s,
+            ended_by: transient_end(t.ended_by),
+            settled: t.settled,
+            settle_period_n: t.settle_period_n,
+            extended_periods: t.extended_periods,
+        }),
+        motion_reason: Some(motion.reason.name().to_owned()),
+        clusters: Some(motion.clusters as u32),
+        divergence_rate: motion.divergence_rate.filter(|v| v.is_finite()),
+        correlation_dimension: motion.correlation_dimension.filter(|v| v.is_finite()),
+        support_force: Some(s.support_force.clone().map(|f| SupportForceStats {
+            mean_n: f.mean_n,
+            ppv_n: f.ppv_n,
+            rms_dynamic_n: f.rms_dynamic_n,
+            max_n: f.max_n,
+        })),
+        film: s.film.clone().map(|f| {
+            f.map(|x| FilmStats {
+                max_eccentricity_ratio: x.max_eccentricity_ratio,
+                max_force_n: x.max_force_n,
+                dissipated_power_w: x.dissipated_power_w,
+            })
+        }),
+        end_state: Some(r.end_state),
+    }
+}
+
+fn state16(y: &[f64]) -> Option<[f64; STATE_DIM]> {
+    <[f64; STATE_DIM]>::try_from(y).ok()
+}
+
+fn floquet(
+    case_id: u32,
+    method: FloquetMethod,
+    role: FloquetRole,
+    n: u32,
+    m: &crate::analysis::Multipliers,
+    residual: f64,
+    iterations: u32,
+) -> FloquetResult {
+    FloquetResult {
+        case_id,
+        method,
+        period_n: n,
+        multipliers_re: m.values.iter().map(|z| z.re).collect(),
+        multipliers_im: m.values.iter().map(|z| z.im).collect(),
+        max_modulus: m.max_modulus(),
+        bifurcation: bifurcation(m.stability),
+        seed_wording: m.stability.label().to_string(),
+        orbit_residual: residual,
+        newton_iterations: iterations,
+        precision: m.liouville_error,
+        role: Some(role),
+        periodic_orbit: Some(true),
+        continued: None,
+        orbit_state: None,
+    }
+}
+
+/// The `/stability/floquet` message of the attractor's orbit.
+pub fn attractor(case_id: u32, o: &Orbit) -> FloquetResult {
+    let mut f = floquet(
+        case_id,
+        FloquetMethod::Shooting,
+        FloquetRole::Attractor,
+        o.n,
+        &o.multipliers,
+        o.residual,
+        o.iterations,
+    );
+    f.orbit_state = state16(&o.y0);
+    f
+}
+
+/// The `/stability/floquet` message of the family orbit.
+pub fn family(case_id: u32, fam: &Family) -> FloquetResult {
+    let o = &fam.orbit;
+    let mut f = floquet(
+        case_id,
+        FloquetMethod::Shooting,
+        FloquetRole::Family,
+        o.n,
+        &o.multipliers,
+        o.residual,
+        o.iterations,
+    );
+    f.orbit_state = state16(&o.y0);
+    f.continued = Some(fam.continued);
+    f
+}
+
+/// The `/stability/floquet` message of the seed's steady-state monodromy.
+pub fn steady_state(case_id: u32, s: &SteadyState) -> FloquetResult {
+    let mut f = floquet(
+        case_id,
+        FloquetMethod::SteadyState,
+        FloquetRole::SteadyState,
+        s.n,
+        &s.multipliers,
+        s.residual,
+        0,
+    );
+    f.periodic_orbit = Some(s.periodic_orbit);
+    f
+}
+
+/// The `/stability/lyapunov` message (exponents in the model's time unit converted with `wn`; `period`
+/// = T in the model's time).
+pub fn lyapunov(case_id: u32, e: &Exponents, wn: f64, period: f64) -> LyapunovResult {
+    LyapunovResult {
+        case_id,
+        exponents_1_s: e.values.iter().map(|l| l * wn).collect(),
+        exponents_per_period: e.values.iter().map(|l| l * period).collect(),
+        sum_1_s: e.sum * wn,
+        mean_trace_1_s: e.mean_trace * wn,
+        settle_periods: e.settle_periods,
+        accumulated_periods: e.periods,
+        convergence_1_s: e.spread.first().copied().unwrap_or(0.0) * wn,
+        history: LyapunovHistory {
+            time_s: e.history.iter().map(|h| h.0 / wn).collect(),
+            exponents_1_s: e.history.iter().map(|h| h.1.iter().map(|l| l * wn).collect()).collect(),
+        },
+        spread_1_s: Some(e.spread.iter().map(|s| s * wn).collect()),
+        extensions: Some(e.extensions),
+        from_orbit: Some(e.from_orbit),
+    }
+}
+
+/// All Floquet and Lyapunov messages of a point's stability, in a fixed order: attractor, family,
+/// steady state, Lyapunov.
+pub fn stability_messages(
+    case_id: u32,
+    p: &PointStability,
+    wn: f64,
+    period: f64,
+) -> Vec<crate::record::AnyMessage> {
+    use crate::record::AnyMessage as A;
+    let mut out = Vec::new();
+    if let Some(o) = &p.attractor {
+        out.push(A::Floquet(attractor(case_id, o)));
+    }
+    if let Some(f) = &p.family {
+        out.push(A::Floquet(family(case_id, f)));
+    }
+    out.push(A::Floquet(steady_state(case_id, &p.steady_state)));
+    if let Some(l) = &p.lyapunov {
+        out.push(A::Lyapunov(lyapunov(case_id, l, wn, period)));
+    }
+    out
+}
+
+/// The `/failure` message of a failed point.
+pub fn failure(case_id: u32, e: &crate::case::CaseError) -> CaseFailure {
+    CaseFailure { case_id, kind: failure_kind(e.kind()), message: e.to_string() }
+}

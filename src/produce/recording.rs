@@ -1,0 +1,110 @@
+//! The recording lifecycle of every producer command: the output path (a default name gets a numeric
+//! suffix when taken; an explicit one is refused when it exists unless `--force`), the `.partial` file
+//! created with create-new, the writer thread, and the rename at finish (complete or interrupted).
+
+use crate::case::Interrupt;
+use crate::record::thread::{ThreadError, ThreadSummary, WriterStopped};
+use crate::record::{
+    AnyMessage, RecordError, RunInfo, Writer, WriterOptions, WriterThread, free_default_path,
+};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// How a finished recording ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RecordingStatus {
+    /// Everything was computed.
+    Complete,
+    /// Interrupted (Ctrl-C); the finished parts are in the file.
+    Interrupted,
+}
+
+/// What a finished recording holds (printed by the commands; never written into the file).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RecordingReport {
+    /// The file.
+    pub path: String,
+    /// Messages written.
+    pub messages: u64,
+    /// Messages per topic.
+    pub messages_per_topic: BTreeMap<String, u64>,
+    /// File size in bytes.
+    pub bytes: u64,
+    /// Complete or interrupted.
+    pub status: RecordingStatus,
+    /// Groups (chunks) written.
+    pub groups: u64,
+    /// Time the writer thread was busy (s).
+    pub writer_busy_s: f64,
+}
+
+/// An open recording.
+#[derive(Debug)]
+pub struct Recording {
+    thread: WriterThread,
+    path: PathBuf,
+    interrupt: Interrupt,
+}
+
+impl Recording {
+    /// The path to record to: `explicit`, or the free variant of `default` (numeric suffix).
+    pub fn choose_path(explicit: Option<&Path>, default: &Path) -> PathBuf {
+        match explicit {
+            Some(p) => p.to_path_buf(),
+            None => free_default_path(default),
+        }
+    }
+
+    /// Create `path.partial` (refused if `path` or `path.partial` exists, unless `force`), write and
+    /// fsync the header, metadata and plan, and start the writer thread. The interrupt flag marks the
+    /// file `interrupted` at finish.
+    pub fn start(
+        path: &Path,
+        run: &RunInfo,
+        force: bool,
+        interrupt: &Interrupt,
+    ) -> Result<Self, RecordError> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)
+                .map_err(|source| RecordError::Io { path: dir.to_path_buf(), source })?;
+        }
+        let options = WriterOptions { replace: force, ..WriterOptions::default() }.groups_only();
+        let writer = Writer::create(path, run, options)?.with_interrupt(interrupt.flag());
+        Ok(Self {
+            thread: WriterThread::spawn(writer, 8)?,
+            path: path.to_path_buf(),
+            interrupt: interrupt.clone(),
+        })
+    }
+
+    /// The final path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Hand over one group of messages (written contiguously, closing a chunk).
+    pub fn emit(&self, group: Vec<AnyMessage>) -> Result<(), WriterStopped> {
+        self.thread.send_group(group)
+    }
+
+    /// Finish the file and rename it into place.
+    pub fn finish(self) -> Result<RecordingReport, ThreadError> {
+        let ThreadSummary { summary, groups, busy } = self.thread.finish()?;
+        let bytes = std::fs::metadata(&self.path).map(|m| m.len()).unwrap_or(0);
+        Ok(RecordingReport {
+            path: self.path.display().to_string(),
+            messages: summary.message_count,
+            messages_per_topic: summary.messages_per_topic,
+            bytes,
+            status: if self.interrupt.is_set() {
+                RecordingStatus::Interrupted
+            } else {
+                RecordingStatus::Complete
+            },
+            groups,
+            writer_busy_s: busy.as_secs_f64(),
+        })
+    }
+}
