@@ -10,9 +10,12 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("model", &["integrate", "sfd"]),
     ("record", &[]),
     ("config", &["model", "sfd"]),
-    ("sweep", &["integrate", "sfd", "model", "analysis", "record", "config"]),
+    ("case", &["integrate", "sfd", "model", "analysis", "config"]),
+    ("produce", &["integrate", "sfd", "model", "analysis", "config", "case", "record"]),
+    ("sweep", &["integrate", "sfd", "model", "analysis", "record", "config", "case", "produce"]),
 ];
-const MODULES: &[&str] = &["integrate", "sfd", "analysis", "model", "record", "config", "sweep"];
+const MODULES: &[&str] =
+    &["integrate", "sfd", "analysis", "model", "record", "config", "case", "produce", "sweep"];
 
 fn sources(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
     let Ok(rd) = std::fs::read_dir(dir) else { return };

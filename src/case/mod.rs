@@ -41,7 +41,7 @@ impl Interrupt {
         Self::default()
     }
 
-    /// Wrap a flag (e.g. from [`crate::record::install_ctrl_c`]).
+    /// Wrap a flag (e.g. the one a Ctrl-C handler sets).
     pub fn from_flag(flag: Arc<AtomicBool>) -> Self {
         Self(flag)
     }

@@ -211,6 +211,8 @@ pub struct Orbit {
 /// Where a family continues from: the previous point's family orbit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FamilySeed {
+    /// Parameter value (speed in rpm for the gear model) at which the orbit was found.
+    pub param: f64,
     /// Period multiple.
     pub n: u32,
     /// Point on the orbit at phase 0.
@@ -218,9 +220,9 @@ pub struct FamilySeed {
 }
 
 impl Orbit {
-    /// The seed that continues this orbit at the next parameter value.
-    pub fn seed(&self) -> FamilySeed {
-        FamilySeed { n: self.n, y0: self.y0.clone() }
+    /// The seed that continues this orbit, found at `param`, at the next parameter value.
+    pub fn seed(&self, param: f64) -> FamilySeed {
+        FamilySeed { param, n: self.n, y0: self.y0.clone() }
     }
 }
 

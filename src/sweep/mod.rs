@@ -1,2 +1,7 @@
-//! Speed sweeps: plans of continuation chains, one chain at a time, scheduled over threads, and the
-//! sweep-level events.
+//! Speed sweeps: the plan (chains of speed × direction × damper, case ids fixed up front), one chain at a
+//! time ([`continuation`], generic over the system), the schedule over threads ([`schedule`], the only
+//! module that knows about threads), and the sweep-level events ([`events`]).
+
+pub mod continuation;
+pub mod events;
+pub mod plan;

@@ -1,0 +1,562 @@
+//! Sweep-level results from the points of a forward and a backward chain: ranges of motion classes,
+//! chaotic ranges, bistable ranges, jumps, and bifurcation events along the continued orbit family, with
+//! optional refinement by bisection. Generic: the points are [`PointSummary`]s built from any model.
+//!
+//! Rules (documented in the recording schemas too):
+//! - **Class ranges**: maximal runs of speeds (increasing) with the same class and period n; failed points
+//!   split ranges.
+//! - **Bistable**: at a grid speed both directions' attractors differ when the classes differ, the periods
+//!   differ, both are period-n and the Hausdorff distance between the two n-point sets exceeds
+//!   `bistable_tolerance` × the larger attractor size (dimensionless state), or both are non-periodic and
+//!   the PPV of some observed coordinate differs by more than `bistable_ppv_tolerance` (relative to the
+//!   larger). A range is the first and last of consecutive differing grid speeds.
+//! - **Jumps** (per direction, in sweep order): between adjacent points a → b the coordinate with the
+//!   largest relative PPV change |Δ|/max(a, b) jumps when that change exceeds `jump_relative` **and** |Δ|
+//!   exceeds `jump_trend_factor` × the larger of the neighbouring steps' changes (a discontinuity against
+//!   the local trend, not a steep resonance flank).
+//! - **Events**: between adjacent points whose family orbit is continued (`continued` at the second), a
+//!   change between stable (all |μ| < 1) and unstable is an event, typed by the critical multiplier on
+//!   the unstable side: real > 0 saddle-node (fold), real < 0 period doubling, complex pair Neimark–Sacker.
+//!   Where the family stops continuing at a jump and its last leading multiplier is real and above
+//!   1 − `fold_delta`, a fold (saddle-node) is reported too.
+//! - **Refinement** bisects along the family (Newton from the nearest converged orbit): on stability for a
+//!   stability change, on convergence for a lost family (Newton fails at a fold, where M − I is singular).
+
+use crate::analysis::{Multipliers, Stability};
+use crate::case::stability::{Class, FamilySeed};
+
+/// Sweep direction of a chain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Dir {
+    /// Increasing parameter.
+    Forward,
+    /// Decreasing parameter.
+    Backward,
+}
+
+/// The family orbit at a point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FamilyPoint {
+    /// Classification of its multipliers.
+    pub stability: Stability,
+    /// Critical multiplier (re, im).
+    pub critical: (f64, f64),
+    /// Continued from the previous point's family.
+    pub continued: bool,
+    /// Where it continues from (for refinement).
+    pub seed: FamilySeed,
+}
+
+/// What the sweep-level analysis needs of one point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointSummary {
+    /// Parameter value (speed in rpm for the gear model).
+    pub param: f64,
+    /// Case id (or index) of the point.
+    pub id: u32,
+    /// The point failed.
+    pub failed: bool,
+    /// Motion class.
+    pub class: Class,
+    /// Period n of periodic motion.
+    pub period_n: Option<u32>,
+    /// PPV of each observed coordinate.
+    pub ppv: Vec<f64>,
+    /// The last n stroboscopic points of a period-n attractor (dimensionless state).
+    pub orbit_points: Vec<Vec<f64>>,
+    /// Attractor size: norm of the per-component range over the recorded span (dimensionless state).
+    pub size: f64,
+    /// Family orbit.
+    pub family: Option<FamilyPoint>,
+    /// Further quantities whose maxima are reported (e.g. transmitted support forces).
+    pub extra: Vec<f64>,
+    /// The transient settled (points repeated).
+    pub settled: bool,
+    /// Where the previous point's family ended when it did not continue to this point: the last
+    /// parameter at which Newton still converged (bisection toward this point) and its critical
+    /// multiplier.
+    pub family_end: Option<(f64, (f64, f64))>,
+}
+
+/// Thresholds of the sweep-level rules.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EventOptions {
+    /// Hausdorff tolerance relative to the attractor size.
+    pub bistable_tolerance: f64,
+    /// Relative PPV tolerance for non-periodic attractors.
+    pub bistable_ppv_tolerance: f64,
+    /// Smallest relative PPV change of a jump (default 0.25).
+    pub jump_relative: f64,
+    /// A jump's change exceeds this multiple of the neighbouring changes (default 3).
+    pub jump_trend_factor: f64,
+    /// A lost family's leading multiplier must be real and above 1 − δ to count as a fold (default 0.05).
+    pub fold_delta: f64,
+    /// |Im μ| ≤ real_tol·|μ| counts as real (as the multiplier classification, 1e-8).
+    pub real_tol: f64,
+}
+
+impl Default for EventOptions {
+    fn default() -> Self {
+        Self {
+            bistable_tolerance: 1e-3,
+            bistable_ppv_tolerance: 0.05,
+            jump_relative: 0.25,
+            jump_trend_factor: 3.0,
+            fold_delta: 0.05,
+            real_tol: 1e-8,
+        }
+    }
+}
+
+/// Type of a bifurcation event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventKind {
+    /// Real critical multiplier > 0 (fold).
+    SaddleNode,
+    /// Real critical multiplier < 0 (flip).
+    PeriodDoubling,
+    /// Complex pair.
+    NeimarkSacker,
+}
+
+/// Why the forward and backward attractors differ.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Differ {
+    /// Classes differ.
+    Class,
+    /// Periods differ.
+    Period,
+    /// Both period-n, different orbits.
+    Orbit,
+    /// Both non-periodic, different amplitudes.
+    Amplitude,
+}
+
+/// A range of consecutive grid speeds of one direction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Range {
+    /// Direction.
+    pub dir: Dir,
+    /// First and last parameter (increasing).
+    pub lo: f64,
+    #[allow(missing_docs)]
+    pub hi: f64,
+}
+
+/// A class range.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClassRange {
+    /// The range.
+    pub range: Range,
+    /// Class.
+    pub class: Class,
+    /// Period n.
+    pub period_n: Option<u32>,
+}
+
+/// A bistable range.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bistable {
+    /// First and last differing parameter.
+    pub lo: f64,
+    #[allow(missing_docs)]
+    pub hi: f64,
+    /// Why at the first.
+    pub reason: Differ,
+}
+
+/// A jump.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Jump {
+    /// Direction.
+    pub dir: Dir,
+    /// Parameter before and after (sweep order).
+    pub from: f64,
+    #[allow(missing_docs)]
+    pub to: f64,
+    /// Index of the coordinate.
+    pub coordinate: usize,
+    /// PPV before and after.
+    pub from_ppv: f64,
+    #[allow(missing_docs)]
+    pub to_ppv: f64,
+}
+
+/// A bifurcation event.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Event {
+    /// Direction.
+    pub dir: Dir,
+    /// The parameter interval (increasing).
+    pub lo: f64,
+    #[allow(missing_docs)]
+    pub hi: f64,
+    /// Type.
+    pub kind: EventKind,
+    /// Stability lost (true) or gained in the sweep direction.
+    pub loss: bool,
+    /// Found from a lost family (fold) rather than a stability change.
+    pub family_lost: bool,
+    /// Critical multiplier on the unstable side.
+    pub critical: (f64, f64),
+    /// Refined parameter and critical multiplier.
+    pub refined: Option<(f64, (f64, f64))>,
+    /// Index (in sweep order) of the point before the event, for refinement.
+    at: usize,
+}
+
+/// The maximum of one quantity over one direction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Maximum {
+    /// Direction.
+    pub dir: Dir,
+    /// Quantity index: observed coordinates first, then the extra quantities.
+    pub quantity: usize,
+    /// Parameter.
+    pub param: f64,
+    /// Value.
+    pub value: f64,
+}
+
+/// Everything computed from the two chains.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SweepEvents {
+    /// Class ranges.
+    pub class_ranges: Vec<ClassRange>,
+    /// Chaotic ranges.
+    pub chaotic_ranges: Vec<Range>,
+    /// Bistable ranges.
+    pub bistable_ranges: Vec<Bistable>,
+    /// Jumps.
+    pub jumps: Vec<Jump>,
+    /// Events.
+    pub events: Vec<Event>,
+    /// Maxima.
+    pub maxima: Vec<Maximum>,
+}
+
+/// Family orbits at arbitrary parameter values, for the refinement.
+pub trait FamilyShooter {
+    /// Error of a shot.
+    type Error;
+    /// Continue `seed` to `param` by Newton shooting: the converged orbit's seed and multipliers.
+    fn family_at(
+        &mut self,
+        param: f64,
+        seed: &FamilySeed,
+    ) -> Result<Option<(FamilySeed, Multipliers)>, Self::Error>;
+}
+
+fn is_real(c: (f64, f64), tol: f64) -> bool {
+    c.1.abs() <= tol * c.0.hypot(c.1)
+}
+
+fn kind_of(c: (f64, f64), tol: f64) -> EventKind {
+    if !is_real(c, tol) {
+        EventKind::NeimarkSacker
+    } else if c.0 > 0.0 {
+        EventKind::SaddleNode
+    } else {
+        EventKind::PeriodDoubling
+    }
+}
+
+fn stable(f: &FamilyPoint) -> bool {
+    f.stability == Stability::Stable
+}
+
+/// Hausdorff distance between two finite point sets.
+pub fn hausdorff(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
+    let d = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(p, q)| (p - q) * (p - q)).sum::<f64>().sqrt();
+    let one_way = |a: &[Vec<f64>], b: &[Vec<f64>]| {
+        a.iter().map(|x| b.iter().map(|y| d(x, y)).fold(f64::INFINITY, f64::min)).fold(0.0, f64::max)
+    };
+    one_way(a, b).max(one_way(b, a))
+}
+
+/// Whether two attractors at the same parameter differ (module docs).
+pub fn differ(f: &PointSummary, b: &PointSummary, o: &EventOptions) -> Option<Differ> {
+    if f.class != b.class {
+        return Some(Differ::Class);
+    }
+    match (f.class, f.period_n, b.period_n) {
+        (Class::Periodic, Some(n), Some(m)) if n != m => Some(Differ::Period),
+        (Class::Periodic, Some(_), Some(_)) => {
+            let h = hausdorff(&f.orbit_points, &b.orbit_points);
+            (h > o.bistable_tolerance * f.size.max(b.size)).then_some(Differ::Orbit)
+        }
+        _ => f
+            .ppv
+            .iter()
+            .zip(&b.ppv)
+            .any(|(x, y)| (x - y).abs() > o.bistable_ppv_tolerance * x.abs().max(y.abs()))
+            .then_some(Differ::Amplitude),
+    }
+}
+
+fn dir_ranges<T: PartialEq + Clone>(points: &[(f64, Option<T>)]) -> Vec<(f64, f64, T)> {
+    // `points` in increasing parameter; None = gap (failed or not matching)
+    let mut out: Vec<(f64, f64, T)> = Vec::new();
+    let mut open: Option<(f64, f64, T)> = None;
+    for (p, v) in points {
+        match (v, open.as_mut()) {
+            (Some(v), Some((_, hi, cur))) if cur == v => *hi = *p,
+            (Some(v), _) => {
+                if let Some(r) = open.take() {
+                    out.push(r);
+                }
+                open = Some((*p, *p, v.clone()));
+            }
+            (None, _) => {
+                if let Some(r) = open.take() {
+                    out.push(r);
+                }
+            }
+        }
+    }
+    out.extend(open);
+    out
+}
+
+fn jumps_of(dir: Dir, pts: &[PointSummary], o: &EventOptions) -> Vec<Jump> {
+    let mut out = Vec::new();
+    let ok = |i: usize| pts.get(i).filter(|p| !p.failed);
+    for i in 0..pts.len().saturating_sub(1) {
+        let (Some(a), Some(b)) = (ok(i), ok(i + 1)) else { continue };
+        let mut best: Option<(usize, f64)> = None;
+        for c in 0..a.ppv.len().min(b.ppv.len()) {
+            let delta = (b.ppv[c] - a.ppv[c]).abs();
+            let rel = delta / a.ppv[c].abs().max(b.ppv[c].abs()).max(f64::MIN_POSITIVE);
+            let prev = if i > 0 { ok(i - 1).map_or(0.0, |p| (a.ppv[c] - p.ppv[c]).abs()) } else { 0.0 };
+            let next = ok(i + 2).map_or(0.0, |q| (q.ppv[c] - b.ppv[c]).abs());
+            if rel > o.jump_relative
+                && delta > o.jump_trend_factor * prev.max(next)
+                && best.is_none_or(|(_, r)| rel > r)
+            {
+                best = Some((c, rel));
+            }
+        }
+        if let Some((c, _)) = best {
+            out.push(Jump {
+                dir,
+                from: a.param,
+                to: b.param,
+                coordinate: c,
+                from_ppv: a.ppv[c],
+                to_ppv: b.ppv[c],
+            });
+        }
+    }
+    out
+}
+
+fn events_of(dir: Dir, pts: &[PointSummary], jumps: &[Jump], o: &EventOptions) -> Vec<Event> {
+    let mut out = Vec::new();
+    let interval = |a: &PointSummary, b: &PointSummary| (a.param.min(b.param), a.param.max(b.param));
+    for i in 0..pts.len().saturating_sub(1) {
+        let (a, b) = (&pts[i], &pts[i + 1]);
+        if a.failed || b.failed {
+            continue;
+        }
+        let (lo, hi) = interval(a, b);
+        let Some(fa) = &a.family else { continue };
+        match &b.family {
+            Some(fb) if fb.continued => {
+                let (sa, sb) = (stable(fa), stable(fb));
+                if sa != sb {
+                    let unstable = if sa { fb } else { fa };
+                    out.push(Event {
+                        dir,
+                        lo,
+                        hi,
+                        kind: kind_of(unstable.critical, o.real_tol),
+                        loss: sa,
+                        family_lost: false,
+                        critical: unstable.critical,
+                        refined: None,
+                        at: i,
+                    });
+                }
+            }
+            _ => {
+                // the family ended between a and b: its last multiplier, from the approach recorded at b
+                let critical = b.family_end.map_or(fa.critical, |(_, c)| c);
+                let jump = jumps.iter().any(|j| j.from == a.param && j.to == b.param);
+                if jump && is_real(critical, o.real_tol) && critical.0 > 1.0 - o.fold_delta {
+                    out.push(Event {
+                        dir,
+                        lo,
+                        hi,
+                        kind: EventKind::SaddleNode,
+                        loss: true,
+                        family_lost: true,
+                        critical,
+                        refined: None,
+                        at: i,
+                    });
+                }
+            }
+        }
+    }
+    out
+}
+
+fn maxima_of(dir: Dir, pts: &[PointSummary]) -> Vec<Maximum> {
+    let Some(first) = pts.iter().find(|p| !p.failed) else { return Vec::new() };
+    let n = first.ppv.len() + first.extra.len();
+    (0..n)
+        .filter_map(|q| {
+            let value = |p: &PointSummary| {
+                if q < p.ppv.len() { p.ppv.get(q).copied() } else { p.extra.get(q - p.ppv.len()).copied() }
+            };
+            let mut best: Option<(f64, f64)> = None;
+            // increasing parameter, so ties go to the lowest speed whatever the direction
+            let mut order: Vec<&PointSummary> = pts.iter().filter(|p| !p.failed).collect();
+            order.sort_by(|a, b| a.param.total_cmp(&b.param));
+            for p in order {
+                if let Some(v) = value(p)
+                    && best.is_none_or(|(_, b)| v > b)
+                {
+                    best = Some((p.param, v));
+                }
+            }
+            best.map(|(param, value)| Maximum { dir, quantity: q, param, value })
+        })
+        .collect()
+}
+
+/// The sweep-level results of a forward and/or a backward chain (each in its sweep order).
+pub fn sweep_events(
+    forward: Option<&[PointSummary]>,
+    backward: Option<&[PointSummary]>,
+    o: &EventOptions,
+) -> SweepEvents {
+    let mut ev = SweepEvents::default();
+    for (dir, pts) in [(Dir::Forward, forward), (Dir::Backward, backward)] {
+        let Some(pts) = pts else { continue };
+        let mut inc: Vec<&PointSummary> = pts.iter().collect();
+        inc.sort_by(|a, b| a.param.total_cmp(&b.param));
+        type Key = (Class, Option<u32>);
+        let classes: Vec<(f64, Option<Key>)> =
+            inc.iter().map(|p| (p.param, (!p.failed).then_some((p.class, p.period_n)))).collect();
+        for (lo, hi, (class, period_n)) in dir_ranges(&classes) {
+            ev.class_ranges.push(ClassRange { range: Range { dir, lo, hi }, class, period_n });
+        }
+        let chaotic: Vec<(f64, Option<bool>)> =
+            inc.iter().map(|p| (p.param, (!p.failed && p.class == Class::Chaotic).then_some(true))).collect();
+        for (lo, hi, _) in dir_ranges(&chaotic) {
+            ev.chaotic_ranges.push(Range { dir, lo, hi });
+        }
+        let jumps = jumps_of(dir, pts, o);
+        ev.events.extend(events_of(dir, pts, &jumps, o));
+        ev.jumps.extend(jumps);
+        ev.maxima.extend(maxima_of(dir, pts));
+    }
+    if let (Some(f), Some(b)) = (forward, backward) {
+        let mut per_param: Vec<(f64, Option<Differ>)> = f
+            .iter()
+            .filter(|p| !p.failed)
+            .filter_map(|p| {
+                b.iter()
+                    .find(|q| !q.failed && (q.param - p.param).abs() <= 1e-9 * p.param.abs().max(1.0))
+                    .map(|q| (p.param, differ(p, q, o)))
+            })
+            .collect();
+        per_param.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut open: Option<Bistable> = None;
+        for (p, d) in per_param {
+            match (d, open.as_mut()) {
+                (Some(_), Some(r)) => r.hi = p,
+                (Some(reason), None) => open = Some(Bistable { lo: p, hi: p, reason }),
+                (None, _) => ev.bistable_ranges.extend(open.take()),
+            }
+        }
+        ev.bistable_ranges.extend(open);
+    }
+    ev
+}
+
+/// Bisect between a converged family orbit (`seed`, at `seed.param`) and a parameter `to` where Newton
+/// no longer converges from it, continuing the orbit as the bracket shrinks, until the bracket is below
+/// `tol`: the last converged parameter, its seed and multipliers (at a fold the branch ends there and
+/// the critical multiplier approaches +1).
+pub fn approach_family_end<S: FamilyShooter + ?Sized>(
+    shooter: &mut S,
+    seed: &FamilySeed,
+    to: f64,
+    tol: f64,
+) -> Result<Option<(f64, FamilySeed, Multipliers)>, S::Error> {
+    let (mut near, mut far) = (seed.param, to);
+    let mut seed = seed.clone();
+    let mut last = None;
+    let mut iterations = 0;
+    while (far - near).abs() > tol && iterations < 60 {
+        iterations += 1;
+        let mid = 0.5 * (near + far);
+        match shooter.family_at(mid, &seed)? {
+            Some((s, m)) => {
+                near = mid;
+                seed = s;
+                last = Some(m);
+            }
+            None => far = mid,
+        }
+    }
+    Ok(last.map(|m| (near, seed, m)))
+}
+
+/// Refine every event of `ev` by bisection along the family until the bracket is below `tol` (in the
+/// parameter). `chains` gives each direction's points in sweep order (as passed to [`sweep_events`]).
+pub fn refine<S: FamilyShooter>(
+    ev: &mut SweepEvents,
+    forward: Option<&[PointSummary]>,
+    backward: Option<&[PointSummary]>,
+    shooter: &mut S,
+    tol: f64,
+) -> Result<(), S::Error> {
+    for e in &mut ev.events {
+        let Some(pts) = (match e.dir {
+            Dir::Forward => forward,
+            Dir::Backward => backward,
+        }) else {
+            continue;
+        };
+        let (a, b) = (&pts[e.at], &pts[e.at + 1]);
+        let Some(fa) = &a.family else { continue };
+        if e.family_lost {
+            if let Some((at, _, m)) = approach_family_end(shooter, &fa.seed, b.param, tol)? {
+                e.refined = Some((at, (m.critical.re, m.critical.im)));
+            }
+            continue;
+        }
+        // `near`: parameter and seed of the last converged orbit on the side of `a`; `far`: the other end.
+        let (mut near_p, mut seed, mut far_p) = (a.param, fa.seed.clone(), b.param);
+        let mut near_critical = fa.critical;
+        let stable_a = stable(fa);
+        let mut far_critical = b.family.as_ref().map_or(fa.critical, |f| f.critical);
+        let mut iterations = 0;
+        while (far_p - near_p).abs() > tol && iterations < 60 {
+            iterations += 1;
+            let mid = 0.5 * (near_p + far_p);
+            match shooter.family_at(mid, &seed)? {
+                Some((s, m)) => {
+                    let c = (m.critical.re, m.critical.im);
+                    let same_side = e.family_lost || ((m.stability == Stability::Stable) == stable_a);
+                    if same_side {
+                        near_p = mid;
+                        seed = s;
+                        near_critical = c;
+                    } else {
+                        far_p = mid;
+                        far_critical = c;
+                    }
+                }
+                None => far_p = mid,
+            }
+        }
+        let critical = if e.family_lost || !stable_a { near_critical } else { far_critical };
+        let at = if e.family_lost { near_p } else { 0.5 * (near_p + far_p) };
+        e.refined = Some((at, critical));
+    }
+    Ok(())
+}

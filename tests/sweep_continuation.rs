@@ -1,0 +1,282 @@
+//! The continuation chain and the sweep-level events on oscillators with known answers: the Duffing
+//! oscillator's jumps and folds, and the period doubling of a Mathieu–Duffing oscillator at the boundary of
+//! the first instability tongue.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+use gearsfd::analysis::reference::Duffing;
+use gearsfd::analysis::{ClassifySettings, Integrator, MultiplierOptions, Multipliers, monodromy};
+use gearsfd::case::Interrupt;
+use gearsfd::case::stability::{LyapunovOptions, StabilityOptions};
+use gearsfd::integrate::{EvalError, Jacobian, Limits, OdeSystem};
+use gearsfd::sweep::continuation::{ChainSettings, ChainStart, Parametrised, ParametrisedChain, run_chain};
+use gearsfd::sweep::events::{Dir, EventKind, EventOptions, PointSummary, refine, sweep_events};
+
+/// x'' + 0.1x' + x + x³ = γ cos Ωt, parameter Ω.
+struct DuffingFamily {
+    force: f64,
+}
+
+impl Parametrised for DuffingFamily {
+    type System = Duffing;
+    fn system(&self, omega: f64) -> Duffing {
+        Duffing { zeta: 0.05, beta: 1.0, force: self.force, omega }
+    }
+    fn period(&self, omega: f64) -> f64 {
+        std::f64::consts::TAU / omega
+    }
+    fn steps_per_period(&self, _: f64) -> u32 {
+        200
+    }
+    fn initial_state(&self) -> Vec<f64> {
+        vec![0.0, 0.0]
+    }
+    fn observed(&self) -> Vec<usize> {
+        vec![0]
+    }
+}
+
+fn settings(lyapunov: bool) -> ChainSettings {
+    ChainSettings {
+        // 5 time constants 1/ζ of the linear oscillator = 100 time units ≈ 30 periods; the continuation cap
+        // is the same, extended up to 8 times (the state lingers near a vanished branch)
+        fresh_transient_periods: 30,
+        cap_periods: 30,
+        extension: 8,
+        settle_tolerance: 1e-9,
+        window_periods: 50,
+        stability: StabilityOptions {
+            lyapunov: lyapunov.then_some(LyapunovOptions {
+                exponents: 2,
+                settle_periods: 50,
+                periods: 50,
+                max_periods: 400,
+                agreement: 0.1,
+                history_points: 50,
+            }),
+            max_period: 8,
+            chaos_floor: 1e-3,
+            min_correlation_dimension: 1.2,
+            classify: ClassifySettings { min_points: 40, ..ClassifySettings::default() },
+            newton_iterations: 12,
+            newton_backtracks: 6,
+        },
+    }
+}
+
+fn grid(lo: f64, hi: f64, step: f64) -> Vec<f64> {
+    let n = ((hi - lo) / step + 1e-9).floor() as usize + 1;
+    (0..n).map(|k| lo + k as f64 * step).collect()
+}
+
+fn sweep<'a>(model: &'a DuffingFamily, params: &[f64]) -> ParametrisedChain<'a, DuffingFamily> {
+    let mut chain = ParametrisedChain { model, settings: settings(false), points: Vec::new() };
+    run_chain(&mut chain, params, ChainStart::default(), &Interrupt::never()).unwrap();
+    chain
+}
+
+fn summaries(c: &ParametrisedChain<'_, DuffingFamily>) -> Vec<PointSummary> {
+    c.points.iter().map(|p| p.summary.clone()).collect()
+}
+
+#[test]
+fn duffing_jumps_and_folds_are_found_where_the_frequency_response_bends() {
+    let model = DuffingFamily { force: 0.3 };
+    let up = grid(0.80, 2.20, 0.01);
+    let down: Vec<f64> = up.iter().rev().copied().collect();
+    let mut fwd = sweep(&model, &up);
+    let bwd = sweep(&model, &down);
+    let (f, b) = (summaries(&fwd), summaries(&bwd));
+    let o = EventOptions::default();
+    let mut ev = sweep_events(Some(&f), Some(&b), &o);
+    let jumps: Vec<_> = ev.jumps.iter().map(|j| (j.dir, j.from, j.to)).collect();
+    println!("jumps {jumps:?}");
+    let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
+    let fj: Vec<_> = ev.jumps.iter().filter(|j| j.dir == Dir::Forward).collect();
+    let bj: Vec<_> = ev.jumps.iter().filter(|j| j.dir == Dir::Backward).collect();
+    assert_eq!(fj.len(), 1, "{jumps:?}");
+    assert_eq!(bj.len(), 1, "{jumps:?}");
+    assert!(close(fj[0].from, 1.77) && close(fj[0].to, 1.78), "forward jump {:?}", fj[0]);
+    assert!(fj[0].to_ppv < 0.5 * fj[0].from_ppv, "the forward jump is down");
+    assert!(close(bj[0].from, 1.33) && close(bj[0].to, 1.32), "backward jump {:?}", bj[0]);
+    assert!(bj[0].to_ppv > 2.0 * bj[0].from_ppv, "the backward jump is up");
+    // the point after each jump has a settled transient, although the forward state lingers long
+    let after_f = fwd.points.iter().find(|p| close(p.summary.param, 1.78)).unwrap();
+    let after_b = bwd.points.iter().find(|p| close(p.summary.param, 1.32)).unwrap();
+    println!(
+        "transients after the jumps: {} and {} periods",
+        after_f.transient_periods, after_b.transient_periods
+    );
+    assert!(after_f.summary.settled && after_b.summary.settled);
+    assert!(after_f.transient_periods > 60, "the state lingers near the vanished branch");
+    // both folds, typed saddle-node
+    let folds: Vec<_> = ev.events.iter().filter(|e| e.kind == EventKind::SaddleNode && e.loss).collect();
+    println!(
+        "events {:?}",
+        ev.events
+            .iter()
+            .map(|e| (e.dir, e.lo, e.hi, e.kind, e.loss, e.family_lost, e.critical))
+            .collect::<Vec<_>>()
+    );
+    assert!(folds.iter().any(|e| e.dir == Dir::Forward && close(e.lo, 1.77) && close(e.hi, 1.78)));
+    assert!(folds.iter().any(|e| e.dir == Dir::Backward && close(e.lo, 1.32) && close(e.hi, 1.33)));
+    assert!(
+        ev.events.iter().all(|e| e.kind == EventKind::SaddleNode),
+        "no other bifurcation of a Duffing oscillator"
+    );
+    // bistable between the folds
+    assert_eq!(ev.bistable_ranges.len(), 1, "{:?}", ev.bistable_ranges);
+    let r = &ev.bistable_ranges[0];
+    assert!(close(r.lo, 1.33) && close(r.hi, 1.77), "{r:?}");
+    // refinement along the family: the folds of the frequency response
+    refine(&mut ev, Some(&f), Some(&b), &mut fwd, 1e-6).unwrap();
+    for e in ev.events.iter().filter(|e| e.family_lost) {
+        let (at, (re, im)) = e.refined.unwrap();
+        println!("refined fold {:?}: {at:.5} μ = {re:.4} + {im:.4}i", e.dir);
+        let expected = if e.dir == Dir::Forward { 1.7795 } else { 1.3245 };
+        assert!((at - expected).abs() < 0.002, "{:?} fold at {at}, expected {expected} ± 0.002", e.dir);
+        assert!(im == 0.0 && re > 0.95, "critical multiplier {re} + {im}i");
+    }
+}
+
+#[test]
+fn without_forcing_there_are_no_jumps_and_no_events() {
+    let model = DuffingFamily { force: 0.0 };
+    let up = grid(0.80, 2.20, 0.05);
+    let down: Vec<f64> = up.iter().rev().copied().collect();
+    let (f, b) = (summaries(&sweep(&model, &up)), summaries(&sweep(&model, &down)));
+    let ev = sweep_events(Some(&f), Some(&b), &EventOptions::default());
+    assert!(ev.jumps.is_empty(), "{:?}", ev.jumps);
+    assert!(ev.events.is_empty(), "{:?}", ev.events);
+    assert!(ev.bistable_ranges.is_empty());
+    assert!(f.iter().all(|p| p.ppv[0] == 0.0), "the rest state stays at rest");
+}
+
+/// x'' + 2ζx' + (δ + ε cos t)x + x³ = 0, parameter δ.
+struct MathieuDuffing {
+    epsilon: f64,
+    zeta: f64,
+}
+
+#[derive(Clone, Copy)]
+struct MdSystem {
+    delta: f64,
+    epsilon: f64,
+    zeta: f64,
+    cubic: f64,
+}
+
+impl OdeSystem for MdSystem {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], d: &mut [f64]) -> Result<(), EvalError> {
+        d[0] = y[1];
+        d[1] = -2.0 * self.zeta * y[1]
+            - (self.delta + self.epsilon * t.cos()) * y[0]
+            - self.cubic * y[0].powi(3);
+        Ok(())
+    }
+}
+
+impl Jacobian for MdSystem {
+    fn jacobian(&mut self, t: f64, y: &[f64], j: &mut [f64]) -> Result<(), EvalError> {
+        j.copy_from_slice(&[
+            0.0,
+            1.0,
+            -(self.delta + self.epsilon * t.cos()) - 3.0 * self.cubic * y[0] * y[0],
+            -2.0 * self.zeta,
+        ]);
+        Ok(())
+    }
+}
+
+impl Parametrised for MathieuDuffing {
+    type System = MdSystem;
+    fn system(&self, delta: f64) -> MdSystem {
+        MdSystem { delta, epsilon: self.epsilon, zeta: self.zeta, cubic: 1.0 }
+    }
+    fn period(&self, _: f64) -> f64 {
+        std::f64::consts::TAU
+    }
+    fn steps_per_period(&self, _: f64) -> u32 {
+        200
+    }
+    fn initial_state(&self) -> Vec<f64> {
+        vec![0.0, 0.0]
+    }
+    fn observed(&self) -> Vec<usize> {
+        vec![0]
+    }
+}
+
+/// The upper boundary δ* of the first tongue of the linear damped Mathieu equation: where the monodromy
+/// has the multiplier −1, tr M = −(1 + det M), found by bisection.
+fn tongue_boundary(epsilon: f64, zeta: f64) -> f64 {
+    let g = |delta: f64| {
+        let mut s = MdSystem { delta, epsilon, zeta, cubic: 0.0 };
+        let m = monodromy(
+            &mut s,
+            0.0,
+            &[0.0, 0.0],
+            std::f64::consts::TAU,
+            1,
+            &Integrator::Rk4 { steps_per_period: 2000 },
+            &Limits::default(),
+        )
+        .unwrap();
+        let (tr, det) = (m.phi[(0, 0)] + m.phi[(1, 1)], m.phi.determinant());
+        tr + 1.0 + det
+    };
+    // above the tongue (δ = 0.5) the trivial solution is stable; at δ = 1/4 it is inside the tongue
+    let (mut lo, mut hi) = (0.25, 0.5);
+    let glo = g(lo);
+    assert!(glo * g(hi) < 0.0, "the boundary lies between 1/4 and 1/2");
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if g(mid) * glo > 0.0 { lo = mid } else { hi = mid }
+    }
+    0.5 * (lo + hi)
+}
+
+#[test]
+fn period_doubling_of_the_mathieu_duffing_oscillator_at_the_tongue_boundary() {
+    let (epsilon, zeta) = (0.2, 0.01);
+    let boundary = tongue_boundary(epsilon, zeta);
+    println!("upper boundary of the first tongue: δ* = {boundary:.6}");
+    let model = MathieuDuffing { epsilon, zeta };
+    let step = 0.01;
+    let params = grid(0.20, 0.45, step).into_iter().rev().collect::<Vec<_>>(); // swept downward
+    let mut chain = ParametrisedChain { model: &model, settings: settings(false), points: Vec::new() };
+    // start slightly off the trivial solution, so the attractor leaves it inside the tongue
+    let start = ChainStart { first: 0, state: None, family: None };
+    run_chain(&mut chain, &params, start, &Interrupt::never()).unwrap();
+    let pts: Vec<PointSummary> = chain.points.iter().map(|p| p.summary.clone()).collect();
+    let ev = sweep_events(None, Some(&pts), &EventOptions::default());
+    println!(
+        "events {:?}",
+        ev.events.iter().map(|e| (e.lo, e.hi, e.kind, e.loss, e.critical)).collect::<Vec<_>>()
+    );
+    let pd: Vec<_> = ev.events.iter().filter(|e| e.kind == EventKind::PeriodDoubling && e.loss).collect();
+    assert_eq!(pd.len(), 1, "one period doubling along the trivial family");
+    let e = pd[0];
+    assert!(
+        e.lo - step <= boundary && boundary <= e.hi + step,
+        "PD in [{}, {}], boundary {boundary}",
+        e.lo,
+        e.hi
+    );
+    assert!(e.critical.0 < -1.0 && e.critical.1 == 0.0, "critical multiplier {:?}", e.critical);
+    // the linear monodromy at the boundary has the multiplier −1
+    let mut s = MdSystem { delta: boundary, epsilon, zeta, cubic: 0.0 };
+    let m = monodromy(
+        &mut s,
+        0.0,
+        &[0.0, 0.0],
+        std::f64::consts::TAU,
+        1,
+        &Integrator::Rk4 { steps_per_period: 2000 },
+        &Limits::default(),
+    )
+    .unwrap();
+    let mu = Multipliers::of(&m, &MultiplierOptions::default()).unwrap();
+    assert!(mu.values.iter().any(|z| (z.re + 1.0).abs() < 1e-6 && z.im == 0.0), "{:?}", mu.values);
+}
