@@ -230,7 +230,7 @@ impl<'a, S: Jacobian + ?Sized> LyapunovRun<'a, S> {
         }
 
         let tangent = Tangent::new(sys, k)?;
-        let state = tangent.initial_state(base.t, &base.y)?;
+        let state = tangent.initial_state_generic(base.t, &base.y)?;
         let trace_index = tangent.trace_index();
         let stepper = AnyStepper::new(&settings.integrator, tangent.dim(), dt, n)?;
         let t_start = state.t;

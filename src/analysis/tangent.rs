@@ -79,6 +79,37 @@ impl<'a, S: Jacobian + ?Sized> Tangent<'a, S> {
         }
         Ok(State::new(t, y))
     }
+
+    /// As [`Tangent::initial_state`], but with a generic orthonormal frame when `k < n`: the first `k`
+    /// identity columns may lie (almost) in an invariant subspace of a structured system — e.g. the lateral
+    /// directions of one gear missing a decoupled, least-damped mode — and the frame then converges onto
+    /// the wrong subspace for a long time. The frame is the orthonormalised (Householder QR) first `k`
+    /// columns of a fixed pseudo-random matrix (SplitMix64, Steele, Lea & Flood 2014, seed 1), as the
+    /// random initial deviation vectors of Benettin et al. (1980) and ChaosTools; deterministic, so
+    /// results repeat. With `k = n` it is the identity.
+    pub fn initial_state_generic(&self, t: f64, y0: &[f64]) -> Result<State, AnalysisError> {
+        let mut s = self.initial_state(t, y0)?;
+        if self.k == self.n {
+            return Ok(s);
+        }
+        let (n, k) = (self.n, self.k);
+        let mut state = 1u64;
+        let mut next = || {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let frame = &mut s.y[n..n + n * k];
+        for v in frame.iter_mut() {
+            *v = next();
+        }
+        let mut qr = super::qr::HouseholderQr::new(n, k)?;
+        let (mut r, mut q, mut d) = (vec![0.0; k * k], vec![0.0; n * k], vec![0.0; k]);
+        qr.orthonormalize(frame, &mut r, &mut q, &mut d)?;
+        Ok(s)
+    }
 }
 
 impl<S: Jacobian + ?Sized> OdeSystem for Tangent<'_, S> {

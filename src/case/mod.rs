@@ -32,8 +32,13 @@ pub const LATERAL: [&str; 6] = ["x1_m", "y1_m", "x2_m", "y2_m", "x4_m", "y4_m"];
 pub const LATERAL_INDEX: [usize; 6] = [0, 2, 4, 6, 8, 10];
 
 /// A shared interrupt flag (set by Ctrl-C): long computations poll it at period boundaries and stop.
+/// A [`child`](Interrupt::child) also stops when its parent is set, and can be set on its own (e.g. to stop
+/// the other workers of a schedule after an error) without setting the parent.
 #[derive(Debug, Clone, Default)]
-pub struct Interrupt(Arc<AtomicBool>);
+pub struct Interrupt {
+    own: Arc<AtomicBool>,
+    parent: Option<Arc<AtomicBool>>,
+}
 
 impl Interrupt {
     /// A flag that is never set.
@@ -43,22 +48,27 @@ impl Interrupt {
 
     /// Wrap a flag (e.g. the one a Ctrl-C handler sets).
     pub fn from_flag(flag: Arc<AtomicBool>) -> Self {
-        Self(flag)
+        Self { own: flag, parent: None }
     }
 
-    /// Set the flag.
+    /// A flag that is set when this one is, or on its own.
+    pub fn child(&self) -> Self {
+        Self { own: Arc::new(AtomicBool::new(false)), parent: Some(Arc::clone(&self.own)) }
+    }
+
+    /// Set the flag (not the parent's).
     pub fn set(&self) {
-        self.0.store(true, Ordering::SeqCst);
+        self.own.store(true, Ordering::SeqCst);
     }
 
-    /// Whether the flag is set.
+    /// Whether the flag or its parent is set.
     pub fn is_set(&self) -> bool {
-        self.0.load(Ordering::SeqCst)
+        self.own.load(Ordering::SeqCst) || self.parent.as_ref().is_some_and(|p| p.load(Ordering::SeqCst))
     }
 
-    /// The underlying flag.
+    /// The flag itself.
     pub fn flag(&self) -> Arc<AtomicBool> {
-        Arc::clone(&self.0)
+        Arc::clone(&self.own)
     }
 }
 

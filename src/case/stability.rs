@@ -258,6 +258,10 @@ pub struct Exponents {
     pub values: Vec<f64>,
     /// Spread of each (max − min of its running estimate over the last half of the history: a full range).
     pub spread: Vec<f64>,
+    /// Spread of the running mean of the first two exponents, (λ1 + λ2)/2, over the last half of the
+    /// history: the estimate of a complex leading pair, whose two exponents converge only as O(1/t)
+    /// individually while their mean (the growth of the pair's area) converges fast.
+    pub pair_spread: Option<f64>,
     /// Σλ.
     pub sum: f64,
     /// ⟨tr J⟩ along the accumulated trajectory.
@@ -504,9 +508,18 @@ pub fn point_stability<S: Jacobian + ?Sized>(
             let spec = run.spectrum();
             let mut order: Vec<usize> = (0..spec.exponents.len()).collect();
             order.sort_by(|&a, &b| spec.exponents[b].total_cmp(&spec.exponents[a]));
+            let half = &spec.history[spec.history.len() / 2..];
+            let pair_spread = (spec.exponents.len() >= 2 && !half.is_empty()).then(|| {
+                let (lo, hi) = half.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), h| {
+                    let m = 0.5 * (h.exponents[0] + h.exponents[1]);
+                    (lo.min(m), hi.max(m))
+                });
+                hi - lo
+            });
             Some(Exponents {
                 values: order.iter().map(|&i| spec.exponents[i]).collect(),
                 spread: order.iter().map(|&i| spec.spread[i]).collect(),
+                pair_spread,
                 sum: spec.sum,
                 mean_trace: spec.mean_trace,
                 settle_periods: run.settled() as u32,

@@ -48,3 +48,83 @@ pub fn slowest_decay_rate_1_s(p: &GearParams) -> Result<f64, EvalError> {
     let rate = j.complex_eigenvalues().iter().map(|l| -l.re).fold(f64::INFINITY, f64::min);
     Ok(rate * q.omega_n_rad_s())
 }
+
+/// One linearised mode of the damped model: natural frequency |λ|/2π and damping ratio −Re λ/|λ| of an
+/// eigenvalue pair λ = −ζω ± iω√(1 − ζ²) of the 16×16 Jacobian at the static state (mean stiffness, no
+/// film force).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Mode {
+    /// Natural frequency (Hz).
+    pub frequency_hz: f64,
+    /// Damping ratio ζ.
+    pub damping_ratio: f64,
+}
+
+/// The damped linearised modes, by increasing frequency (overdamped real eigenvalues are left out).
+pub fn damped_modes(p: &GearParams) -> Result<Vec<Mode>, EvalError> {
+    let q = time_invariant(p);
+    let mut m = GearRotor::new(&q, 1000.0, [None, None]);
+    let y = m.static_state();
+    let mut jac = vec![0.0; DIM * DIM];
+    m.jacobian(0.0, &y, &mut jac)?;
+    let j = DMatrix::from_row_slice(DIM, DIM, &jac);
+    let wn = q.omega_n_rad_s();
+    let mut modes: Vec<Mode> = j
+        .complex_eigenvalues()
+        .iter()
+        .filter(|l| l.im > 0.0)
+        .map(|l| Mode {
+            frequency_hz: l.norm() * wn / std::f64::consts::TAU,
+            damping_ratio: -l.re / l.norm(),
+        })
+        .collect();
+    modes.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
+    Ok(modes)
+}
+
+/// A critical speed: where harmonic `order` of a stage's mesh frequency equals a natural frequency.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct CriticalSpeed {
+    /// Mode index (by increasing frequency).
+    pub mode: usize,
+    /// Natural frequency (Hz).
+    pub frequency_hz: f64,
+    /// Mesh stage (1 or 2).
+    pub stage: u8,
+    /// Harmonic of the mesh frequency.
+    pub order: u32,
+    /// Input speed (rpm) where `order` × f_mesh = f_mode.
+    pub speed_rpm: f64,
+}
+
+/// The critical speeds in [lo, hi] rpm for mesh harmonics 1 … `orders` of both stages (a Campbell table):
+/// f_m1 = z1 n/60, f_m2 = f_m1 z3/z2.
+pub fn critical_speeds(
+    p: &GearParams,
+    modes: &[Mode],
+    orders: u32,
+    lo_rpm: f64,
+    hi_rpm: f64,
+) -> Vec<CriticalSpeed> {
+    let mut out = Vec::new();
+    let per_rpm = [p.mesh_frequencies_rad_s(1.0)[0], p.mesh_frequencies_rad_s(1.0)[1]]
+        .map(|w| w / std::f64::consts::TAU);
+    for (mode, m) in modes.iter().enumerate() {
+        for (s, f1) in per_rpm.iter().enumerate() {
+            for order in 1..=orders {
+                let speed_rpm = m.frequency_hz / (f64::from(order) * f1);
+                if (lo_rpm..=hi_rpm).contains(&speed_rpm) {
+                    out.push(CriticalSpeed {
+                        mode,
+                        frequency_hz: m.frequency_hz,
+                        stage: s as u8 + 1,
+                        order,
+                        speed_rpm,
+                    });
+                }
+            }
+        }
+    }
+    out.sort_by(|a, b| a.speed_rpm.total_cmp(&b.speed_rpm));
+    out
+}

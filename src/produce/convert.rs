@@ -251,7 +251,22 @@ fn floquet(
         periodic_orbit: Some(true),
         continued: None,
         orbit_state: None,
+        at_speed_rpm: None,
     }
+}
+
+/// The `/stability/floquet` message of where a family ended (found at `speed_rpm`).
+pub fn family_end(
+    case_id: u32,
+    speed_rpm: f64,
+    n: u32,
+    y0: &[f64],
+    m: &crate::analysis::Multipliers,
+) -> FloquetResult {
+    let mut f = floquet(case_id, FloquetMethod::Shooting, FloquetRole::FamilyEnd, n, m, 0.0, 0);
+    f.orbit_state = state16(y0);
+    f.at_speed_rpm = Some(speed_rpm);
+    f
 }
 
 /// The `/stability/floquet` message of the attractor's orbit.
@@ -318,6 +333,7 @@ pub fn lyapunov(case_id: u32, e: &Exponents, wn: f64, period: f64) -> LyapunovRe
             exponents_1_s: e.history.iter().map(|h| h.1.iter().map(|l| l * wn).collect()).collect(),
         },
         spread_1_s: Some(e.spread.iter().map(|s| s * wn).collect()),
+        pair_spread_1_s: e.pair_spread.map(|s| s * wn),
         extensions: Some(e.extensions),
         from_orbit: Some(e.from_orbit),
     }

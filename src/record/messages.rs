@@ -337,6 +337,9 @@ pub enum FloquetRole {
     Family,
     /// The seed's monodromy from the end state (an orbit only when the motion is periodic).
     SteadyState,
+    /// Where the previous point's family ended when it did not continue to this point (the last orbit
+    /// Newton converged on, bisecting toward this point; its speed in `at_speed_rpm`).
+    FamilyEnd,
 }
 
 /// A bifurcation located between two speeds of a sweep (never [`Bifurcation::None`]).
@@ -401,6 +404,9 @@ pub struct FloquetResult {
     /// family orbits; resume continues the family from it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub orbit_state: Option<[f64; STATE_DIM]>,
+    /// v2: `family_end` only: the speed of that orbit in rpm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub at_speed_rpm: Option<f64>,
 }
 
 /// Running exponents of a Lyapunov computation.
@@ -439,6 +445,10 @@ pub struct LyapunovResult {
     /// history: a full range).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spread_1_s: Option<Vec<f64>>,
+    /// v2: spread in 1/s of the running mean of the first two exponents (the estimate of a complex leading
+    /// pair), over the last half of the history (absent with one exponent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pair_spread_1_s: Option<f64>,
     /// v2: doublings of the accumulation by the adaptive extension.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub extensions: Option<u32>,

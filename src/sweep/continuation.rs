@@ -120,6 +120,8 @@ pub struct SolvedPoint {
     pub transient_periods: u64,
     /// λ1 and its spread (per time unit), if computed.
     pub lambda: Option<(f64, f64)>,
+    /// End state (the hand-over to the next point).
+    pub end_state: Vec<f64>,
 }
 
 /// Solves the points of a chain of a [`Parametrised`] system and keeps their summaries.
@@ -266,7 +268,7 @@ impl<P: Parametrised> PointSolver for ParametrisedChain<'_, P> {
             family_end,
         };
         let lambda = p.lyapunov.as_ref().map(|l| l.leading());
-        self.points.push(SolvedPoint { summary, transient_periods: periods, lambda });
+        self.points.push(SolvedPoint { summary, transient_periods: periods, lambda, end_state: end.clone() });
         Ok(Completion::Done(PointEnd { end_state: Some(end), family: p.family.map(|f| f.orbit.seed(param)) }))
     }
 }

@@ -13,7 +13,8 @@
 //! - **Jumps** (per direction, in sweep order): between adjacent points a → b the coordinate with the
 //!   largest relative PPV change |Δ|/max(a, b) jumps when that change exceeds `jump_relative` **and** |Δ|
 //!   exceeds `jump_trend_factor` × the larger of the neighbouring steps' changes (a discontinuity against
-//!   the local trend, not a steep resonance flank).
+//!   the local trend), unless b's attractor is a's stable periodic orbit continued by Newton (the same
+//!   branch: a steep resonance flank between grid speeds, not a jump).
 //! - **Events**: between adjacent points whose family orbit is continued (`continued` at the second), a
 //!   change between stable (all |μ| < 1) and unstable is an event, typed by the critical multiplier on
 //!   the unstable side: real > 0 saddle-node (fold), real < 0 period doubling, complex pair Neimark–Sacker.
@@ -318,11 +319,31 @@ fn dir_ranges<T: PartialEq + Clone>(points: &[(f64, Option<T>)]) -> Vec<(f64, f6
     out
 }
 
+/// Whether b's attractor is a's stable periodic orbit continued (the same branch): then a steep PPV
+/// change is a resonance flank, not a jump.
+fn same_branch(a: &PointSummary, b: &PointSummary) -> bool {
+    match (&a.family, &b.family) {
+        (Some(fa), Some(fb)) => {
+            fb.continued
+                && stable(fa)
+                && stable(fb)
+                && a.class == Class::Periodic
+                && b.class == Class::Periodic
+                && a.period_n == Some(fa.seed.n)
+                && b.period_n == Some(fb.seed.n)
+        }
+        _ => false,
+    }
+}
+
 fn jumps_of(dir: Dir, pts: &[PointSummary], o: &EventOptions) -> Vec<Jump> {
     let mut out = Vec::new();
     let ok = |i: usize| pts.get(i).filter(|p| !p.failed);
     for i in 0..pts.len().saturating_sub(1) {
         let (Some(a), Some(b)) = (ok(i), ok(i + 1)) else { continue };
+        if same_branch(a, b) {
+            continue;
+        }
         let mut best: Option<(usize, f64)> = None;
         for c in 0..a.ppv.len().min(b.ppv.len()) {
             let delta = (b.ppv[c] - a.ppv[c]).abs();

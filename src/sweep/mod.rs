@@ -4,4 +4,7 @@
 
 pub mod continuation;
 pub mod events;
+pub mod gear;
 pub mod plan;
+pub mod schedule;
+pub mod study;

@@ -138,6 +138,7 @@ pub fn floquet(case_id: u32) -> FloquetResult {
         orbit_state: Some(
             AWKWARD.iter().chain(AWKWARD.iter()).copied().collect::<Vec<_>>().try_into().unwrap_or([0.0; 16]),
         ),
+        at_speed_rpm: Some(1234.5),
     }
 }
 
@@ -158,6 +159,7 @@ pub fn lyapunov(case_id: u32) -> LyapunovResult {
             exponents_1_s: (0..3).map(|i| vec![-(i as f64) * 0.5; k]).collect(),
         },
         spread_1_s: Some(vec![0.1 + 0.2, 0.5, 1e-300, 0.0]),
+        pair_spread_1_s: Some(0.25),
         extensions: Some(2),
         from_orbit: Some(false),
     }

@@ -6,11 +6,14 @@
 //! else succeeded.
 
 mod case_args;
+mod modes;
 mod output;
 mod params;
+mod progress;
 mod run;
 mod sfd;
 mod stability;
+mod study;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -34,6 +37,13 @@ enum Command {
     Sfd(sfd::Args),
     /// Stability of one input speed: motion class, Lyapunov spectrum, Floquet multipliers (JSON).
     Stability(stability::Args),
+    /// The study: forward and backward speed sweeps of several damper variants side by side, recorded,
+    /// with the motion classes, chaotic and bistable ranges, bifurcation events and maxima printed.
+    Study(study::StudyArgs),
+    /// Forward and backward speed sweeps of one damper variant, recorded.
+    Sweep(study::OneSweepArgs),
+    /// Linearised natural frequencies, damping ratios and critical speeds (Campbell table).
+    Modes(modes::Args),
 }
 
 /// How a command ended (errors are separate: exit 1, or 2 for usage).
@@ -66,6 +76,9 @@ fn main() -> ExitCode {
         Command::Run(a) => run::main(a),
         Command::Sfd(a) => sfd::main(a),
         Command::Stability(a) => stability::main(a),
+        Command::Study(a) => study::main_study(a),
+        Command::Sweep(a) => study::main_sweep(a),
+        Command::Modes(a) => modes::main(a),
     };
     match result {
         Ok(Outcome::Complete) => ExitCode::SUCCESS,

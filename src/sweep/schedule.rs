@@ -1,0 +1,115 @@
+//! The only module that knows about threads: the chains of a plan run on worker threads, each chain
+//! sequentially (a chain's points depend on each other; chains do not). Workers take the next chain from
+//! a queue ordered by estimated cost, so the results do not depend on the thread count: every point is
+//! computed from the same inputs whichever thread runs it, and it is recorded in its own slot.
+
+use super::continuation::{ChainStart, run_chain};
+use super::events::PointSummary;
+use super::gear::GearChain;
+use super::plan::Plan;
+use crate::case::{Completion, Interrupt, Setup};
+use crate::config::{DamperKind, RunConfig};
+use crate::produce::ProduceError;
+use crate::record::AnyMessage;
+use crate::record::thread::WriterStopped;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// What the chains produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScheduleOutcome {
+    /// Per chain (plan order): the summaries of all its points (reused and computed), chain order.
+    pub chains: Vec<Vec<PointSummary>>,
+    /// Whether the run was interrupted.
+    pub interrupted: bool,
+    /// Worker threads that ran chains.
+    pub threads_used: usize,
+}
+
+/// Relative cost of a chain's points: the SFD film makes each model evaluation about 5 times dearer
+/// (0.73 µs against 0.15 µs for the RHS and Jacobian, `cargo bench --bench core`).
+fn cost(d: DamperKind) -> usize {
+    match d {
+        DamperKind::Sfd => 5,
+        DamperKind::Linear | DamperKind::None => 1,
+    }
+}
+
+/// Run the chains of `plan` from `starts` (one per chain; `reused` holds the summaries of points already
+/// in the file) on up to `threads` threads. `emit` records a finished point's group.
+#[allow(clippy::too_many_arguments)]
+pub fn run_chains(
+    cfg: &RunConfig,
+    setup: &Setup,
+    plan: &Plan,
+    starts: Vec<ChainStart>,
+    reused: Vec<Vec<PointSummary>>,
+    emit: &(dyn Fn(Vec<AnyMessage>) -> Result<(), WriterStopped> + Sync),
+    on_point: &(dyn Fn() + Sync),
+    threads: usize,
+    interrupt: &Interrupt,
+) -> Result<ScheduleOutcome, ProduceError> {
+    let n = plan.chains.len();
+    // dearest first: the longest chains start early and the queue ends with cheap ones
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by_key(|&i| {
+        let todo = plan.chains[i].case_ids.len().saturating_sub(starts[i].first);
+        std::cmp::Reverse(todo * cost(plan.chains[i].damper))
+    });
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<Vec<PointSummary>>>> = Mutex::new(vec![None; n]);
+    let error: Mutex<Option<ProduceError>> = Mutex::new(None);
+    let used = AtomicUsize::new(0);
+    let abort = interrupt.child();
+    let workers = threads.clamp(1, n.max(1));
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| {
+                let mut ran = false;
+                loop {
+                    let k = next.fetch_add(1, Ordering::SeqCst);
+                    let Some(&i) = order.get(k) else { break };
+                    if abort.is_set() {
+                        break;
+                    }
+                    ran = true;
+                    let chain = &plan.chains[i];
+                    let params: Vec<f64> =
+                        chain.case_ids.iter().map(|&c| plan.cases[c as usize].speed_rpm).collect();
+                    let mut solver =
+                        GearChain { cfg, setup, plan, chain, emit, points: Vec::new(), on_point };
+                    let r = run_chain(&mut solver, &params, starts[i].clone(), &abort);
+                    match r {
+                        Ok(Completion::Done(())) | Ok(Completion::Interrupted) => {
+                            let mut points = reused[i].clone();
+                            points.extend(solver.points);
+                            if let Ok(mut res) = results.lock() {
+                                res[i] = Some(points);
+                            }
+                        }
+                        Err(e) => {
+                            abort.set();
+                            if let Ok(mut slot) = error.lock() {
+                                slot.get_or_insert(e);
+                            }
+                        }
+                    }
+                }
+                if ran {
+                    used.fetch_add(1, Ordering::SeqCst);
+                }
+            });
+        }
+    });
+    if let Some(e) = error.into_inner().ok().flatten() {
+        return Err(e);
+    }
+    let chains = results
+        .into_inner()
+        .unwrap_or_default()
+        .into_iter()
+        .enumerate()
+        .map(|(i, r)| r.unwrap_or_else(|| reused[i].clone()))
+        .collect();
+    Ok(ScheduleOutcome { chains, interrupted: interrupt.is_set(), threads_used: used.into_inner() })
+}
