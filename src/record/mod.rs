@@ -8,6 +8,8 @@
 //! * [`Reader`] opens a recording, checks that gearsfd wrote it with a supported schema version,
 //!   and gives typed access per case. A truncated file yields every message of its complete
 //!   chunks plus a warning.
+//! * [`RecordingStream`] reads the same files from disk record by record in bounded memory, for files of
+//!   any size, and can check the summary section and footer as well.
 //!
 //! # log_time convention
 //!
@@ -29,6 +31,7 @@
 mod json;
 pub mod messages;
 pub mod reader;
+pub mod stream;
 pub mod writer;
 
 use std::path::PathBuf;
@@ -42,6 +45,7 @@ pub use messages::{
     StateRow, SweepDirection, SweepResult,
 };
 pub use reader::{RawMessage, Reader, StateHistory};
+pub use stream::{RecordingStream, ScanStop, StreamReport, TailCheck};
 pub use writer::{WriteSummary, Writer, WriterOptions};
 
 /// Version of the message schemas in `schemas/`, stored in the `gearsfd` metadata record.

@@ -19,7 +19,7 @@ use super::{
 };
 
 /// Largest uncompressed chunk the reader accepts (1 GiB); the writer's chunks are ~1 MiB.
-const MAX_CHUNK_UNCOMPRESSED_BYTES: u64 = 1 << 30;
+pub(super) const MAX_CHUNK_UNCOMPRESSED_BYTES: u64 = 1 << 30;
 
 /// One message as stored: topic, schema name, timing and JSON bytes.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -59,13 +59,17 @@ pub struct Reader {
 }
 
 #[derive(Debug, Default)]
-struct ChannelTable {
+pub(super) struct ChannelTable {
     schemas: BTreeMap<u16, String>,
     channels: BTreeMap<u16, (String, u16)>,
 }
 
 impl ChannelTable {
-    fn message(&self, header: &mcap::records::MessageHeader, data: &[u8]) -> Result<RawMessage, String> {
+    pub(super) fn message(
+        &self,
+        header: &mcap::records::MessageHeader,
+        data: &[u8],
+    ) -> Result<RawMessage, String> {
         let (topic, schema_id) = self.channels.get(&header.channel_id).ok_or_else(|| {
             format!("message #{} on unknown channel {}", header.sequence, header.channel_id)
         })?;
@@ -80,7 +84,7 @@ impl ChannelTable {
     }
 
     /// Take a schema or channel record; `false` if the record is neither.
-    fn take(&mut self, record: &Record<'_>) -> bool {
+    pub(super) fn take(&mut self, record: &Record<'_>) -> bool {
         match record {
             Record::Schema { header, .. } => {
                 self.schemas.insert(header.id, header.name.clone());
@@ -405,7 +409,7 @@ fn peek_case_id(data: &[u8]) -> Option<u32> {
 /// bounded decompression, length and CRC, then the records one by one. (The mcap crate's chunk
 /// reader trusts the compressed stream's size hints; a damaged stream can make it attempt an
 /// allocation of exabytes, so chunks are decoded here.)
-fn decode_chunk(
+pub(super) fn decode_chunk(
     header: mcap::records::ChunkHeader,
     data: &[u8],
     table: &mut ChannelTable,
@@ -465,7 +469,10 @@ fn decode_chunk(
     Ok(out)
 }
 
-fn parse_metadata(map: &BTreeMap<String, String>, path: &Path) -> Result<RecordingMetadata, RecordError> {
+pub(super) fn parse_metadata(
+    map: &BTreeMap<String, String>,
+    path: &Path,
+) -> Result<RecordingMetadata, RecordError> {
     let get = |key: &'static str| {
         map.get(key).cloned().ok_or_else(|| RecordError::MetadataKey { path: path.to_path_buf(), key })
     };
