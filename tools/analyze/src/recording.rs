@@ -1,0 +1,155 @@
+//! Opening a recording: errors that name the file and the problem, and the status of what was read.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use gearsfd::record::{EndStatus, RecordError, RecordingStream, ScanStop, StreamReport};
+
+/// Set by the Ctrl-C handler of the binary; long loops poll it and stop with [`AnalyzeError::Interrupted`].
+pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Whether the user asked to stop.
+pub fn interrupted() -> bool {
+    INTERRUPTED.load(Ordering::Relaxed)
+}
+
+/// Errors of the analysis tool. Each message names the file and the problem.
+#[derive(Debug, thiserror::Error)]
+pub enum AnalyzeError {
+    /// The input cannot be read as a gearsfd recording.
+    #[error("{path}: {problem}")]
+    Input {
+        /// The file given.
+        path: PathBuf,
+        /// What is wrong, in words.
+        problem: String,
+    },
+    /// The selector matches no case, or several.
+    #[error("{path}: {problem}")]
+    Selection {
+        /// The file given.
+        path: PathBuf,
+        /// Which selector and what the file holds.
+        problem: String,
+    },
+    /// The data needed by the command are not in the file, or too short.
+    #[error("{path}: {problem}")]
+    Data {
+        /// The file given.
+        path: PathBuf,
+        /// What is missing.
+        problem: String,
+    },
+    /// Writing an output failed.
+    #[error("{path}: {source}")]
+    Output {
+        /// Output file.
+        path: PathBuf,
+        /// Underlying error.
+        source: std::io::Error,
+    },
+    /// A figure could not be drawn.
+    #[error("figure {name}: {problem}")]
+    Figure {
+        /// Figure name.
+        name: String,
+        /// What failed.
+        problem: String,
+    },
+    /// The user interrupted (Ctrl-C).
+    #[error("interrupted")]
+    Interrupted,
+}
+
+impl AnalyzeError {
+    /// An input problem.
+    pub fn input(path: &Path, problem: impl Into<String>) -> Self {
+        Self::Input { path: path.to_path_buf(), problem: problem.into() }
+    }
+    /// A data problem.
+    pub fn data(path: &Path, problem: impl Into<String>) -> Self {
+        Self::Data { path: path.to_path_buf(), problem: problem.into() }
+    }
+}
+
+/// Map an error of the recording layer to a message about the file.
+pub fn input_error(path: &Path, e: RecordError) -> AnalyzeError {
+    let problem = match e {
+        RecordError::Io { source, .. } => match source.kind() {
+            std::io::ErrorKind::NotFound => "no such file".to_owned(),
+            std::io::ErrorKind::IsADirectory => "is a directory, not a recording".to_owned(),
+            std::io::ErrorKind::PermissionDenied => "permission denied".to_owned(),
+            _ => format!("cannot read: {source}"),
+        },
+        RecordError::NotMcap { .. } => {
+            "not an MCAP file (it does not start with the MCAP magic bytes)".to_owned()
+        }
+        RecordError::ForeignProducer { library, .. } => format!(
+            "not a gearsfd recording: an MCAP file without the `gearsfd` metadata record (its header names the library {library:?})"
+        ),
+        RecordError::SchemaVersion { found, supported } => format!(
+            "recording schema_version {found:?} is not supported by this gearsfd-analyze (it reads {supported:?})"
+        ),
+        RecordError::MetadataKey { key, .. } => format!("the `gearsfd` metadata record has no key {key:?}"),
+        other => other.to_string(),
+    };
+    AnalyzeError::input(path, problem)
+}
+
+/// Open a recording for streaming.
+pub fn open(path: &Path) -> Result<RecordingStream, AnalyzeError> {
+    RecordingStream::open(path).map_err(|e| input_error(path, e))
+}
+
+/// How complete the input was.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum Status {
+    /// Finished by the producer, complete.
+    Complete,
+    /// Finished by the producer after an interruption (Ctrl-C): what was computed is there.
+    Interrupted,
+    /// Cut or damaged (a killed producer, a partial copy): every complete chunk was read.
+    Truncated {
+        /// Chunks read completely.
+        complete_chunks: usize,
+    },
+    /// Structurally whole, but without the producer's end record (its writer failed).
+    Unfinished,
+}
+
+impl Status {
+    /// From what the stream saw.
+    pub fn of(report: &StreamReport) -> Self {
+        let data_whole = matches!(report.stop, ScanStop::DataEnd { .. });
+        let damaged_after = report.warnings.iter().any(|w| w.contains("summary section or footer"));
+        if !data_whole || damaged_after {
+            return Self::Truncated { complete_chunks: report.complete_chunks };
+        }
+        match report.end_status {
+            Some(EndStatus::Complete) => Self::Complete,
+            Some(EndStatus::Interrupted) => Self::Interrupted,
+            None => Self::Unfinished,
+        }
+    }
+
+    /// The status in words, as printed.
+    pub fn label(&self) -> String {
+        match self {
+            Self::Complete => "complete".into(),
+            Self::Interrupted => "interrupted".into(),
+            Self::Truncated { complete_chunks } => {
+                format!("truncated: {complete_chunks} complete chunks recovered")
+            }
+            Self::Unfinished => "unfinished: no end record (the producer did not finish the file)".into(),
+        }
+    }
+
+    /// Exit code of a command that finished on this input: 0 complete, 3 recovered input.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Self::Complete => 0,
+            _ => 3,
+        }
+    }
+}
