@@ -7,6 +7,9 @@ Lists the cases, then loads one case's state history into plain lists:
   t_s[i]           simulated time of sample i in s
   states[name][i]  physical value of state `name` (x1_m, vx1_m_s, …) at sample i
 and prints its summary. The message fields are documented in schemas/README.md.
+
+Works on killed and truncated files too: gearsfd_mcap.scan recovers every complete chunk (as
+gearsfd's own reader does) and says what it could not read.
 """
 
 from __future__ import annotations
@@ -15,16 +18,14 @@ import json
 import sys
 from collections import defaultdict
 
-from mcap.reader import make_reader
+import gearsfd_mcap as G
 
 
-def load(path: str) -> dict[str, list[dict]]:
-    """All messages of the recording, decoded, grouped by topic, in file order."""
+def load(path: str) -> tuple[dict[str, list[dict]], G.ScanResult]:
+    """All recovered messages, decoded, grouped by topic, in file order; and what the scan saw."""
     by_topic: dict[str, list[dict]] = defaultdict(list)
-    with open(path, "rb") as f:
-        for _schema, channel, message in make_reader(f).iter_messages(log_time_order=False):
-            by_topic[channel.topic].append(json.loads(message.data))
-    return by_topic
+    res = G.scan(path, lambda m: by_topic[m.topic].append(json.loads(m.data)))
+    return by_topic, res
 
 
 def state_history(messages: dict[str, list[dict]], case_id: int) -> tuple[list[float], dict[str, list[float]]]:
@@ -44,14 +45,23 @@ def main(argv: list[str]) -> int:
     if len(argv) not in (2, 3):
         print(__doc__, file=sys.stderr)
         return 2
-    messages = load(argv[1])
+    try:
+        messages, res = load(argv[1])
+    except (OSError, G.NotMcap, G.ForeignProducer) as e:
+        print(f"{argv[1]}: cannot read as a gearsfd recording: {type(e).__name__}: {e}", file=sys.stderr)
+        return 1
+    if res.stop != "data_end":
+        print(f"{argv[1]}: {res.stop} at offset {res.stop_offset} ({res.stop_what}); "
+              f"read the {res.messages} messages of {res.complete_chunks} complete chunks", file=sys.stderr)
+    elif res.end is None:
+        print(f"{argv[1]}: no end record: the producer did not finish the file", file=sys.stderr)
     cases = messages["/case"]
     print("cases:")
     for c in cases:
         print(f"  {c['case_id']:>4}  {c['label']:<12} {c['sweep_direction']:<8} {c['speed_rpm']:8.1f} rpm"
               f"  T = {c['system_period_s']:.6g} s")
     if not cases:
-        return 0
+        return 0 if res.stop == "data_end" else 3
     case_id = int(argv[2]) if len(argv) == 3 else cases[0]["case_id"]
     t_s, states = state_history(messages, case_id)
     print(f"case {case_id}: {len(t_s)} samples from {t_s[0] if t_s else 0:.6g} s to {t_s[-1] if t_s else 0:.6g} s")
@@ -62,7 +72,7 @@ def main(argv: list[str]) -> int:
         if s["case_id"] == case_id:
             print(f"  motion: {s['motion_class']}, PPV (µm): " +
                   ", ".join(f"{k} {v:.3g}" for k, v in s["ppv_um"].items()))
-    return 0
+    return 0 if res.stop == "data_end" and res.end is not None else 3
 
 
 if __name__ == "__main__":

@@ -1,20 +1,41 @@
 #!/usr/bin/env python3
-"""Validate a gearsfd recording with the official MCAP reader and jsonschema.
+"""Validate a gearsfd recording with the official MCAP record parsers and jsonschema.
 
 Usage: validate_recording.py FILE.mcap
 
-Checks, failing (exit status 1) on the first kind of problem found in any message:
-  * the file opens with the official `mcap` reader, CRCs included, and has its summary;
-  * a `gearsfd` metadata record with software_version, schema_version, command_line and
-    config_toml, and a schema_version this script knows;
-  * every channel uses message encoding "json" and a "jsonschema" schema, and every embedded
-    schema is a valid JSON Schema;
-  * every message is valid JSON without NaN/Infinity and validates against its channel's
-    embedded schema;
-  * log_time is strictly increasing in file order and publish_time == log_time
-    (schemas/README.md, "log_time");
-  * the message count equals the summary's statistics.
-Prints the message count per topic.
+Prints the message count per topic and, as the last line on stdout, `FILE: VERDICT`. The
+verdicts and exit codes are the ones of `gearsfd-analyze verify` (the same rules, in the same
+order; a Rust test feeds both the same damaged files and compares):
+
+  complete                                  0  whole, end record "complete", every case finished
+  interrupted                               3  whole, end record "interrupted" (Ctrl-C)
+  truncated: N complete chunks recovered    3  the file ends early (a killed producer, a partial
+                                               copy); every recovered message is valid
+  invalid                                   1  a message fails its schema or a cross-field rule,
+                                               comes before its /case, repeats a case id or breaks
+                                               the strict log_time order within its case; a damaged
+                                               record or chunk; a damaged summary section or footer;
+                                               bytes after the closing magic; a whole file without
+                                               the producer's end record (its writer failed), or
+                                               whose counts disagree with it or with the summary
+                                               statistics; a "complete" file with a case without
+                                               /summary (or /failure), or without any case
+  unreadable                                1  cannot be opened, no MCAP magic at the start, no
+                                               `gearsfd` metadata record (another producer's file),
+                                               a metadata key missing, an unknown schema_version
+
+How the file is read (gearsfd_mcap.py): from the start, record by record, as gearsfd's own reader
+does; chunks are accepted whole or not at all, so a truncated file yields every complete chunk and
+never a raw reader exception. Policy on the MCAP spec's magic and summary rules: the leading magic
+must be exact (a flipped byte there: unreadable); a flipped byte in the header record or anywhere
+else is damage (invalid, or unreadable when it hides the metadata record); after the data end
+record (whose data-section CRC must match when stored) the summary section must parse, the footer
+must point at it and match its CRC, the closing magic must follow the footer and the file must end
+there. So an appended copy of the file and any appended bytes are both invalid ("bytes after the
+closing magic"), and a file cut inside the summary section or footer is truncated (all its chunks
+recovered). This script also checks two things that live inside CRC-checked chunks (so damage
+cannot make it disagree with the Rust verdict): message encoding "json" / schema encoding
+"jsonschema", and publish_time == log_time.
 """
 
 from __future__ import annotations
@@ -24,80 +45,220 @@ import sys
 from collections import Counter
 
 import jsonschema
-from mcap.reader import make_reader
+
+import gearsfd_mcap as G
 
 SUPPORTED_SCHEMA_VERSIONS = {"1"}
 METADATA_KEYS = ("software_version", "schema_version", "command_line", "config_toml")
+# topic -> schema name (schemas/README.md); /failure arrives with schema version 2
+TOPICS = {
+    "/case": "gearsfd.Case",
+    "/state": "gearsfd.StateBlock",
+    "/poincare": "gearsfd.PoincareSet",
+    "/sfd/pressure": "gearsfd.SfdPressure",
+    "/stability/floquet": "gearsfd.FloquetResult",
+    "/stability/lyapunov": "gearsfd.LyapunovResult",
+    "/summary": "gearsfd.CaseSummary",
+    "/sweep": "gearsfd.SweepResult",
+}
+FINISHING_TOPICS = ("/summary", "/failure")
 MAX_REPORTED = 20
+STATE_DIM = 16
 
 
 def _reject_constant(name: str) -> float:
     raise ValueError(f"non-finite number {name} in message")
 
 
-def validate(path: str) -> tuple[Counter, list[str]]:
-    errors: list[str] = []
-    counts: Counter = Counter()
-    with open(path, "rb") as f:
-        reader = make_reader(f, validate_crcs=True)
-        summary = reader.get_summary()
-        if summary is None:
-            return counts, [f"{path}: no summary section (file truncated or not finished)"]
+def invariant_problem(topic: str, doc: dict) -> str | None:
+    """The cross-field rules the schemas cannot express (src/record/messages.rs, Invariants)."""
+    if topic == "/state" and not doc["rows"]:
+        return "rows is empty"
+    if topic == "/poincare" and len(doc["t_s"]) != len(doc["points"]):
+        return f"t_s has {len(doc['t_s'])} entries but points has {len(doc['points'])}"
+    if topic == "/sfd/pressure":
+        expected = len(doc["theta_rad"]) * len(doc["z_m"])
+        if len(doc["pressure_pa"]) != expected or expected == 0:
+            return f"pressure_pa has {len(doc['pressure_pa'])} entries, expected {expected} (> 0)"
+    if topic == "/stability/floquet":
+        re, im = doc["multipliers_re"], doc["multipliers_im"]
+        if len(re) != len(im) or not re:
+            return f"multipliers_re has {len(re)} entries and multipliers_im {len(im)} (must agree, > 0)"
+    if topic == "/stability/lyapunov":
+        k = len(doc["exponents_1_s"])
+        if k == 0 or k > STATE_DIM or len(doc["exponents_per_period"]) != k:
+            return f"exponents_1_s has {k} entries and exponents_per_period {len(doc['exponents_per_period'])}"
+        h = doc["history"]
+        if len(h["time_s"]) != len(h["exponents_1_s"]):
+            return "history.time_s and history.exponents_1_s differ in length"
+        for i, row in enumerate(h["exponents_1_s"]):
+            if len(row) != k:
+                return f"history.exponents_1_s[{i}] has {len(row)} entries, expected {k}"
+    return None
 
-        gearsfd_meta = [m for m in reader.iter_metadata() if m.name == "gearsfd"]
-        if len(gearsfd_meta) != 1:
-            errors.append(f"expected one `gearsfd` metadata record, found {len(gearsfd_meta)}")
+
+class Checker:
+    def __init__(self):
+        self.counts: Counter = Counter()
+        self.problems: list[str] = []
+        self.invalid_messages = 0
+        self.cases: set[int] = set()
+        self.finished: set[int] = set()
+        self.last_log_time: dict[int, int] = {}
+        self.validators: dict[bytes, object] = {}
+
+    def validator(self, m: G.RawMessage):
+        v = self.validators.get(m.schema_data)
+        if v is None:
+            doc = json.loads(m.schema_data)
+            cls = jsonschema.validators.validator_for(doc)
+            cls.check_schema(doc)
+            v = cls(doc)
+            self.validators[m.schema_data] = v
+        return v
+
+    def message_problem(self, m: G.RawMessage, doc) -> str | None:
+        expected = TOPICS.get(m.topic)
+        if expected is None:
+            return None if m.topic == "/failure" else f"unknown topic {m.topic}"
+        if m.schema_name != expected:
+            return f"schema {m.schema_name!r}, expected {expected!r}"
+        if m.message_encoding != "json" or m.schema_encoding != "jsonschema":
+            return f"encodings {m.message_encoding!r}/{m.schema_encoding!r}, expected 'json'/'jsonschema'"
+        if doc is None:
+            return "not valid JSON"
+        try:
+            validator = self.validator(m)
+        except (ValueError, jsonschema.SchemaError) as e:
+            return f"embedded schema {m.schema_name} is not a valid JSON Schema: {e}"
+        for err in validator.iter_errors(doc):
+            where = "/".join(str(p) for p in err.absolute_path) or "(message)"
+            return f"{m.schema_name} at {where}: {err.message}"
+        return invariant_problem(m.topic, doc)
+
+    def __call__(self, m: G.RawMessage) -> None:
+        self.counts[m.topic] += 1
+        where = f"{m.topic} message #{m.sequence} (log_time {m.log_time})"
+        bad = []
+        try:
+            doc = json.loads(m.data, parse_constant=_reject_constant)
+        except ValueError as e:
+            doc = None
+            bad.append(f"not valid JSON: {e}")
+        if doc is not None:
+            p = self.message_problem(m, doc)
+            if p:
+                bad.append(p)
+        if m.publish_time != m.log_time:
+            bad.append(f"publish_time {m.publish_time} != log_time")
+        case_id = doc.get("case_id") if isinstance(doc, dict) else None
+        if isinstance(case_id, int) and not isinstance(case_id, bool) and 0 <= case_id <= 0xFFFFFFFF:
+            if m.topic == "/case":
+                if case_id in self.cases:
+                    bad.append(f"case {case_id} announced twice")
+                self.cases.add(case_id)
+            elif m.topic != "/sweep" and case_id not in self.cases:
+                bad.append(f"case {case_id} has no /case message before it")
+            prev = self.last_log_time.get(case_id)
+            if prev is not None and m.log_time <= prev:
+                bad.append(f"log_time not increasing within case {case_id} (previous {prev})")
+            self.last_log_time[case_id] = m.log_time
+            if m.topic in FINISHING_TOPICS:
+                self.finished.add(case_id)
+        if bad:
+            self.invalid_messages += 1
+            self.problems.extend(f"{where}: {b}" for b in bad)
+
+
+def verdict_of(path: str) -> tuple[str, Counter, list[str]]:
+    """(verdict, messages per topic, problems) of the recording at `path`."""
+    checker = Checker()
+    try:
+        res = G.scan(path, checker, check_tail=True)
+    except FileNotFoundError:
+        return "unreadable", checker.counts, ["no such file"]
+    except IsADirectoryError:
+        return "unreadable", checker.counts, ["is a directory, not a recording"]
+    except OSError as e:
+        return "unreadable", checker.counts, [f"cannot read: {e}"]
+    except G.NotMcap:
+        return "unreadable", checker.counts, ["not an MCAP file (it does not start with the MCAP magic bytes)"]
+    except G.ForeignProducer as e:
+        return "unreadable", checker.counts, [f"not a gearsfd recording: no `gearsfd` metadata record (header library {e})"]
+    problems = checker.problems
+    if res.metadata is None:
+        problems.insert(0, "no `gearsfd` metadata record could be read (the file is cut or damaged before it)")
+        return "unreadable", checker.counts, problems
+    missing = [k for k in METADATA_KEYS if k not in res.metadata]
+    if missing:
+        return "unreadable", checker.counts, [f"the `gearsfd` metadata record has no key {missing[0]!r}"]
+    version = res.metadata["schema_version"]
+    if version not in SUPPORTED_SCHEMA_VERSIONS:
+        return "unreadable", checker.counts, [f"recording schema_version {version!r} is not supported"]
+    if not res.library.startswith("gearsfd"):
+        problems.append(f"the MCAP header names the library {res.library!r}, not gearsfd")
+        checker.invalid_messages += 1
+    n = res.messages
+    structural = None
+    if res.stop == "truncated":
+        problems.append(f"the file is cut: {res.stop_what}")
+        structural = f"truncated: {res.complete_chunks} complete chunks recovered"
+    elif res.stop == "damaged":
+        problems.append(f"damaged record at offset {res.stop_offset}: {res.stop_what}")
+        structural = "invalid"
+    else:
+        if res.data_crc_stored != 0 and res.data_crc_stored != res.data_crc_computed:
+            problems.append(f"data section CRC {res.data_crc_computed:08x} does not match the data end record's {res.data_crc_stored:08x}")
+            structural = "invalid"
+        if res.tail == "intact":
+            c = res.statistics_message_count
+            if c is not None and c != n:
+                problems.append(f"read {n} messages but the summary statistics count {c}")
+                structural = "invalid"
+        elif res.tail == "truncated":
+            problems.append(f"the file is cut after the data: {res.tail_what}")
+            if structural is None:
+                structural = f"truncated: {res.complete_chunks} complete chunks recovered"
+        elif res.tail == "damaged":
+            problems.append(f"summary section or footer damaged at offset {res.tail_offset}: {res.tail_what}")
+            structural = "invalid"
+        elif res.tail == "trailing":
+            problems.append(f"{res.tail_what} bytes after the closing magic at offset {res.tail_offset} "
+                            "(an appended copy or appended data): an MCAP file ends with its closing magic")
+            structural = "invalid"
+    whole = structural is None
+    status = res.end.get("status") if res.end else None
+    if whole:
+        if res.end is None:
+            problems.append("no `gearsfd.end` record: the producer did not finish the file (its writer failed)")
         else:
-            meta = gearsfd_meta[0].metadata
-            for key in METADATA_KEYS:
-                if key not in meta:
-                    errors.append(f"`gearsfd` metadata has no key {key!r}")
-            version = meta.get("schema_version")
-            if version is not None and version not in SUPPORTED_SCHEMA_VERSIONS:
-                errors.append(f"unsupported schema_version {version!r}")
+            count = res.end.get("message_count")
+            if count is not None and count.isdigit() and int(count) != n:
+                problems.append(f"read {n} messages but the end record counts {count}")
+            if status == "complete":
+                if not checker.cases:
+                    problems.append("a complete recording without any /case message")
+                for case_id in sorted(checker.cases - checker.finished):
+                    problems.append(f"case {case_id} has no /summary in a complete recording")
+    if checker.invalid_messages > 0 or (whole and problems):
+        verdict = "invalid"
+    elif structural is not None:
+        verdict = structural
+    elif status == "complete":
+        verdict = "complete"
+    elif status == "interrupted":
+        verdict = "interrupted"
+    else:
+        verdict = "invalid"
+    return verdict, checker.counts, problems
 
-        validators: dict[int, jsonschema.protocols.Validator] = {}
-        for schema_id, schema in summary.schemas.items():
-            if schema.encoding != "jsonschema":
-                errors.append(f"schema {schema.name}: encoding {schema.encoding!r}, expected 'jsonschema'")
-                continue
-            try:
-                doc = json.loads(schema.data)
-                cls = jsonschema.validators.validator_for(doc)
-                cls.check_schema(doc)
-                validators[schema_id] = cls(doc)
-            except (ValueError, jsonschema.SchemaError) as e:
-                errors.append(f"schema {schema.name} is not a valid JSON Schema: {e}")
-        for channel in summary.channels.values():
-            if channel.message_encoding != "json":
-                errors.append(f"channel {channel.topic}: encoding {channel.message_encoding!r}, expected 'json'")
 
-        last_log_time = None
-        for schema, channel, message in reader.iter_messages(log_time_order=False):
-            counts[channel.topic] += 1
-            where = f"{channel.topic} message #{message.sequence} (log_time {message.log_time})"
-            if last_log_time is not None and message.log_time <= last_log_time:
-                errors.append(f"{where}: log_time not increasing (previous {last_log_time})")
-            last_log_time = message.log_time
-            if message.publish_time != message.log_time:
-                errors.append(f"{where}: publish_time {message.publish_time} != log_time")
-            if schema is None or schema.id not in validators:
-                errors.append(f"{where}: channel has no usable schema")
-                continue
-            try:
-                doc = json.loads(message.data, parse_constant=_reject_constant)
-            except ValueError as e:
-                errors.append(f"{where}: not valid JSON: {e}")
-                continue
-            for err in validators[schema.id].iter_errors(doc):
-                field = "/".join(str(p) for p in err.absolute_path) or "(message)"
-                errors.append(f"{where}: {schema.name} at {field}: {err.message}")
-
-        stats = summary.statistics
-        total = sum(counts.values())
-        if stats is not None and stats.message_count != total:
-            errors.append(f"read {total} messages but the summary counts {stats.message_count}")
-    return counts, errors
+def exit_code(verdict: str) -> int:
+    if verdict == "complete":
+        return 0
+    if verdict == "interrupted" or verdict.startswith("truncated"):
+        return 3
+    return 1
 
 
 def main(argv: list[str]) -> int:
@@ -105,23 +266,16 @@ def main(argv: list[str]) -> int:
         print(__doc__, file=sys.stderr)
         return 2
     path = argv[1]
-    try:
-        counts, errors = validate(path)
-    except Exception as e:  # the official reader refused the file
-        print(f"{path}: cannot read as MCAP: {type(e).__name__}: {e}", file=sys.stderr)
-        return 1
+    verdict, counts, problems = verdict_of(path)
     for topic in sorted(counts):
         print(f"{topic}\t{counts[topic]}")
     print(f"total\t{sum(counts.values())}")
-    if errors:
-        for e in errors[:MAX_REPORTED]:
-            print(f"error: {e}", file=sys.stderr)
-        if len(errors) > MAX_REPORTED:
-            print(f"error: … and {len(errors) - MAX_REPORTED} more", file=sys.stderr)
-        print(f"{path}: INVALID ({len(errors)} problems)", file=sys.stderr)
-        return 1
-    print(f"{path}: valid", file=sys.stderr)
-    return 0
+    for p in problems[:MAX_REPORTED]:
+        print(f"problem: {p}", file=sys.stderr)
+    if len(problems) > MAX_REPORTED:
+        print(f"problem: … and {len(problems) - MAX_REPORTED} more", file=sys.stderr)
+    print(f"{path}: {verdict}")
+    return exit_code(verdict)
 
 
 if __name__ == "__main__":

@@ -5,7 +5,7 @@
 //! | verdict | exit | when |
 //! |---|---|---|
 //! | `unreadable` | 1 | the file cannot be opened, does not start with the MCAP magic, holds no `gearsfd` metadata record before its first message (another producer's file), the record lacks a key, or names an unsupported schema version |
-//! | `invalid` | 1 | any recovered message fails its schema or a cross-field rule, precedes its `/case`, repeats a case id, or breaks the strict log_time order within its case; a damaged record or chunk (bytes that do not parse, a CRC mismatch) in the data section; a damaged summary section or footer; bytes after the closing magic; a whole file without the producer's end record, or whose counts disagree with it or with the summary statistics; a `complete` file with no case or a case without `/summary` (or `/failure`) |
+//! | `invalid` | 1 | the MCAP header does not name gearsfd as its library; any recovered message fails its schema or a cross-field rule, precedes its `/case`, repeats a case id, or breaks the strict log_time order within its case; a damaged record or chunk (bytes that do not parse, a CRC mismatch) in the data section; a damaged summary section or footer; bytes after the closing magic; a whole file without the producer's end record, or whose counts disagree with it or with the summary statistics; a `complete` file with no case or a case without `/summary` (or `/failure`) |
 //! | `truncated: N complete chunks recovered` | 3 | the file ends early (inside a record, before the data end record, or inside the summary section or footer) and every recovered message is valid; N counts the chunks read whole |
 //! | `interrupted` | 3 | whole, end record `interrupted` (Ctrl-C): cases without `/summary` are allowed |
 //! | `complete` | 0 | whole, end record `complete`, every case finished |
@@ -227,6 +227,10 @@ pub fn verify(path: &Path, quiet: bool) -> Result<VerifyReport, AnalyzeError> {
         );
         report.verdict = Verdict::Unreadable;
         return Ok(finish_report(report, problems));
+    }
+    if !end.library.starts_with("gearsfd") {
+        problems.push(format!("the MCAP header names the library {:?}, not gearsfd", end.library));
+        invalid_messages += 1;
     }
     let n = report.messages;
     // Structure of the file, then the producer's own records.
