@@ -22,6 +22,7 @@ pub mod progress;
 pub mod recording;
 pub mod report;
 pub mod select;
+pub mod series;
 pub mod spectrum;
 pub mod summary;
 pub mod sweep;

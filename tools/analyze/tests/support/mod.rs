@@ -243,11 +243,13 @@ pub fn stderr(o: &Output) -> String {
 /// The Python interpreter with `modules` importable (`GEARSFD_PYTHON`, default `python3`). Missing: the
 /// test fails, unless `GEARSFD_SKIP_PYTHON=1` (then `None`: the caller returns). CI never sets it.
 pub fn python(modules: &str) -> Option<String> {
+    python_with(&format!("import {modules}"), modules)
+}
+
+/// As [`python`], with the check given as a Python statement.
+pub fn python_with(check: &str, modules: &str) -> Option<String> {
     let py = std::env::var("GEARSFD_PYTHON").unwrap_or_else(|_| "python3".to_owned());
-    let ok = Command::new(&py)
-        .args(["-c", &format!("import {modules}")])
-        .output()
-        .is_ok_and(|o| o.status.success());
+    let ok = Command::new(&py).args(["-c", check]).output().is_ok_and(|o| o.status.success());
     if ok {
         return Some(py);
     }
