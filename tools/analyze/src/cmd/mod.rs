@@ -1,6 +1,10 @@
 //! One module per subcommand.
 
 pub mod classify;
+pub mod export;
+pub mod lyapunov_data;
+pub mod plot;
+pub mod report;
 pub mod spectrum;
 pub mod summary;
 pub mod verify;
@@ -22,6 +26,14 @@ pub enum Command {
     Spectrum(spectrum::Args),
     /// Motion class recomputed from the stored Poincaré points and exponents, compared with the producer's.
     Classify(classify::Args),
+    /// Largest Lyapunov exponent from a stored scalar history (Rosenstein 1993, Kantz 1994).
+    LyapunovData(lyapunov_data::Args),
+    /// Figures (PNG and SVG) into a directory.
+    Plot(plot::Args),
+    /// One self-contained index.html with the figures, tables and configuration.
+    Report(report::Args),
+    /// One row per case (CSV or JSON), or a case's history.
+    Export(export::Args),
 }
 
 /// Run a subcommand; returns the exit code.
@@ -31,6 +43,10 @@ pub fn run(c: Command, out: &mut dyn Write) -> anyhow::Result<u8> {
         Command::Verify(a) => verify::main(a, out),
         Command::Spectrum(a) => spectrum::main(a, out),
         Command::Classify(a) => classify::main(a, out),
+        Command::LyapunovData(a) => lyapunov_data::main(a, out),
+        Command::Plot(a) => plot::main(a, out),
+        Command::Report(a) => report::main(a, out),
+        Command::Export(a) => export::main(a, out),
     }
 }
 

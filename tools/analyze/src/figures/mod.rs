@@ -1,1 +1,384 @@
-//! (in progress)
+//! Figures: PNG and SVG with plotters 0.3 (no C dependencies), text in the committed DejaVu Sans
+//! (assets/), registered once before anything is drawn (the `ab_glyph` font backend has no system fonts).
+//!
+//! A figure is a description ([`Figure`]: panels of line/point charts, or heat maps) drawn by one generic
+//! function on either backend, so the PNG and the SVG show the same thing. [`write`] returns the pixel
+//! layout of every panel's plot area, which the tests use to look for points where data are.
+
+pub mod build;
+
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use serde::Serialize;
+
+/// Font family name the committed font is registered under.
+pub const FONT: &str = "sans-serif";
+static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+
+/// Register the committed font (idempotent). Must run before any text is drawn.
+pub fn register_font() {
+    REGISTER.call_once(|| {
+        // The font is committed and valid; a failure would show as missing text, not a crash.
+        let _ = plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES);
+    });
+}
+
+/// Figure size in pixels.
+pub const SIZE: (u32, u32) = (1000, 640);
+
+/// An RGB colour.
+pub type Rgb = (u8, u8, u8);
+
+/// Colours of series, in order (Tableau 10).
+pub const PALETTE: [Rgb; 8] = [
+    (31, 119, 180),
+    (214, 39, 40),
+    (44, 160, 44),
+    (148, 103, 189),
+    (255, 127, 14),
+    (140, 86, 75),
+    (227, 119, 194),
+    (23, 190, 207),
+];
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Style {
+    /// Joined by lines.
+    Line,
+    /// Dots.
+    Points,
+    /// Lines and dots.
+    LinePoints,
+}
+
+/// One series of a chart.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Legend text (empty: no legend entry).
+    pub name: String,
+    /// Colour.
+    pub color: Rgb,
+    /// Style.
+    pub style: Style,
+    /// Points (x, y).
+    pub points: Vec<(f64, f64)>,
+    /// Dot radius in pixels.
+    pub radius: u32,
+}
+
+impl Series {
+    /// A series.
+    pub fn new(name: impl Into<String>, color: Rgb, style: Style, points: Vec<(f64, f64)>) -> Self {
+        Self { name: name.into(), color, style, points, radius: 2 }
+    }
+}
+
+/// A heat map cell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cell {
+    /// x range.
+    pub x: (f64, f64),
+    /// y range.
+    pub y: (f64, f64),
+    /// Value.
+    pub value: f64,
+}
+
+/// One panel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Panel {
+    /// Title.
+    pub title: String,
+    /// x label with unit.
+    pub x_label: String,
+    /// y label with unit.
+    pub y_label: String,
+    /// x range.
+    pub x_range: (f64, f64),
+    /// y range.
+    pub y_range: (f64, f64),
+    /// Series.
+    pub series: Vec<Series>,
+    /// Shaded x ranges (e.g. bistable ranges) with their colour.
+    pub bands: Vec<(f64, f64, Rgb)>,
+    /// Heat map cells (drawn below the series), coloured by value.
+    pub cells: Vec<Cell>,
+    /// Colour scale of the cells: (min, max, label).
+    pub color_scale: Option<(f64, f64, String)>,
+    /// Notes written in the plot area's upper left corner.
+    pub notes: Vec<String>,
+}
+
+impl Panel {
+    /// An empty panel with axes.
+    pub fn new(title: impl Into<String>, x_label: impl Into<String>, y_label: impl Into<String>) -> Self {
+        Self {
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            x_range: (0.0, 1.0),
+            y_range: (0.0, 1.0),
+            series: Vec::new(),
+            bands: Vec::new(),
+            cells: Vec::new(),
+            color_scale: None,
+            notes: Vec::new(),
+        }
+    }
+
+    /// Fit the ranges to the data (5 % margin; a degenerate range is widened).
+    pub fn autoscale(&mut self) {
+        let mut xs: Vec<f64> = self.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)).collect();
+        let mut ys: Vec<f64> = self.series.iter().flat_map(|s| s.points.iter().map(|p| p.1)).collect();
+        for c in &self.cells {
+            xs.extend([c.x.0, c.x.1]);
+            ys.extend([c.y.0, c.y.1]);
+        }
+        for b in &self.bands {
+            xs.extend([b.0, b.1]);
+        }
+        self.x_range = padded(&xs, if self.cells.is_empty() { 0.05 } else { 0.0 });
+        self.y_range = padded(&ys, if self.cells.is_empty() { 0.05 } else { 0.0 });
+    }
+}
+
+/// The range of `v` with a relative margin; [0, 1] when empty, ±1 (or ±10 %) around a single value.
+pub fn padded(v: &[f64], margin: f64) -> (f64, f64) {
+    let (lo, hi) = v
+        .iter()
+        .filter(|x| x.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo <= f64::EPSILON * hi.abs().max(lo.abs()).max(1e-300) {
+        let w = if lo == 0.0 { 1.0 } else { 0.1 * lo.abs() };
+        return (lo - w, hi + w);
+    }
+    let m = margin * (hi - lo);
+    (lo - m, hi + m)
+}
+
+/// A figure: panels side by side.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    /// File name stem.
+    pub name: String,
+    /// What it shows, one line (for the report).
+    pub caption: String,
+    /// Panels, left to right.
+    pub panels: Vec<Panel>,
+}
+
+/// Where a panel's plot area is in the image.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Layout {
+    /// Pixel x range of the plot area [left, right).
+    pub px_x: (i32, i32),
+    /// Pixel y range [top, bottom).
+    pub px_y: (i32, i32),
+    /// Data x range.
+    pub x_range: (f64, f64),
+    /// Data y range.
+    pub y_range: (f64, f64),
+}
+
+impl Layout {
+    /// Pixel of a data point.
+    pub fn pixel(&self, x: f64, y: f64) -> (i32, i32) {
+        let fx = (x - self.x_range.0) / (self.x_range.1 - self.x_range.0);
+        let fy = (y - self.y_range.0) / (self.y_range.1 - self.y_range.0);
+        let px = f64::from(self.px_x.0) + fx * f64::from(self.px_x.1 - self.px_x.0);
+        let py = f64::from(self.px_y.1) - fy * f64::from(self.px_y.1 - self.px_y.0);
+        (px.round() as i32, py.round() as i32)
+    }
+}
+
+/// A written figure.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Written {
+    /// Name.
+    pub name: String,
+    /// Caption.
+    pub caption: String,
+    /// PNG file.
+    pub png: PathBuf,
+    /// SVG file.
+    pub svg: PathBuf,
+    /// Plot areas, one per panel.
+    pub layout: Vec<Layout>,
+}
+
+/// Colour of a value in [0, 1] on the viridis map (five-stop linear interpolation of the matplotlib map,
+/// van der Walt & Smith 2015).
+pub fn viridis(t: f64) -> Rgb {
+    const STOPS: [(f64, f64, f64); 5] = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (253.0, 231.0, 37.0),
+    ];
+    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 } * 4.0;
+    let i = (t.floor() as usize).min(3);
+    let f = t - i as f64;
+    let (a, b) = (STOPS[i], STOPS[i + 1]);
+    let mix = |x: f64, y: f64| (x + (y - x) * f).round() as u8;
+    (mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+fn rgb(c: Rgb) -> RGBColor {
+    RGBColor(c.0, c.1, c.2)
+}
+
+fn err<E: std::fmt::Display>(e: E) -> String {
+    e.to_string()
+}
+
+fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<Layout, String>
+where
+    DB::ErrorType: 'static,
+{
+    let (x0, x1) = p.x_range;
+    let (y0, mut y1) = p.y_range;
+    // headroom for the legend (upper right), so it covers no data
+    if p.series.iter().any(|s| !s.name.is_empty()) && p.cells.is_empty() {
+        y1 += 0.16 * (y1 - y0);
+    }
+    let right = if p.color_scale.is_some() { 90 } else { 20 };
+    let mut chart = ChartBuilder::on(area)
+        .caption(&p.title, (FONT, 18))
+        .margin(8)
+        .margin_right(right)
+        .x_label_area_size(44)
+        .y_label_area_size(72)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc(p.x_label.as_str())
+        .y_desc(p.y_label.as_str())
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 14))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(err)?;
+    for &(a, b, c) in &p.bands {
+        chart
+            .draw_series(std::iter::once(Rectangle::new([(a, y0), (b, y1)], rgb(c).mix(0.18).filled())))
+            .map_err(err)?;
+    }
+    if let Some((lo, hi, _)) = &p.color_scale {
+        let span = (hi - lo).max(f64::MIN_POSITIVE);
+        chart
+            .draw_series(p.cells.iter().map(|c| {
+                let col = viridis((c.value - lo) / span);
+                Rectangle::new([(c.x.0, c.y.0), (c.x.1, c.y.1)], rgb(col).filled())
+            }))
+            .map_err(err)?;
+    }
+    let mut legend = false;
+    for s in &p.series {
+        let color = rgb(s.color);
+        if matches!(s.style, Style::Line | Style::LinePoints) && s.points.len() > 1 {
+            let drawn = chart
+                .draw_series(LineSeries::new(s.points.iter().copied(), color.stroke_width(2)))
+                .map_err(err)?;
+            if !s.name.is_empty() {
+                legend = true;
+                drawn
+                    .label(s.name.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+            }
+        }
+        if matches!(s.style, Style::Points | Style::LinePoints) || s.points.len() == 1 {
+            let r = s.radius;
+            let drawn = chart
+                .draw_series(s.points.iter().map(|&(x, y)| Circle::new((x, y), r, color.filled())))
+                .map_err(err)?;
+            if !s.name.is_empty() && s.style == Style::Points {
+                legend = true;
+                drawn.label(s.name.as_str()).legend(move |(x, y)| Circle::new((x + 9, y), 4, color.filled()));
+            }
+        }
+    }
+    if legend {
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 13))
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(err)?;
+    }
+    let plot = chart.plotting_area();
+    let (px, py) = plot.get_pixel_range();
+    for (i, n) in p.notes.iter().enumerate() {
+        area.draw(&Text::new(
+            n.clone(),
+            (px.start + 8, py.start + 6 + 16 * i as i32),
+            (FONT, 13).into_font().color(&RGBColor(80, 80, 80)),
+        ))
+        .map_err(err)?;
+    }
+    if let Some((lo, hi, label)) = &p.color_scale {
+        // colour bar right of the plot area
+        let bx = px.end + 14;
+        let (top, bottom) = (py.start, py.end);
+        let steps = 64;
+        for k in 0..steps {
+            let t = k as f64 / f64::from(steps - 1);
+            let ya = bottom - ((bottom - top) as f64 * (k as f64 / f64::from(steps))) as i32;
+            let yb = bottom - ((bottom - top) as f64 * ((k + 1) as f64 / f64::from(steps))) as i32;
+            area.draw(&Rectangle::new([(bx, yb), (bx + 14, ya)], rgb(viridis(t)).filled())).map_err(err)?;
+        }
+        let style = (FONT, 12).into_font().color(&BLACK);
+        area.draw(&Text::new(format!("{hi:.3}"), (bx + 16, top), style.clone())).map_err(err)?;
+        area.draw(&Text::new(format!("{lo:.3}"), (bx + 16, bottom - 12), style.clone())).map_err(err)?;
+        area.draw(&Text::new(label.clone(), (bx - 4, top - 16), style)).map_err(err)?;
+    }
+    Ok(Layout { px_x: (px.start, px.end), px_y: (py.start, py.end), x_range: p.x_range, y_range: (y0, y1) })
+}
+
+fn draw_figure<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> Result<Vec<Layout>, String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(err)?;
+    let n = f.panels.len().max(1);
+    let areas = root.split_evenly((1, n));
+    let mut out = Vec::new();
+    for (area, p) in areas.iter().zip(&f.panels) {
+        out.push(draw_panel(area, p)?);
+    }
+    root.present().map_err(err)?;
+    Ok(out)
+}
+
+/// Write `f` as `DIR/NAME.png` and `DIR/NAME.svg`.
+pub fn write(f: &Figure, dir: &Path) -> Result<Written, String> {
+    register_font();
+    let size = (SIZE.0.max(480 * f.panels.len() as u32), SIZE.1);
+    let png = dir.join(format!("{}.png", f.name));
+    let svg = dir.join(format!("{}.svg", f.name));
+    let layout = draw_figure(BitMapBackend::new(&png, size).into_drawing_area(), f)?;
+    let mut text = String::new();
+    draw_figure(SVGBackend::with_string(&mut text, size).into_drawing_area(), f)?;
+    std::fs::write(&svg, text).map_err(|e| format!("{}: {e}", svg.display()))?;
+    Ok(Written { name: f.name.clone(), caption: f.caption.clone(), png, svg, layout })
+}
+
+/// The SVG of `f` as a string (for the report).
+pub fn svg_string(f: &Figure) -> Result<String, String> {
+    register_font();
+    let size = (SIZE.0.max(480 * f.panels.len() as u32), SIZE.1);
+    let mut text = String::new();
+    draw_figure(SVGBackend::with_string(&mut text, size).into_drawing_area(), f)?;
+    Ok(text)
+}
