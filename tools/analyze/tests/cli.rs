@@ -1,0 +1,195 @@
+//! The command line: bad input gives clear errors naming the file and the problem; recovered inputs exit 3
+//! and say so; usage errors exit 2; a closed stdout pipe exits 0; every subcommand runs on the reference.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod support;
+
+use std::io::Read;
+use std::process::{Command, Stdio};
+
+use gearsfd::record::{Writer, WriterOptions};
+use support::{analyze, analyze_raw, reference, stderr, stdout, study_cases, tmp, write_study};
+
+fn fails_with(args: &[&str], code: i32, needles: &[&str]) {
+    let o = analyze(args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(code), "{args:?}: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: stderr lacks {n:?}:\n{err}");
+    }
+}
+
+#[test]
+fn bad_inputs_give_errors_naming_the_file_and_the_problem() {
+    let dir = tmp("cli-bad");
+    let missing = dir.join("nope.mcap");
+    let m = missing.to_str().unwrap();
+    for cmd in ["summary", "classify", "export"] {
+        let mut args = vec![cmd, m];
+        if cmd == "export" {
+            args.extend(["--format", "csv"]);
+        }
+        fails_with(&args, 1, &[m, "no such file"]);
+    }
+    let d = dir.to_str().unwrap();
+    fails_with(&["summary", d], 1, &[d, "is a directory, not a recording"]);
+    let text = dir.join("notes.txt");
+    std::fs::write(&text, "just some text, not a recording\n").unwrap();
+    let t = text.to_str().unwrap();
+    fails_with(&["spectrum", t, "--case", "0"], 1, &[t, "not an MCAP file"]);
+    let foreign = dir.join("foreign.mcap");
+    {
+        let mut w =
+            mcap::Writer::new(std::io::BufWriter::new(std::fs::File::create(&foreign).unwrap())).unwrap();
+        w.finish().unwrap();
+    }
+    let f = foreign.to_str().unwrap();
+    fails_with(&["summary", f], 1, &[f, "not a gearsfd recording"]);
+    let r = reference();
+    let r = r.to_str().unwrap();
+    fails_with(&["spectrum", r, "--case", "7"], 1, &[r, "no case 7 (case ids: 0)"]);
+    fails_with(&["spectrum", r, "--rpm", "9000"], 1, &[r, "no case at 9000 rpm (speeds in rpm: 8000)"]);
+    fails_with(
+        &["spectrum", r, "--rpm", "8000", "--damper", "linear"],
+        1,
+        &[r, "no case matches 8000 rpm, damper linear"],
+    );
+    fails_with(
+        &["spectrum", r, "--case", "0", "--coord", "x9_m"],
+        1,
+        &["--coord \"x9_m\": not a state name"],
+    );
+    fails_with(&["lyapunov-data", r, "--case", "0"], 1, &[r, "257 samples", "--history-at"]);
+}
+
+#[test]
+fn truncated_and_killed_recordings_are_read_as_far_as_they_are_complete() {
+    let dir = tmp("cli-truncated");
+    let good = dir.join("study.mcap");
+    write_study(&good, &study_cases());
+    let bytes = std::fs::read(&good).unwrap();
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 6 / 10]).unwrap();
+    let c = cut.to_str().unwrap();
+    let o = analyze(&["summary", c]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("status          truncated: ") && out.contains("complete chunks recovered"),
+        "{out}"
+    );
+    assert!(stderr(&o).contains("note: the input is truncated"), "{}", stderr(&o));
+    let cases = out.lines().filter(|l| l.contains(" sfd ")).count();
+    assert!((4..14).contains(&cases), "a 60 % cut keeps some cases: {cases}\n{out}");
+
+    // killed: the writer was never finished (no summary section, no end record)
+    let killed = dir.join("killed.mcap");
+    let mut w = Writer::create(
+        &killed,
+        &support::run_info(),
+        WriterOptions { chunk_size_bytes: 16 * 1024, ..Default::default() },
+    )
+    .unwrap();
+    for s in study_cases().iter().take(3) {
+        s.write(&mut w);
+    }
+    let partial = std::fs::read(&killed).unwrap();
+    drop(w);
+    std::fs::write(&killed, &partial).unwrap();
+    let k = killed.to_str().unwrap();
+    for args in [
+        vec!["summary", k],
+        vec!["classify", k],
+        vec!["export", k, "--format", "json"],
+        vec!["spectrum", k, "--case", "1"],
+    ] {
+        let o = analyze(&args);
+        assert_eq!(o.status.code(), Some(3), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("truncated"), "{args:?}: {}", stderr(&o));
+    }
+    let o = analyze(&["export", k, "--format", "json"]);
+    let rows: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(rows.as_array().unwrap().len(), 3, "the three finished cases");
+}
+
+#[test]
+fn study_summary_recomputes_the_sweep_table() {
+    let dir = tmp("cli-study");
+    let file = dir.join("study.mcap");
+    write_study(&file, &study_cases());
+    let o = analyze(&["summary", file.to_str().unwrap(), "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["status"], "complete");
+    assert_eq!(v["cases"].as_array().unwrap().len(), 14);
+    let t = &v["sweeps"][0];
+    assert_eq!(t["damper"], "sfd");
+    assert_eq!(
+        t["bistable_ranges"],
+        serde_json::json!([{"direction": "both", "label": "bistable", "lo_rpm": 5000.0, "hi_rpm": 5000.0}])
+    );
+    let events = t["events"].as_array().unwrap();
+    assert!(
+        events.iter().any(|e| e["direction"] == "forward"
+            && e["bifurcation"] == "period_doubling"
+            && e["lo_rpm"] == 4000.0
+            && e["hi_rpm"] == 5000.0),
+        "{events:?}"
+    );
+    assert!(
+        events.iter().any(|e| e["direction"] == "backward" && e["lo_rpm"] == 5000.0 && e["hi_rpm"] == 6000.0),
+        "{events:?}"
+    );
+    let classes = t["class_ranges"].as_array().unwrap();
+    assert!(
+        classes.iter().any(|r| r["direction"] == "forward"
+            && r["label"] == "period-1"
+            && r["lo_rpm"] == 2000.0
+            && r["hi_rpm"] == 4000.0),
+        "{classes:?}"
+    );
+}
+
+#[test]
+fn usage_errors_exit_2_and_every_subcommand_parses() {
+    assert_eq!(analyze_raw(&[]).status.code(), Some(2));
+    assert_eq!(analyze_raw(&["spectrum"]).status.code(), Some(2));
+    assert_eq!(analyze_raw(&["export", "x.mcap", "--format", "xml"]).status.code(), Some(2));
+    assert_eq!(analyze_raw(&["frobnicate"]).status.code(), Some(2));
+    for cmd in ["summary", "verify", "spectrum", "classify", "lyapunov-data", "plot", "report", "export"] {
+        let o = analyze_raw(&[cmd, "--help"]);
+        assert_eq!(o.status.code(), Some(0), "{cmd} --help");
+        assert!(stdout(&o).contains("Usage"), "{cmd}");
+    }
+    let r = reference();
+    let r = r.to_str().unwrap();
+    for args in [
+        vec!["summary", r],
+        vec!["verify", r],
+        vec!["classify", r],
+        vec!["spectrum", r, "--case", "0"],
+        vec!["export", r, "--format", "csv"],
+    ] {
+        let o = analyze(&args);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn a_closed_stdout_pipe_exits_0_silently() {
+    let dir = tmp("cli-pipe");
+    let file = dir.join("study.mcap");
+    write_study(&file, &study_cases());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gearsfd-analyze"))
+        .args(["export", file.to_str().unwrap(), "--history", "--case", "3", "--format", "csv", "--quiet"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 16];
+    child.stdout.as_mut().unwrap().read_exact(&mut first).unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+}

@@ -1,0 +1,118 @@
+//! Reanalysis from the file alone reproduces the producer: the motion class from the recorded Poincaré set
+//! (and λ), spectra from the recorded history and the PPV of the recorded samples, bit for bit; the
+//! sampled PPV is below the dense one by at most 1 % at 8000 rpm with the default sampling.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod support;
+
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+use gearsfd::analysis::amplitude_spectrum;
+use gearsfd::config::RunConfig;
+use gearsfd::model::DIM;
+use gearsfd::record::{Reader, RunInfo, SweepDirection};
+use gearsfd::sweep::recording::{Outgoing, Recorder, RecordingSink, case_info, summary_message};
+use gearsfd::sweep::{CaseSink, Setup, run_case};
+use gearsfd_analyze::cases::{Keep, LATERAL, state_index};
+use gearsfd_analyze::classify::classify_case;
+use gearsfd_analyze::spectrum::{case_spectrum, choose_window, remove_mean};
+use gearsfd_analyze::{ScanOptions, scan};
+
+#[derive(Default)]
+struct Collect(Vec<[f64; DIM]>);
+impl CaseSink for Collect {
+    fn state_sample(&mut self, _t_s: f64, x: &[f64; DIM]) -> Result<(), String> {
+        self.0.push(*x);
+        Ok(())
+    }
+}
+
+/// `gearsfd run --rpm 8000 --out FILE` (no stability: the class comes from the recorded Poincaré points),
+/// through the producer's own recording functions, with the default sampling (64 periods × 32 samples).
+fn record_run(path: &Path) -> (RunConfig, Vec<[f64; DIM]>) {
+    let cfg = RunConfig::default();
+    let setup = Setup::new(&cfg).unwrap();
+    let speed = 8000.0;
+    let run =
+        RunInfo { command_line: "gearsfd run --rpm 8000 --out test.mcap".into(), config_toml: cfg.to_toml() };
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let rec = Recorder::create(path, &run, Arc::clone(&interrupt), Some(cfg.sfd.clone())).unwrap();
+    rec.send(Outgoing::Case(case_info(&cfg, &setup, 0, speed, true, SweepDirection::None))).unwrap();
+    let period_s = cfg.gears.system_period_s(speed);
+    let mut sink = RecordingSink::new(&rec, interrupt, &cfg, 0, period_s, true);
+    let r = run_case(&cfg, &setup, speed, true, None, &mut sink).unwrap();
+    let points = sink.finish().unwrap();
+    rec.send(Outgoing::Summary(summary_message(0, &r.summary, &points, None))).unwrap();
+    rec.finish().unwrap();
+    let mut again = Collect::default();
+    run_case(&cfg, &setup, speed, true, None, &mut again).unwrap();
+    (cfg, again.0)
+}
+
+#[test]
+fn reanalysis_reproduces_class_spectrum_and_recorded_ppv() {
+    let dir = support::tmp("reanalysis");
+    let file = dir.join("run-8000rpm.mcap");
+    let (cfg, samples) = record_run(&file);
+    assert_eq!((cfg.output.periods, cfg.output.samples_per_period), (64, 32), "default sampling");
+    let s = scan(&file, &ScanOptions { rows: Keep::All, quiet: true, ..Default::default() }, &mut |c| {
+        // the spectrum from the file equals the spectrum of the simulated samples, bit for bit
+        let k = state_index("x1_m").unwrap();
+        let sp = case_spectrum(c, k, 5).unwrap();
+        let info = c.info.as_ref().unwrap();
+        let (used, window, _, _) = choose_window(samples.len(), c.history.dt_s, info.system_period_s);
+        let mut x: Vec<f64> = samples[..used].iter().map(|r| r[k]).collect();
+        remove_mean(&mut x);
+        let direct = amplitude_spectrum(&x, c.history.dt_s, window, None).unwrap();
+        assert_eq!(sp.spectrum.amplitude.len(), direct.amplitude.len());
+        for (a, b) in sp.spectrum.amplitude.iter().zip(&direct.amplitude) {
+            assert_eq!(a.to_bits(), b.to_bits(), "spectrum differs from the simulated samples'");
+        }
+        Ok(())
+    })
+    .unwrap();
+    let case = &s.cases[0];
+    assert_eq!(case.history.samples, samples.len());
+
+    // the class: the producer ran classify_motion on exactly these points
+    let row = classify_case(case);
+    assert!(
+        row.agrees,
+        "recorded {:?} (n {:?}), recomputed {:?} (n {:?}): {}",
+        row.recorded_class, row.recorded_period_n, row.class, row.period_n, row.reason
+    );
+    assert_eq!(row.basis, "poincare");
+
+    // recorded PPV: this code's value equals an independent computation from `Reader`, bit for bit, and
+    // lies at most 1 % below the dense window PPV of the producer
+    let reader = Reader::open(&file).unwrap();
+    let h = reader.state_history(0).unwrap();
+    let dense = &case.summary.as_ref().unwrap().ppv_um;
+    for name in LATERAL {
+        let k = state_index(name).unwrap();
+        let (lo, hi) =
+            h.rows.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| (a.min(r[k]), b.max(r[k])));
+        let independent = (hi - lo) * 1e6;
+        let ours = case.ppv_recorded_um(name).unwrap();
+        assert_eq!(ours.to_bits(), independent.to_bits(), "{name}: {ours} vs {independent}");
+        let d = dense[name];
+        eprintln!("{name}: recorded {ours:.6} µm, dense {d:.6} µm ({:+.4} %)", 100.0 * (ours / d - 1.0));
+        assert!(ours <= d * (1.0 + 1e-12), "{name}: sampled PPV {ours} above the dense {d}");
+        assert!(ours >= 0.99 * d, "{name}: sampled PPV {ours} more than 1 % below the dense {d}");
+    }
+}
+
+#[test]
+fn the_reference_recording_is_reanalysed_consistently() {
+    let s = scan(&support::reference(), &ScanOptions { quiet: true, ..Default::default() }, &mut |_| Ok(()))
+        .unwrap();
+    let row = classify_case(&s.cases[0]);
+    assert!(row.agrees && row.class.as_deref() == Some("periodic") && row.period_n == Some(1), "{row:?}");
+    let dense = &s.cases[0].summary.as_ref().unwrap().ppv_um;
+    for name in LATERAL {
+        let (ours, d) = (s.cases[0].ppv_recorded_um(name).unwrap(), dense[name]);
+        assert!(ours <= d * (1.0 + 1e-12) && ours >= 0.99 * d, "{name}: {ours} vs {d}");
+    }
+}
