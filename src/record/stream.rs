@@ -117,8 +117,11 @@ pub struct StreamReport {
     pub messages: u64,
     /// Why the data scan ended.
     pub stop: ScanStop,
-    /// The state of the summary section and footer.
+    /// The state of the summary section and footer (when checked).
     pub tail: TailCheck,
+    /// Whether the file ends with a footer record and the closing magic after a whole data section (what
+    /// `Reader` checks; `false` for a cut file).
+    pub footer_ok: bool,
     /// Problems met while reading, as [`super::Reader::warnings`] reports them.
     pub warnings: Vec<String>,
 }
@@ -353,6 +356,7 @@ impl RecordingStream {
             messages: self.messages,
             stop,
             tail,
+            footer_ok,
             warnings,
         })
     }
