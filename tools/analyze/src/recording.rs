@@ -122,8 +122,7 @@ impl Status {
     /// From what the stream saw.
     pub fn of(report: &StreamReport) -> Self {
         let data_whole = matches!(report.stop, ScanStop::DataEnd { .. });
-        let damaged_after = report.warnings.iter().any(|w| w.contains("summary section or footer"));
-        if !data_whole || damaged_after {
+        if !data_whole || !report.footer_ok {
             return Self::Truncated { complete_chunks: report.complete_chunks };
         }
         match report.end_status {

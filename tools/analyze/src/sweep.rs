@@ -221,7 +221,12 @@ fn table(scan: &Scan, damper: &str, cases: &[&CaseData]) -> SweepTable {
         let points: Vec<(f64, String)> = list.iter().map(|c| (c.speed_rpm(), label(c))).collect();
         t.class_ranges.extend(runs(&points, dir, |_| true));
         t.chaotic_ranges.extend(runs(&points, dir, |l| l == "chaotic"));
-        for w in list.windows(2) {
+        // jumps and events in the order of the sweep (decreasing speed for a backward sweep)
+        let mut in_order: Vec<&CaseData> = list.clone();
+        if *dir == "backward" {
+            in_order.reverse();
+        }
+        for w in in_order.windows(2) {
             let (a, b) = (w[0], w[1]);
             for name in LATERAL {
                 if let (Some(pa), Some(pb)) = (ppv(a, name), ppv(b, name)) {

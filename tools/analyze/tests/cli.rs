@@ -136,10 +136,8 @@ fn study_summary_recomputes_the_sweep_table() {
             && e["hi_rpm"] == 5000.0),
         "{events:?}"
     );
-    assert!(
-        events.iter().any(|e| e["direction"] == "backward" && e["lo_rpm"] == 5000.0 && e["hi_rpm"] == 6000.0),
-        "{events:?}"
-    );
+    // the backward sweep, in its own order, sees period 2 become period 1: not a period doubling
+    assert!(!events.iter().any(|e| e["direction"] == "backward"), "{events:?}");
     let classes = t["class_ranges"].as_array().unwrap();
     assert!(
         classes.iter().any(|r| r["direction"] == "forward"

@@ -12,7 +12,9 @@ use crate::spectrum::{Reduced, case_spectrum, reduce};
 use crate::sweep::{support_force_max_n, sweep_tables};
 
 /// Frequency bins per case in the waterfall.
-pub const WATERFALL_BINS: usize = 400;
+pub const WATERFALL_BINS: usize = 150;
+/// Speed columns per waterfall panel at most (every k-th case beyond).
+pub const WATERFALL_COLUMNS: usize = 150;
 /// The waterfall shows frequencies up to this many stage-1 mesh orders.
 pub const WATERFALL_ORDERS: f64 = 4.0;
 /// Speeds chosen by default for the per-case figures of a study.
@@ -584,6 +586,8 @@ pub fn waterfall(spectra: &[Reduced], coord: usize) -> Option<Figure> {
     let mut panels = Vec::new();
     for ((damper, dir), mut list) in groups {
         list.sort_by(|a, b| a.speed_rpm.total_cmp(&b.speed_rpm));
+        let every = list.len().div_ceil(WATERFALL_COLUMNS).max(1);
+        let list: Vec<&Reduced> = list.into_iter().step_by(every).collect();
         let step = list
             .windows(2)
             .map(|w| w[1].speed_rpm - w[0].speed_rpm)

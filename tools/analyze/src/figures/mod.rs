@@ -240,6 +240,19 @@ fn err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
+/// Points that fall on the same spot of a 4000 × 4000 grid over the ranges are drawn once (a periodic
+/// orbit's strobe points coincide; a large study would otherwise put hundreds of thousands of identical
+/// circles in the SVG).
+fn thinned(points: &[(f64, f64)], x: (f64, f64), y: (f64, f64)) -> Vec<(f64, f64)> {
+    let (sx, sy) = (4000.0 / (x.1 - x.0).max(f64::MIN_POSITIVE), 4000.0 / (y.1 - y.0).max(f64::MIN_POSITIVE));
+    let mut seen = std::collections::HashSet::new();
+    points
+        .iter()
+        .copied()
+        .filter(|&(a, b)| seen.insert((((a - x.0) * sx).round() as i64, ((b - y.0) * sy).round() as i64)))
+        .collect()
+}
+
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<Layout, String>
 where
     DB::ErrorType: 'static,
@@ -299,7 +312,11 @@ where
         if matches!(s.style, Style::Points | Style::LinePoints) || s.points.len() == 1 {
             let r = s.radius;
             let drawn = chart
-                .draw_series(s.points.iter().map(|&(x, y)| Circle::new((x, y), r, color.filled())))
+                .draw_series(
+                    thinned(&s.points, p.x_range, (y0, y1))
+                        .into_iter()
+                        .map(|(x, y)| Circle::new((x, y), r, color.filled())),
+                )
                 .map_err(err)?;
             if !s.name.is_empty() && s.style == Style::Points {
                 legend = true;
