@@ -114,3 +114,59 @@ fn stream_reads_the_same_messages_as_reader_after_random_damage() {
         same_as_reader(&b, &path);
     }
 }
+
+/// Cases whose messages are interleaved in the file are grouped exactly as when written one after the
+/// other (the grouping relies on `case_id` only).
+#[test]
+fn interleaved_cases_are_grouped_like_contiguous_ones() {
+    use gearsfd_analyze::cases::{Keep, LATERAL};
+    use gearsfd_analyze::spectrum::case_spectrum;
+    use gearsfd_analyze::{ScanOptions, scan};
+    let dir = tmp("stream-interleaved");
+    let cases: Vec<Synthetic> =
+        support::study_cases().into_iter().filter(|c| c.speed_rpm >= 5000.0).take(3).collect();
+    let contiguous = dir.join("contiguous.mcap");
+    support::write_study(&contiguous, &cases);
+    let interleaved = dir.join("interleaved.mcap");
+    let mut w = Writer::create(
+        &interleaved,
+        &run_info(),
+        WriterOptions { chunk_size_bytes: 8 * 1024, ..Default::default() },
+    )
+    .unwrap();
+    let mut queues: Vec<std::collections::VecDeque<support::Msg>> =
+        cases.iter().map(|c| c.messages().into()).collect();
+    // round robin, one message of each case in turn
+    while queues.iter().any(|q| !q.is_empty()) {
+        for q in &mut queues {
+            if let Some(m) = q.pop_front() {
+                m.write(&mut w);
+            }
+        }
+    }
+    w.finish().unwrap();
+    let summarize = |path: &std::path::Path| {
+        let mut spectra = Vec::new();
+        let s = scan(path, &ScanOptions { rows: Keep::All, quiet: true, ..Default::default() }, &mut |c| {
+            spectra.push((c.id(), case_spectrum(c, 0, 5).unwrap().spectrum.amplitude));
+            Ok(())
+        })
+        .unwrap();
+        spectra.sort_by_key(|x| x.0);
+        let rows: Vec<(u32, usize, Vec<Option<f64>>)> = s
+            .cases
+            .iter()
+            .map(|c| (c.id(), c.history.samples, LATERAL.iter().map(|n| c.ppv_recorded_um(n)).collect()))
+            .collect();
+        (rows, spectra)
+    };
+    let (a, sa) = summarize(&contiguous);
+    let (b, sb) = summarize(&interleaved);
+    let mut b_sorted = b.clone();
+    b_sorted.sort_by_key(|x| x.0);
+    let mut a_sorted = a.clone();
+    a_sorted.sort_by_key(|x| x.0);
+    assert_eq!(a_sorted, b_sorted);
+    assert_eq!(sa, sb);
+    assert_eq!(a.len(), 3);
+}

@@ -147,7 +147,8 @@ impl Panel {
     }
 }
 
-/// The range of `v` with a relative margin; [0, 1] when empty, ±1 (or ±10 %) around a single value.
+/// The range of `v` with a relative margin; [0, 1] when empty, ±1 (or ±10 %) around a single value, at
+/// least 1e-4 of the values wide.
 pub fn padded(v: &[f64], margin: f64) -> (f64, f64) {
     let (lo, hi) = v
         .iter()
@@ -159,6 +160,12 @@ pub fn padded(v: &[f64], margin: f64) -> (f64, f64) {
     if hi - lo <= f64::EPSILON * hi.abs().max(lo.abs()).max(1e-300) {
         let w = if lo == 0.0 { 1.0 } else { 0.1 * lo.abs() };
         return (lo - w, hi + w);
+    }
+    // a spread below 1e-4 of the values (e.g. the strobe points of a periodic orbit) is shown as one spot
+    let floor = 1e-4 * hi.abs().max(lo.abs());
+    if hi - lo < floor {
+        let mid = 0.5 * (hi + lo);
+        return (mid - 0.5 * floor, mid + 0.5 * floor);
     }
     let m = margin * (hi - lo);
     (lo - m, hi + m)
@@ -240,6 +247,14 @@ fn err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
+/// Decimals of tick labels over a range of width `w` (about three significant digits of the step).
+fn decimals(w: f64) -> usize {
+    if !(w.is_finite() && w > 0.0) {
+        return 1;
+    }
+    (2.0 - w.log10().floor()).clamp(0.0, 9.0) as usize
+}
+
 /// Points that fall on the same spot of a 4000 × 4000 grid over the ranges are drawn once (a periodic
 /// orbit's strobe points coincide; a large study would otherwise put hundreds of thousands of identical
 /// circles in the SVG).
@@ -272,8 +287,15 @@ where
         .y_label_area_size(72)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(err)?;
+    let (dx, dy) = (decimals(x1 - x0), decimals(y1 - y0));
+    let fx = move |v: &f64| format!("{v:.dx$}");
+    let fy = move |v: &f64| format!("{v:.dy$}");
     chart
         .configure_mesh()
+        .x_labels(7)
+        .y_labels(9)
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
         .x_desc(p.x_label.as_str())
         .y_desc(p.y_label.as_str())
         .label_style((FONT, 13))
@@ -336,18 +358,24 @@ where
     }
     let plot = chart.plotting_area();
     let (px, py) = plot.get_pixel_range();
+    // `px`, `py` are pixels of the whole image; `area` draws relative to its own corner
+    let (ox, oy) = area.get_base_pixel();
+    let (ax, ay) = ((px.start - ox, px.end - ox), (py.start - oy, py.end - oy));
     for (i, n) in p.notes.iter().enumerate() {
-        area.draw(&Text::new(
-            n.clone(),
-            (px.start + 8, py.start + 6 + 16 * i as i32),
-            (FONT, 13).into_font().color(&RGBColor(80, 80, 80)),
+        let at = (ax.0 + 8, ay.0 + 6 + 18 * i as i32);
+        let width = 8 * n.chars().count() as i32;
+        area.draw(&Rectangle::new(
+            [(at.0 - 3, at.1 - 2), (at.0 + width, at.1 + 15)],
+            WHITE.mix(0.85).filled(),
         ))
         .map_err(err)?;
+        area.draw(&Text::new(n.clone(), at, (FONT, 13).into_font().color(&RGBColor(40, 40, 40))))
+            .map_err(err)?;
     }
     if let Some((lo, hi, label)) = &p.color_scale {
         // colour bar right of the plot area
-        let bx = px.end + 14;
-        let (top, bottom) = (py.start, py.end);
+        let bx = ax.1 + 14;
+        let (top, bottom) = ay;
         let steps = 64;
         for k in 0..steps {
             let t = k as f64 / f64::from(steps - 1);

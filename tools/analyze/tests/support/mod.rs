@@ -79,35 +79,43 @@ impl Synthetic {
     }
 
     pub fn write(&self, w: &mut Writer) {
+        for m in self.messages() {
+            m.write(w);
+        }
+        // each finished point closes its chunk (as the producer's study writer does)
+        w.flush().unwrap();
+    }
+
+    /// The case's messages in the producer's order (`/case` first, `/summary` last).
+    pub fn messages(&self) -> Vec<Msg> {
+        let mut out = Vec::new();
         let info = self.info();
-        w.write(&info).unwrap();
+        out.push(Msg::Case(info.clone()));
         let dt = info.system_period_s / SPP as f64;
         let t0 = 1.0;
         let n = PERIODS * SPP + 1;
         let mut i = 0;
         while i < n {
             let m = 256.min(n - i);
-            w.write(&StateBlock {
+            out.push(Msg::State(StateBlock {
                 case_id: self.id,
                 t0_s: t0 + i as f64 * dt,
                 dt_s: dt,
                 state_names: StateNames,
                 rows: (i..i + m).map(|k| self.row(k)).collect(),
-            })
-            .unwrap();
+            }));
             i += m;
         }
         let t_s: Vec<f64> = (0..PERIODS).map(|p| t0 + p as f64 * info.system_period_s).collect();
-        w.write(&PoincareSet {
+        out.push(Msg::Poincare(PoincareSet {
             case_id: self.id,
             strobe_period_s: info.system_period_s,
             state_names: StateNames,
             points: (0..PERIODS).map(|p| self.row(p * SPP)).collect(),
             t_s,
-        })
-        .unwrap();
+        }));
         let n_period = self.branch_um.len() as u32;
-        w.write(&FloquetResult {
+        out.push(Msg::Floquet(FloquetResult {
             case_id: self.id,
             method: FloquetMethod::Shooting,
             period_n: n_period,
@@ -119,9 +127,8 @@ impl Synthetic {
             orbit_residual: 1e-12,
             newton_iterations: 3,
             precision: 1e-9,
-        })
-        .unwrap();
-        w.write(&LyapunovResult {
+        }));
+        out.push(Msg::Lyapunov(LyapunovResult {
             case_id: self.id,
             exponents_1_s: vec![self.lambda_1_s, -50.0],
             exponents_per_period: vec![self.lambda_1_s * info.system_period_s, -50.0 * info.system_period_s],
@@ -131,8 +138,7 @@ impl Synthetic {
             accumulated_periods: 50,
             convergence_1_s: 0.5,
             history: LyapunovHistory { time_s: vec![0.1], exponents_1_s: vec![vec![self.lambda_1_s, -50.0]] },
-        })
-        .unwrap();
+        }));
         let mut ppv = BTreeMap::new();
         for (k, name) in gearsfd::record::STATE_NAMES.iter().enumerate() {
             if ["x1_m", "y1_m", "x2_m", "y2_m", "x4_m", "y4_m"].contains(name) {
@@ -149,7 +155,7 @@ impl Synthetic {
             separated_fraction: if self.speed_rpm > 6000.0 { 0.1 } else { 0.0 },
             back_contact_fraction: 0.0,
         };
-        w.write(&CaseSummary {
+        out.push(Msg::Summary(CaseSummary {
             case_id: self.id,
             ppv_um: ppv,
             motion_class: MotionClass::Periodic,
@@ -159,10 +165,33 @@ impl Synthetic {
             mesh_force_stage2: stats,
             squeeze_reynolds_number: Some(1.0),
             steps: 1000,
-        })
+        }));
+        out
+    }
+}
+
+/// A message of a synthetic case.
+#[derive(Debug, Clone)]
+pub enum Msg {
+    Case(CaseInfo),
+    State(StateBlock),
+    Poincare(PoincareSet),
+    Floquet(FloquetResult),
+    Lyapunov(LyapunovResult),
+    Summary(CaseSummary),
+}
+
+impl Msg {
+    pub fn write(&self, w: &mut Writer) {
+        match self {
+            Msg::Case(m) => w.write(m),
+            Msg::State(m) => w.write(m),
+            Msg::Poincare(m) => w.write(m),
+            Msg::Floquet(m) => w.write(m),
+            Msg::Lyapunov(m) => w.write(m),
+            Msg::Summary(m) => w.write(m),
+        }
         .unwrap();
-        // each finished point closes its chunk (as the producer's study writer does)
-        w.flush().unwrap();
     }
 }
 
