@@ -191,3 +191,32 @@ fn a_closed_stdout_pipe_exits_0_silently() {
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+#[test]
+fn ctrl_c_exits_130() {
+    let dir = tmp("cli-sigint");
+    let file = dir.join("big.mcap");
+    let cases: Vec<support::Synthetic> = (0..600)
+        .map(|id| support::Synthetic {
+            id,
+            speed_rpm: 2000.0 + f64::from(id),
+            direction: gearsfd::record::SweepDirection::Forward,
+            label: "with_sfd",
+            branch_um: vec![10.0],
+            lambda_1_s: -20.0,
+        })
+        .collect();
+    write_study(&file, &cases);
+    let child = Command::new(env!("CARGO_BIN_EXE_gearsfd-analyze"))
+        .args(["summary", "--quiet", file.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let status = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("interrupted"));
+}
