@@ -566,6 +566,32 @@ pub fn classify_section(points: &[Vec<f64>], opts: &StabilityOptions) -> Result<
     Ok(decide(&section, None, None, opts))
 }
 
+/// The motion class from recorded evidence, with the rules the producer applies: the stroboscopic points
+/// (dimensionless, as the producer classified them), the period of the attractor's orbit when shooting
+/// converged on it stable, and λ1 with its spread (in 1/(the model's time unit)). A reader of a recording
+/// reproduces the producer's class with it.
+pub fn classify_evidence(
+    points: &[Vec<f64>],
+    stable_attractor: Option<u32>,
+    lambda: Option<(f64, f64)>,
+    opts: &StabilityOptions,
+) -> Result<Motion, AnalysisError> {
+    let section = classify_motion(points, None, &opts.classify)?;
+    let lyapunov = lambda.map(|(l1, spread)| Exponents {
+        values: vec![l1],
+        spread: vec![spread],
+        pair_spread: None,
+        sum: l1,
+        mean_trace: f64::NAN,
+        settle_periods: 0,
+        periods: 0,
+        extensions: 0,
+        history: Vec::new(),
+        from_orbit: false,
+    });
+    Ok(decide(&section, stable_attractor, lyapunov.as_ref(), opts))
+}
+
 /// The decision rules of the module docs.
 fn decide(
     section: &crate::analysis::MotionReport,
