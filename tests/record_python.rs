@@ -1,8 +1,9 @@
 //! Cross-check with the official Python readers (DESIGN §8): the sample recording passes
 //! `tools/python/validate_recording.py` (mcap + jsonschema), and a truncated copy fails it.
 //!
-//! Runs when the interpreter named by `GEARSFD_PYTHON` (default `python3`) can import `mcap`
-//! and `jsonschema` (see `tools/python/requirements.txt`); otherwise it says so and passes.
+//! Needs the interpreter named by `GEARSFD_PYTHON` (default `python3`) with `mcap` and `jsonschema`
+//! (`tools/python/requirements.txt`); without them the test fails, unless `GEARSFD_SKIP_PYTHON=1` asks to
+//! skip it (CI never sets it).
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
 
 mod record_support;
@@ -15,15 +16,20 @@ fn python() -> Option<String> {
     let py = std::env::var("GEARSFD_PYTHON").unwrap_or_else(|_| "python3".to_owned());
     let ok =
         Command::new(&py).args(["-c", "import mcap, jsonschema"]).output().is_ok_and(|o| o.status.success());
-    ok.then_some(py)
+    if ok {
+        return Some(py);
+    }
+    assert!(
+        std::env::var("GEARSFD_SKIP_PYTHON").is_ok_and(|v| v == "1"),
+        "this test needs Python {py:?} with mcap and jsonschema (tools/python/requirements.txt; set \
+         GEARSFD_PYTHON), or GEARSFD_SKIP_PYTHON=1 to skip it"
+    );
+    None
 }
 
 #[test]
 fn python_validator_accepts_the_sample_and_rejects_a_truncated_copy() {
-    let Some(py) = python() else {
-        eprintln!("skipped: no Python with mcap and jsonschema (set GEARSFD_PYTHON)");
-        return;
-    };
+    let Some(py) = python() else { return };
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
     let path = dir.join("python-sample.mcap");
     let mut w = Writer::create(

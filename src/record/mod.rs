@@ -140,7 +140,7 @@ pub enum RecordError {
         source: std::io::Error,
     },
     /// Error from the MCAP library while writing.
-    #[error("{path}: MCAP write failed: {source}")]
+    #[error("{path}: MCAP write failed: {}", with_causes(source))]
     Mcap {
         /// File concerned.
         path: PathBuf,
@@ -262,6 +262,21 @@ pub enum RecordError {
         /// Underlying error.
         source: ctrlc::Error,
     },
+}
+
+/// An error with its chain of causes ("a: b: c"), for library errors whose message alone is generic
+/// (e.g. the MCAP writer's "I/O error from writing" around "No space left on device").
+fn with_causes(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        let more = c.to_string();
+        if !text.contains(&more) {
+            text = format!("{text}: {more}");
+        }
+        cause = c.source();
+    }
+    text
 }
 
 /// Install a Ctrl-C (SIGINT) handler that sets the returned flag. The producer checks the flag

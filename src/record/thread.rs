@@ -85,7 +85,7 @@ pub struct ThreadSummary {
 
 /// Why a writer thread failed, with what it had written.
 #[derive(Debug, thiserror::Error)]
-#[error("{error} ({groups} complete groups of messages were written before it)")]
+#[error("{error}; the {groups} complete groups of messages written before it stay readable")]
 pub struct ThreadError {
     /// The error.
     #[source]

@@ -426,6 +426,13 @@ pub fn run_study(req: StudyRequest<'_>) -> Result<StudyResult, StudyError> {
         run_chains(cfg, &setup, plan, starts, reused, &emit, req.on_point, req.threads, req.interrupt);
     let outcome = match outcome {
         Ok(o) => o,
+        // A stopped writer's own error (e.g. a full disk) is the one to report.
+        Err(ProduceError::Recording(_)) => {
+            return Err(match rec.finish() {
+                Err(e) => StudyError::Thread(e),
+                Ok(_) => StudyError::Produce(ProduceError::Recording(crate::record::thread::WriterStopped)),
+            });
+        }
         Err(e) => {
             drop(rec.finish());
             return Err(e.into());

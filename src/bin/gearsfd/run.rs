@@ -2,7 +2,6 @@
 use crate::case_args::{CaseArgs, command_line};
 use crate::output::print_json;
 use crate::{Outcome, Usage};
-use anyhow::Context;
 use gearsfd::case::stability::{StabilityOptions, StabilityReport};
 use gearsfd::case::{CaseSpec, CaseSummary, Completion, Interrupt, NoSink, Setup, run_case};
 use gearsfd::config::InitialState;
@@ -27,8 +26,8 @@ pub struct Args {
     pub seed_initial: bool,
     /// Record the run into an MCAP file; without a value: recordings/run-<rpm>rpm.mcap (a numeric suffix
     /// is added when that name is taken).
-    #[arg(long, num_args = 0..=1, default_missing_value = "")]
-    pub out: Option<PathBuf>,
+    #[arg(long, num_args = 0..=1)]
+    pub out: Option<Option<PathBuf>>,
     /// Replace an existing output file (or an unfinished FILE.partial).
     #[arg(long)]
     pub force: bool,
@@ -66,14 +65,18 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
         }
         Ok(())
     })?;
-    let setup = Setup::new(&cfg)?;
-    let mut spec = CaseSpec::single(&cfg, &setup, speed);
     let opts = StabilityOptions::single(STABILITY_PERIODS, None, MAX_PERIOD);
-    if a.stability {
-        // the motion classification uses 200 stroboscopic points
-        spec.window.poincare_points = spec.window.poincare_points.max(200);
-    }
+    let spec_of = |setup: &Setup| {
+        let mut spec = CaseSpec::single(&cfg, setup, speed);
+        if a.stability {
+            // the motion classification uses 200 stroboscopic points
+            spec.window.poincare_points = spec.window.poincare_points.max(200);
+        }
+        spec
+    };
     let Some(out) = a.out.as_ref() else {
+        let setup = Setup::new(&cfg)?;
+        let spec = spec_of(&setup);
         let interrupt = Interrupt::from_flag(install_ctrl_c()?);
         let r = match run_case(&cfg, &setup, &spec, &mut NoSink, &interrupt)? {
             Completion::Done(r) => r,
@@ -98,7 +101,7 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
         print_json(&Output { summary: &r.summary, stability: st.as_ref(), recording: None })?;
         return Ok(Outcome::Complete);
     };
-    let explicit = (!out.as_os_str().is_empty()).then_some(out.as_path());
+    let explicit = out.as_deref();
     let default = PathBuf::from(format!("recordings/run-{speed}rpm.mcap"));
     let path = gearsfd::produce::Recording::choose_path(explicit, &default);
     if let Some(config) = &a.case.config.config {
@@ -116,7 +119,16 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
         plan_json: Some(plan.to_string()),
         case_slots: 1,
     };
+    // the file, its header and metadata exist before anything is computed (the SFD tables included)
     let rec = Recording::start(&path, &run, a.force, &interrupt)?;
+    let setup = match Setup::new(&cfg) {
+        Ok(s) => s,
+        Err(e) => {
+            drop(rec.finish());
+            return Err(e.into());
+        }
+    };
+    let spec = spec_of(&setup);
     let req = RecordedCase {
         cfg: &cfg,
         setup: &setup,
@@ -126,15 +138,37 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
         family_seed: None,
         pressure_fields: true,
     };
-    let outcome = run_recorded_case(&req, Grouping::PerAnalysis, &mut |g| rec.emit(g), &interrupt);
+    // A failing recording (e.g. a full disk) does not stop the computation: the results are printed, and
+    // the error, with what the file kept, is reported at the end.
+    let mut recording_ok = true;
+    let outcome = run_recorded_case(
+        &req,
+        Grouping::PerAnalysis,
+        &mut |g| {
+            if recording_ok && rec.emit(g).is_err() {
+                recording_ok = false;
+            }
+            Ok(())
+        },
+        &interrupt,
+    );
     // Whatever happened, finish the file (complete, or interrupted with what was written).
-    let written = rec.finish().with_context(|| format!("writing {}", path.display()));
+    let partial = gearsfd::record::partial_path(&path);
+    let written = rec.finish().map_err(|e| {
+        anyhow::anyhow!(
+            "recording {} failed: {}; {} complete groups of messages are kept in {}, readable by the recovering reader",
+            path.display(),
+            e.error,
+            e.groups,
+            partial.display()
+        )
+    });
     let outcome = match outcome {
         Ok(o) => o,
         Err(e) => {
             let note = match &written {
                 Ok(w) => format!("{} messages kept in {}", w.messages, w.path),
-                Err(w) => format!("and the recording failed: {w:#}"),
+                Err(w) => format!("{w:#}"),
             };
             return Err(anyhow::Error::new(e).context(note));
         }

@@ -3,7 +3,6 @@
 use crate::Outcome;
 use crate::case_args::ConfigArgs;
 use crate::output::print_json;
-use anyhow::Context;
 use gearsfd::sfd::{SfdForceModel, closed_form, film_state_from_polar};
 use std::io::Write;
 use std::path::PathBuf;
@@ -81,23 +80,30 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
     });
     print_json(&out)?;
     if let Some(path) = a.csv {
-        let mut w = std::io::BufWriter::new(
-            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
-        );
-        writeln!(w, "theta_rad,z_m,p_pa")?;
-        let nz = field.z_m.len();
-        for (i, th) in field.theta_rad.iter().enumerate() {
-            for (k, z) in field.z_m.iter().enumerate() {
-                writeln!(
-                    w,
-                    "{},{},{}",
-                    th.rem_euclid(2.0 * std::f64::consts::PI),
-                    z,
-                    field.p_pa[i * nz + k]
-                )?;
+        // written to PATH.partial and renamed, so a failed write (a full disk) leaves no truncated file
+        let tmp = gearsfd::record::partial_path(&path);
+        let write = || -> std::io::Result<()> {
+            let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+            writeln!(w, "theta_rad,z_m,p_pa")?;
+            let nz = field.z_m.len();
+            for (i, th) in field.theta_rad.iter().enumerate() {
+                for (k, z) in field.z_m.iter().enumerate() {
+                    writeln!(
+                        w,
+                        "{},{},{}",
+                        th.rem_euclid(2.0 * std::f64::consts::PI),
+                        z,
+                        field.p_pa[i * nz + k]
+                    )?;
+                }
             }
+            w.into_inner().map_err(std::io::IntoInnerError::into_error)?.sync_all()?;
+            std::fs::rename(&tmp, &path)
+        };
+        if let Err(e) = write() {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(anyhow::Error::new(e).context(format!("writing {}", path.display())));
         }
-        w.flush()?;
     }
     Ok(Outcome::Complete)
 }
