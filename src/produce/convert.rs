@@ -140,7 +140,7 @@ pub fn case_info(
         state_samples_per_period: spec.window.samples_per_period,
         state_recorded_periods: spec.window.recorded_periods,
         damper: Some(damper(spec.damper)),
-        chain: place.chain,
+        chain_index: place.chain,
         point_index: place.point_index,
         start: Some(if place.handover {
             CaseStart::Handover

@@ -149,7 +149,7 @@ pub struct CaseInfo {
     pub damper: Option<Damper>,
     /// v2: index of the continuation chain in the plan (absent for a single run).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub chain: Option<u32>,
+    pub chain_index: Option<u32>,
     /// v2: index of the point along its chain (0 = first speed of the chain).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub point_index: Option<u32>,

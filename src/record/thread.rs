@@ -49,7 +49,8 @@ pub enum AnyMessage {
 }
 
 impl AnyMessage {
-    fn write_to(&self, w: &mut Writer) -> Result<(), RecordError> {
+    /// Write this message with `w`.
+    pub fn write_to<W: std::io::Write + std::io::Seek>(&self, w: &mut Writer<W>) -> Result<(), RecordError> {
         match self {
             Self::Case(m) => w.write(m).map(drop),
             Self::State(m) => w.write(m).map(drop),

@@ -45,7 +45,7 @@ pub fn case(case_id: u32, speed_rpm: f64) -> CaseInfo {
         state_samples_per_period: 32,
         state_recorded_periods: 64,
         damper: Some(Damper::Sfd),
-        chain: Some(0),
+        chain_index: Some(0),
         point_index: Some(case_id),
         start: Some(CaseStart::Handover),
         window_periods: Some(200),

@@ -48,7 +48,7 @@ fn main() -> anyhow::Result<()> {
                     state_samples_per_period: spp as u32,
                     state_recorded_periods: periods as u32,
                     damper: None,
-                    chain: None,
+                    chain_index: None,
                     point_index: None,
                     start: None,
                     window_periods: None,

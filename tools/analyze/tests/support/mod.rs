@@ -57,7 +57,7 @@ impl Synthetic {
             state_samples_per_period: SPP as u32,
             state_recorded_periods: PERIODS as u32,
             damper: None,
-            chain: None,
+            chain_index: None,
             point_index: None,
             start: None,
             window_periods: None,
