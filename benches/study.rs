@@ -2,8 +2,8 @@
 //! transient under continuation (from the point's own steady state, as a chain hands it over), the window
 //! (200 periods, 64 recorded at 32 samples per period, 200 stroboscopic points), shooting that converges
 //! (from the orbit) and that does not (a period-3 attempt), the Lyapunov exponents k = 2 over 300 settling
-//! + 300 accumulated periods, one doubling of the extension (300 more periods), and recording the point's
-//! group of messages (JSON + zstd into memory).
+//! and 300 accumulated periods, one doubling of the extension (300 more periods), and recording the
+//! point's group of messages (JSON + zstd into memory).
 //! Run: `cargo bench --bench study`. The whole default study is timed by `gearsfd study` itself (it prints
 //! its wall time and the writer thread's busy time on stderr).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
