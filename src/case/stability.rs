@@ -114,6 +114,18 @@ impl StabilityOptions {
     }
 }
 
+impl Class {
+    /// The name printed in reports (as serialised).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Periodic => "periodic",
+            Self::QuasiPeriodic => "quasi_periodic",
+            Self::Chaotic => "chaotic",
+            Self::Unresolved => "unresolved",
+        }
+    }
+}
+
 /// Why a point's section is classified as it is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -701,6 +713,9 @@ pub struct FloquetSummary {
     pub newton_iterations: u32,
     /// Liouville check |∏μ − exp(∫ tr J)| / exp(∫ tr J).
     pub liouville_error: f64,
+    /// Whether these are the multipliers of a periodic orbit (false for the steady-state monodromy of
+    /// non-periodic motion).
+    pub periodic_orbit: bool,
 }
 
 impl FloquetSummary {
@@ -716,6 +731,7 @@ impl FloquetSummary {
             relative_residual: rel,
             newton_iterations: iterations,
             liouville_error: m.liouville_error,
+            periodic_orbit: true,
         }
     }
 
@@ -726,7 +742,10 @@ impl FloquetSummary {
 
     /// The summary of the steady-state monodromy.
     pub fn of_steady_state(s: &SteadyState) -> Self {
-        Self::of("steady_state", s.n, &s.multipliers, s.residual, s.relative_residual, 0)
+        Self {
+            periodic_orbit: s.periodic_orbit,
+            ..Self::of("steady_state", s.n, &s.multipliers, s.residual, s.relative_residual, 0)
+        }
     }
 }
 
@@ -741,6 +760,9 @@ pub struct LyapunovSummary {
     pub lambda_max_1_s: f64,
     /// Spread of each exponent: max − min of its running estimate over the last half of the history (1/s).
     pub spread_1_s: Vec<f64>,
+    /// Spread of the running mean (λ1 + λ2)/2 over the last half of the history (1/s): the estimate of a
+    /// complex leading pair of multipliers.
+    pub pair_spread_1_s: Option<f64>,
     /// Σλ (1/s).
     pub sum_1_s: f64,
     /// Time average of tr J (1/s); equals Σλ for the full spectrum up to integration error.
@@ -764,6 +786,7 @@ impl LyapunovSummary {
             exponents_per_period: e.values.iter().map(|l| l * period).collect(),
             lambda_max_1_s: e.leading().0 * wn,
             spread_1_s: e.spread.iter().map(|s| s * wn).collect(),
+            pair_spread_1_s: e.pair_spread.map(|s| s * wn),
             sum_1_s: e.sum * wn,
             mean_trace_1_s: e.mean_trace * wn,
             periods: e.periods,

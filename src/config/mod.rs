@@ -908,10 +908,10 @@ pub mod presets {
     use crate::model::Equations;
 
     /// The preset names, in documentation order.
-    pub const NAMES: [&str; 2] = ["default", "as_printed"];
+    pub const NAMES: [&str; 3] = ["default", "as_printed", "rich"];
 
-    /// The preset `gearsfd study` uses when none is given.
-    pub const STUDY_DEFAULT: &str = "default";
+    /// The preset `gearsfd study` uses when none is given: the one that shows the seed's phenomena.
+    pub const STUDY_DEFAULT: &str = "rich";
 
     /// The text form of preset `name`.
     pub fn toml(name: &str) -> Result<ConfigToml, ConfigError> {
@@ -922,6 +922,24 @@ pub mod presets {
             // The default set with the seed's printed Eq. (8) signs (the torsional mesh coefficients as
             // differences), to reproduce the seed's equations as published.
             "as_printed" => t.mesh.equations = Equations::AsPrinted,
+            // Found by the search of tools/presets/search.py (candidate 39 of 40, values rounded): STE
+            // 12.8 µm, TVMS 34.2 % of the mean stiffness, mesh damping ratio 0.0349, half backlash 86 µm
+            // (stage 2: 1.2 ×), input torque 84.3 N m, SFD clearance 131.6 µm. Without the SFD its study has
+            // chaotic and bistable ranges and period-doubling and Neimark–Sacker events; with the SFD the
+            // chaotic ranges vanish (see the README's study section).
+            "rich" => {
+                t.mesh.ste_harmonics_m = [vec![12.8e-6], vec![12.8e-6]];
+                t.mesh.stiffness_harmonics_n_m = [vec![1.368e8], vec![1.71e8]];
+                // ζ = 0.0349 on the torsional equivalent masses (the default set's 1200 and 2570 N s/m are
+                // ζ = 0.05)
+                t.mesh.damping_n_s_m = [837.6, 1793.86];
+                t.mesh.half_backlash_m = [86.0e-6, 103.2e-6];
+                t.load.input_torque_n_m = 84.3;
+                t.load.output_torque_n_m = 337.2;
+                t.sfd.clearance_m = 131.6e-6;
+                // the equivalent linear damper: the centred π-film damping πμRL³/(2c³) at this clearance
+                t.supports.linear_damping_n_s_m = [4411.0, 4411.0];
+            }
             other => {
                 return Err(invalid("--preset", other, format!("must be one of {}", NAMES.join(", "))));
             }

@@ -334,11 +334,7 @@ fn check_convergence(
                     anyhow::bail!("interrupted")
                 };
                 let lambda = p.lyapunov.as_ref().map(|l| l.leading().0 * c.gears.omega_n_rad_s());
-                results.push((
-                    r.summary.ppv_um.clone(),
-                    format!("{:?}", p.motion.class).to_lowercase(),
-                    lambda,
-                ));
+                results.push((r.summary.ppv_um.clone(), p.motion.class.name().to_string(), lambda));
             }
             let max_ppv_change = results[0]
                 .0
