@@ -2,7 +2,7 @@
 //! and read (linear scan + decompress + JSON decode), in MB/s of raw state data
 //! (one sample = 16 f64 = 128 bytes) and samples/s; plus file size per recorded sample.
 //!
-//! The workload is the producer's default sampling (DESIGN §9): 64 system periods × 32
+//! The workload is the producer's default sampling (docs/outputs.md): 64 system periods × 32
 //! samples per period per case, one block per period, here for 8 cases.
 //!
 //! `cargo bench --bench record`

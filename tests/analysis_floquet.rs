@@ -1,4 +1,4 @@
-//! Monodromy matrices and Floquet multipliers against analytic values (DESIGN §8, §9; seed §3.2).
+//! Monodromy matrices and Floquet multipliers against analytic values (README, "Verification"; seed §3.2).
 
 // In tests a panic is the failure report.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -67,7 +67,7 @@ fn mathieu_determinant_and_first_tongue() {
 }
 
 /// Stuart–Landau limit cycle, monodromy over the known period 2π/ω from a point on the cycle (autonomous, no
-/// shooting; DESIGN §9): μ = {1, exp(−4πμ/ω)}; the trivial multiplier is excluded from the classification.
+/// shooting; docs/outputs.md): μ = {1, exp(−4πμ/ω)}; the trivial multiplier is excluded from the classification.
 #[test]
 fn stuart_landau_multipliers() {
     let (mu_p, omega) = (0.3, 1.7);

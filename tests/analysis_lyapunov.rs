@@ -1,4 +1,4 @@
-//! Lyapunov spectra against published and analytic values (DESIGN §8, §9).
+//! Lyapunov spectra against published and analytic values (README, "Verification").
 
 // In tests a panic is the failure report.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -62,7 +62,7 @@ fn linear_spectrum(eigs: &[f64], seed: u64) -> Vec<f64> {
     lyapunov_spectrum(&mut sys, 0.0, &y0, &s).unwrap().exponents
 }
 
-/// `x' = Ax` with real distinct eigenvalues: λ = sorted eig A to 1e-6 (DESIGN §9).
+/// `x' = Ax` with real distinct eigenvalues: λ = sorted eig A to 1e-6 (docs/outputs.md).
 #[test]
 fn linear_real_eigenvalues_stable_and_unstable() {
     for (eigs, seed) in [(vec![-0.2, -0.7, -1.5, -3.0], 7u64), (vec![0.4, 0.1, -0.6, -2.0], 11)] {
@@ -74,7 +74,7 @@ fn linear_real_eigenvalues_stable_and_unstable() {
     }
 }
 
-/// With a complex pair α ± iβ only the pair's sum converges fast (DESIGN §9): λ1 + λ2 = 2α to 1e-6.
+/// With a complex pair α ± iβ only the pair's sum converges fast (docs/outputs.md): λ1 + λ2 = 2α to 1e-6.
 #[test]
 fn linear_complex_pair_sum() {
     let b = DMatrix::from_row_slice(
@@ -113,7 +113,7 @@ fn stuart_landau_exponents() {
     assert!((l.exponents[1] + 2.0 * mu).abs() < 1e-6, "λ2 = {}", l.exponents[1]);
 }
 
-/// The settling phase removes the O(1/N) bias of a strongly contracting system (DESIGN §5).
+/// The settling phase removes the O(1/N) bias of a strongly contracting system (docs/outputs.md).
 #[test]
 fn settling_removes_initial_frame_bias() {
     let eigs = [-0.05, -4.0];

@@ -28,7 +28,7 @@ fn after_transient<S: gearsfd::integrate::OdeSystem>(
 }
 
 /// Weakly nonlinear forced Duffing oscillator in its single-periodic regime: shooting converges in ≤ 5 Newton
-/// steps from a transient state; the orbit is stable; λ_i = ln|μ_i|/T (by pairs for a complex pair, DESIGN §9).
+/// steps from a transient state; the orbit is stable; λ_i = ln|μ_i|/T (by pairs for a complex pair, docs/outputs.md).
 #[test]
 fn duffing_shooting_converges_and_matches_lyapunov() {
     let mut sys = DUFFING;

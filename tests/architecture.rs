@@ -1,4 +1,4 @@
-//! One-way layers (house style §2, DESIGN §2): scans `crate::…` paths in each module's sources.
+//! One-way layers (house style §2, README, "Layout"): scans `crate::…` paths in each module's sources.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 use std::path::Path;
 

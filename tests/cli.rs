@@ -115,7 +115,7 @@ fn bad_values_exit_with_code_2_for_flags_and_1_for_files_and_name_the_value() {
 #[test]
 fn sfd_helper_prints_forces_that_match_the_centred_damping_and_writes_the_field() {
     // A nearly centred journal in pure squeeze: F → −C0 v, with the π-film C0 of the finite-length closed form
-    // (DESIGN §9): C0 = (12πμR³L/c³)[1 − tanh(L/D)/(L/D)] / 2.
+    // (docs/outputs.md): C0 = (12πμR³L/c³)[1 − tanh(L/D)/(L/D)] / 2.
     let dir = std::env::temp_dir().join(format!("gearsfd-sfd-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let csv = dir.join("field.csv");

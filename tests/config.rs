@@ -63,7 +63,7 @@ fn printed_defaults_parse_back_to_the_same_configuration() {
     let parsed = RunConfig::from_toml_str(&text).unwrap();
     assert_eq!(parsed, RunConfig::default());
     assert_eq!(parsed.to_toml(), text, "printing is a fixed point");
-    // the embedded set is PARAMETERS.md
+    // the embedded set is docs/parameters.md
     let g = &parsed.gears;
     assert_eq!(g.teeth, [25, 50, 25, 50]);
     assert_eq!(g.mean_stiffness_n_m, [4.0e8, 5.0e8]);
@@ -182,7 +182,7 @@ fn unknown_keys_wrong_types_and_missing_keys_are_syntax_errors_naming_the_key() 
 
 #[test]
 fn sfd_section_errors_name_the_key() {
-    // a clearance the static load would close: static ε = |F|/k_e/c ≥ 0.9 (PARAMETERS.md: ε ≈ 0.38 by default)
+    // a clearance the static load would close: static ε = |F|/k_e/c ≥ 0.9 (docs/parameters.md: ε ≈ 0.38 by default)
     assert_eq!(
         err(&with("sfd", "clearance_m", "6.0e-5")),
         "sfd.clearance_m = 0.00006: the static load would close the film at damper 1: static eccentricity ratio \

@@ -20,7 +20,7 @@ fn dampers(c: Option<f64>) -> [Option<Box<dyn SupportForce>>; 2] {
 
 /// Integrate both forms for 50 system periods from the same physical initial state and compare
 /// x_r1, x_r2 and the six lateral displacements, sampled 20 times per period, relative to each signal's
-/// peak-to-peak value (DESIGN §9). Returns the separated-time fraction of stage 1 seen by the reduced model.
+/// peak-to-peak value (docs/outputs.md). Returns the separated-time fraction of stage 1 seen by the reduced model.
 fn compare(speed_rpm: f64, damper: Option<f64>, kick: f64) -> f64 {
     let p = GearParams::default();
     let mut red = GearRotor::new(&p, speed_rpm, dampers(damper));

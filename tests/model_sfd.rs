@@ -62,7 +62,7 @@ fn film_only_dissipates_along_a_trajectory_and_its_work_per_period_is_positive()
     for f in &film {
         assert!(f.dissipated_power_w > 0.0 && f.work_per_period_j > 0.0, "{f:?}");
         let eps = f.max_eccentricity_ratio.unwrap();
-        // PARAMETERS.md: static ε ≈ 0.38, dynamic ε ≤ 0.41 for the default set
+        // docs/parameters.md: static ε ≈ 0.38, dynamic ε ≤ 0.41 for the default set
         assert!(eps > 0.37 && eps < 0.45, "max ε = {eps}");
     }
     let re = r.summary.squeeze_reynolds_number.unwrap();
@@ -83,7 +83,7 @@ fn sfd_lowers_lateral_ppv_at_4000_rpm() {
         let (a, b) = (with.ppv_um[k], without.ppv_um[k]);
         assert!(a < b, "{k}: PPV with SFD {a} µm, without {b} µm");
     }
-    // at gear 1 the reduction is large (PARAMETERS.md: "roughly 2–4 times" at low speed)
+    // at gear 1 the reduction is large (docs/parameters.md: "roughly 2–4 times" at low speed)
     let ratio = without.ppv_um["y1_m"] / with.ppv_um["y1_m"];
     assert!(ratio > 2.0 && ratio < 4.0, "y1 reduction {ratio}");
 }

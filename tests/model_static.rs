@@ -41,7 +41,7 @@ fn static_state_has_zero_rhs_mean_mesh_force_t1_over_rb1_and_deflections_f_over_
         let x4 = f2 * p.pressure_angle_rad[1].sin() / p.gear4_stiffness_n_m;
         assert!((phys[8] - x4).abs() <= 1e-12 * x4.abs());
     }
-    // PARAMETERS.md: static mesh forces 2838 N and 5676 N.
+    // docs/parameters.md: static mesh forces 2838 N and 5676 N.
     let [f1, f2] = GearParams::default().static_mesh_forces_n();
     assert!((f1 - 2838.0).abs() < 1.0 && (f2 - 5676.0).abs() < 1.0, "{f1} {f2}");
 }
@@ -62,7 +62,7 @@ fn reduced_modes_equal_nine_dof_eigenproblem_without_rigid_body_mode() {
     for (r, n) in reduced.iter().zip(&nine) {
         assert!((r - n).abs() <= 1e-8 * n, "reduced {r} Hz vs 9-DOF {n} Hz");
     }
-    // DESIGN §9: the highest linearised natural frequency of the default set is ≈ 6.5 kHz.
+    // docs/outputs.md: the highest linearised natural frequency of the default set is ≈ 6.5 kHz.
     assert!((6.0e3..7.0e3).contains(&reduced[7]), "highest mode {} Hz", reduced[7]);
 }
 

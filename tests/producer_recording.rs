@@ -41,7 +41,7 @@ fn a_recorded_run_holds_the_documented_channels_and_rebuilds_from_its_own_config
     assert_eq!(counts["/case"], 1);
     assert_eq!(counts["/summary"], 1);
     assert_eq!(counts["/poincare"], 1);
-    // 8 instants of the last period × 2 dampers (DESIGN §9)
+    // 8 instants of the last period × 2 dampers (docs/outputs.md)
     assert_eq!(counts["/sfd/pressure"], 16);
     let case = &r.cases().unwrap()[0];
     assert_eq!(case.speed_rpm, 7000.0);

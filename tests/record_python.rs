@@ -1,4 +1,4 @@
-//! Cross-check with the official Python readers (DESIGN §8): the sample recording passes
+//! Cross-check with the official Python readers (README, "Verification"): the sample recording passes
 //! `tools/python/validate_recording.py` (mcap + jsonschema), and a truncated copy fails it.
 //!
 //! Needs the interpreter named by `GEARSFD_PYTHON` (default `python3`) with `mcap` and `jsonschema`

@@ -1,4 +1,4 @@
-//! FEM against the closed forms of PARAMETERS.md "SFD closed forms" (short bearing, long bearing) and
+//! FEM against the closed forms of docs/sfd.md, "Validation" (short bearing, long bearing) and
 //! the observed order of mesh convergence.
 #![allow(clippy::expect_used)] // test code: a failed expectation is a test failure
 
@@ -24,7 +24,7 @@ fn norm(f: [f64; 2]) -> f64 {
 }
 
 /// Short bearing L/D = 0.05, 144 × 24 cells: |F| within 1 % at ε ≤ 0.5 and 2 % at ε = 0.7
-/// (DESIGN §9; the physical gap to the L/D → 0 solution is itself ≈ 0.5 %). Reference: Booker's
+/// (docs/sfd.md; the physical gap to the L/D → 0 solution is itself ≈ 0.5 %). Reference: Booker's
 /// integrals by quadrature over the film region, and the analytic special cases.
 #[test]
 fn short_bearing_limit() {
@@ -76,7 +76,7 @@ fn short_bearing_limit() {
     }
 }
 
-/// Long bearing: zero-flux ends with p pinned to 0 on the maximum-film line (DESIGN §9), within 1 %:
+/// Long bearing: zero-flux ends with p pinned to 0 on the maximum-film line (docs/sfd.md), within 1 %:
 /// 2π film radial squeeze and tangential motion; π film circular orbits only.
 #[test]
 fn long_bearing_limit() {

@@ -10,7 +10,7 @@ fn model(cav: Cavitation, mode: EvaluatorMode) -> SfdForceModel {
     SfdForceModel::new(&p).expect("default parameters are valid")
 }
 
-/// DESIGN §4: the table must be exact to FEM accuracy — relative force error ≤ 1e-3 over 1000 random
+/// docs/sfd.md: the table must be exact to FEM accuracy — relative force error ≤ 1e-3 over 1000 random
 /// states with ε ≤ 0.9, against the per-call FEM on the attitude-aligned mesh.
 #[test]
 fn fast_matches_exact_fem_on_random_states() {

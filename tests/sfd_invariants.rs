@@ -13,7 +13,7 @@ fn exact(cav: Cavitation) -> SfdForceModel {
 
 const ALL: [Cavitation; 3] = [Cavitation::FullFilm, Cavitation::Gumbel, Cavitation::Reynolds];
 
-/// The film only dissipates: F·v ≤ 0 (PARAMETERS.md invariants), every model, exact and fast.
+/// The film only dissipates: F·v ≤ 0 (docs/parameters.md invariants), every model, exact and fast.
 #[test]
 fn film_only_dissipates() {
     for cav in ALL {
@@ -51,7 +51,7 @@ fn full_film_is_linear_in_velocity() {
     }
 }
 
-/// Forces ∝ μ, and ∝ c⁻² at fixed (ε, ε̇, φ̇) (PARAMETERS.md), for every model.
+/// Forces ∝ μ, and ∝ c⁻² at fixed (ε, ε̇, φ̇) (docs/sfd.md), for every model.
 #[test]
 fn viscosity_and_clearance_scaling() {
     for cav in ALL {
@@ -77,7 +77,7 @@ fn viscosity_and_clearance_scaling() {
 }
 
 /// ε → 0: F → −C0 v with C0 = (12πμR³L/c³)[1 − tanh(L/D)/(L/D)] (2π film), half of it for the π film
-/// (DESIGN §9). Mesh 144 × 24, ε = 1e-6; tolerance 0.3 % (2π) and 0.5 % (π film, nodal clamp).
+/// (docs/sfd.md). Mesh 144 × 24, ε = 1e-6; tolerance 0.3 % (2π) and 0.5 % (π film, nodal clamp).
 #[test]
 fn centred_limit_gives_c0() {
     for (cav, tol) in [(Cavitation::FullFilm, 3e-3), (Cavitation::Gumbel, 5e-3)] {
@@ -141,7 +141,7 @@ fn fixed_and_eccentricity_frames_agree() {
 }
 
 /// Reynolds LCP (Cottle–Pang–Stone): finite termination, complementarity `p ≥ 0`, `r = Kp − b ≥ 0`,
-/// `p·r ≈ 0`, and the monotone bound `p_LCP ≥ max(p_full_film, 0)` pointwise (DESIGN §9).
+/// `p·r ≈ 0`, and the monotone bound `p_LCP ≥ max(p_full_film, 0)` pointwise (docs/sfd.md).
 #[test]
 fn reynolds_lcp_complementarity_and_bound() {
     for ends in [EndCondition::Open, EndCondition::ZeroFlux] {
@@ -291,7 +291,7 @@ fn pressure_field_and_supply_groove() {
     assert!(pf.force_n[0].abs() < 1e-9 && pf.force_n[1].abs() < 1e-9);
 }
 
-/// Why the exact solve is aligned with the attitude (DESIGN §9): on a *fixed* mesh the nodal Gümbel
+/// Why the exact solve is aligned with the attitude (docs/sfd.md): on a *fixed* mesh the nodal Gümbel
 /// clamp makes |F| depend on the journal's angle relative to the mesh — ≈1.3 % at ε = 0.9 on 72 θ cells
 /// for a circular orbit, falling as h² (ratio ≈ 4 per refinement).
 #[test]

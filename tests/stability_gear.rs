@@ -77,7 +77,7 @@ fn liouville_error_falls_like_h4_with_the_rk4_step() {
 
 #[test]
 fn lyapunov_exponents_equal_floquet_exponents_by_pairs_without_sfd() {
-    // DESIGN §5/§9: on a stable periodic orbit λ_i = ln|μ_i|/T; complex pairs converge only as O(1/t), so
+    // docs/outputs.md: on a stable periodic orbit λ_i = ln|μ_i|/T; complex pairs converge only as O(1/t), so
     // compare pair sums. The gear model's tangent map is strongly non-normal: 2000 settling + 2000 accumulated
     // periods sort the vectors into the Oseledets subspaces.
     let cfg = RunConfig::default();

@@ -1,5 +1,5 @@
 //! Motion classification from `K` stroboscopic (Poincaré) points and, if available, `λmax`
-//! (DESIGN §5: period-n = n distinct clusters; quasi-periodic = λmax ≈ 0 and points on a closed curve;
+//! (docs/outputs.md: period-n = n distinct clusters; quasi-periodic = λmax ≈ 0 and points on a closed curve;
 //! chaotic = λmax > 0 beyond its confidence).
 //!
 //! Tests, in order (thresholds are fields of [`ClassifySettings`]):

@@ -6,7 +6,7 @@
 //!
 //! Departures from the seed, deliberate:
 //! - Householder QR instead of Gram–Schmidt (see [`super::qr`]).
-//! - A *settling phase* (DESIGN §5, as ChaosTools' `Ttr` for deviation vectors): the frame is evolved and
+//! - A *settling phase* (docs/outputs.md, as ChaosTools' `Ttr` for deviation vectors): the frame is evolved and
 //!   re-orthonormalised for `settle_intervals` intervals before accumulation starts, so that it has aligned
 //!   with the Lyapunov basis. Without it the exponents of a strongly contracting orbit carry an `O(1/N)`
 //!   bias from the initial frame (a factor of 2–3 on the leading exponent after ~100 periods).
@@ -21,9 +21,9 @@ use crate::integrate::{EvalError, Jacobian, Limits, OdeSystem, State, Stats};
 /// Settings of [`lyapunov_spectrum`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct LyapunovSettings {
-    /// Number of exponents `k` (the first `k`); `None` = all (DESIGN §9: all 16 by default).
+    /// Number of exponents `k` (the first `k`); `None` = all (docs/outputs.md: all 16 by default).
     pub exponents: Option<usize>,
-    /// Re-orthonormalisation interval Δt (DESIGN §5: the system period).
+    /// Re-orthonormalisation interval Δt (docs/outputs.md: the system period).
     pub interval: f64,
     /// Transient duration integrated for the base state only, before the tangent frame starts.
     pub transient: f64,

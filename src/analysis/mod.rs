@@ -87,7 +87,7 @@ pub enum AnalysisError {
 pub enum Integrator {
     /// Fixed-step classical RK4 with an integer number of steps per *period* of the analysis (the
     /// re-orthonormalisation interval for Lyapunov exponents, the system period `T` for Floquet and shooting),
-    /// so period boundaries are step boundaries (DESIGN §5).
+    /// so period boundaries are step boundaries (docs/outputs.md).
     Rk4 {
         /// Steps per period (≥ 1).
         steps_per_period: u32,

@@ -1,4 +1,4 @@
-//! Poincaré sections as integration observers: stroboscopic (every system period `T`, DESIGN §5) and
+//! Poincaré sections as integration observers: stroboscopic (every system period `T`, docs/outputs.md) and
 //! hyperplane `⟨a, y⟩ = b` crossings located on the stepper's dense output.
 //!
 //! Stroboscopic sampling: with RK4 and an integer number of steps per period the samples land exactly on step
@@ -8,7 +8,7 @@
 //! output, as in Hénon's and ChaosTools' `poincaresos`.
 //!
 //! [`run_transient`] ends a transient when successive stroboscopic points repeat, or after a maximum duration —
-//! whichever comes first, and says which (DESIGN §9).
+//! whichever comes first, and says which (docs/outputs.md).
 
 use std::ops::ControlFlow;
 
@@ -254,7 +254,7 @@ impl AsRef<[f64]> for SectionPoint {
 pub struct TransientSettings {
     /// System period `T` (the stroboscopic sampling period).
     pub period: f64,
-    /// Longest transient, in periods (e.g. 5 time constants of the slowest mode, DESIGN §9).
+    /// Longest transient, in periods (e.g. 5 time constants of the slowest mode, docs/outputs.md).
     pub max_periods: u64,
     /// Shortest transient, in periods, before the settling test is applied.
     pub min_periods: u64,
@@ -273,7 +273,7 @@ impl TransientSettings {
     }
 }
 
-/// How a transient ended (DESIGN §9: "whichever comes first; report which").
+/// How a transient ended (docs/outputs.md: "whichever comes first; report which").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum TransientEnd {
     /// The stroboscopic points repeated with period `n` to tolerance.

@@ -1,4 +1,4 @@
-//! Reference systems with known stability answers (DESIGN §8), shared by the tests and the benchmarks.
+//! Reference systems with known stability answers (README, "Verification"), shared by the tests and the benchmarks.
 //!
 //! | system | known answer | source |
 //! |---|---|---|

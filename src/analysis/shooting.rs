@@ -3,7 +3,7 @@
 //! Solve `G(y) = φ_{nT}(y) − y = 0` by Newton's method with Jacobian `∂G/∂y = M − I` (`M` the monodromy
 //! matrix over `nT`), damped by backtracking on `‖G‖` (Armijo rule; Deuflhard, *Newton Methods for
 //! Nonlinear Problems*, 2004, §3.1; Seydel, *Practical Bifurcation and Stability Analysis*, 3rd ed., §7.3 for
-//! shooting). DESIGN §5/§9: periods `n = 1 … n_max` (default 8, not only powers of two) are tried in order and
+//! shooting). docs/outputs.md: periods `n = 1 … n_max` (default 8, not only powers of two) are tried in order and
 //! the smallest that converges is reported. When none converges, the motion is reported as not periodic
 //! ([`FloquetResult::NotPeriodic`]) — never with multipliers.
 //!
@@ -12,7 +12,7 @@
 //! guess lies on, not for some distant unstable orbit (or equilibrium) of the same period.
 //!
 //! Forced (non-autonomous) systems only: an autonomous orbit needs a phase condition and the period as an
-//! unknown (DESIGN §9); for those use [`super::floquet::monodromy`] over the known period.
+//! unknown (docs/outputs.md); for those use [`super::floquet::monodromy`] over the known period.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -23,9 +23,9 @@ use crate::integrate::{Jacobian, Limits};
 /// Settings of [`find_periodic_orbit`] and [`shoot_period`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct ShootingSettings {
-    /// System period `T` (DESIGN §3 erratum 5: the common period of both meshes, not `Tm1`).
+    /// System period `T` (docs/model.md, correction 5: the common period of both meshes, not `Tm1`).
     pub period: f64,
-    /// Largest period multiple `n_max` tried (default 8, DESIGN §9).
+    /// Largest period multiple `n_max` tried (default 8, docs/outputs.md).
     pub max_periods: u32,
     /// Newton iterations per period multiple (default 12).
     pub max_iterations: u32,

@@ -659,7 +659,7 @@ pub fn run_case(
     let mut steps = StepSummary::default();
     let mut st = State::new(0.0, y0.to_vec());
 
-    // Transient (DESIGN: whichever comes first of the cap and repeating stroboscopic points; report which).
+    // Transient: whichever comes first of the cap and repeating stroboscopic points; report which.
     let tr = &spec.transient;
     let stop = || interrupt.is_set();
     let mut settings = TransientSettings::new(period, tr.cap_periods.max(tr.min_periods));

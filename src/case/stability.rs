@@ -152,7 +152,7 @@ pub enum MotionReason {
     TooFewPoints,
 }
 
-/// Motion classes (DESIGN: period-n, quasi-periodic, chaotic; unresolved when the evidence conflicts).
+/// Motion classes: period-n, quasi-periodic, chaotic; unresolved when the evidence conflicts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Class {

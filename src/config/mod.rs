@@ -2,7 +2,7 @@
 //!
 //! A configuration is TOML in SI units with the unit in every key. [`RunConfig::from_toml_str`] parses and
 //! validates in one pass: unknown keys are rejected (`deny_unknown_fields`), and every bad value yields a
-//! [`ConfigError`] naming the key, the value and what is allowed. The default set (PARAMETERS.md) is embedded;
+//! [`ConfigError`] naming the key, the value and what is allowed. The default set (docs/parameters.md) is embedded;
 //! `RunConfig::default().to_toml()` is what `gearsfd params` prints, and parsing it back gives the same run.
 
 use crate::model::{Equations, GearParams, Harmonics};
@@ -134,7 +134,7 @@ pub struct MeshToml {
     pub damping_n_s_m: [f64; 2],
     /// Keep mesh damping while the teeth are separated (seed Eq. (12)).
     pub damping_in_backlash: bool,
-    /// `"corrected"` or `"as_printed"` (seed Eq. (8) sign, DESIGN §3).
+    /// `"corrected"` or `"as_printed"` (seed Eq. (8) sign, docs/model.md).
     pub equations: Equations,
 }
 
@@ -224,7 +224,7 @@ pub struct IntegratorToml {
     /// `"rk4"` or `"dopri5"`.
     pub method: Method,
     /// RK4 steps per system period, or `"auto"`: at least `steps_per_mode_period` steps per period of the
-    /// highest linearised natural frequency (DESIGN §9).
+    /// highest linearised natural frequency (docs/outputs.md).
     pub steps_per_period: Auto<u32>,
     /// Minimum RK4 steps per period of the highest natural frequency, for `"auto"`.
     pub steps_per_mode_period: u32,
@@ -400,7 +400,7 @@ pub struct ConfigToml {
 }
 
 impl Default for ConfigToml {
-    /// PARAMETERS.md.
+    /// docs/parameters.md.
     fn default() -> Self {
         let g = GearParams::default();
         Self {
@@ -889,7 +889,7 @@ fn to_toml_string(t: &ConfigToml) -> String {
     };
     format!(
         "# gearsfd run configuration (SI units; the unit is in every key).\n\
-         # Default set: the documented proposal of PARAMETERS.md, not the seed paper's missing tables.\n{body}"
+         # Default set: the documented proposal of docs/parameters.md, not the seed paper's missing tables.\n{body}"
     )
 }
 

@@ -1,7 +1,7 @@
 //! The two-stage spur-gear transmission on squirrel-cage supports with dampers (seed §2.2).
 //!
 //! - [`params`]: SI parameters, derived quantities (base radii, ωn, mesh frequencies, system period);
-//! - [`reduced`]: the 16-state dimensionless model of seed Eqs. (16)–(23), corrected (DESIGN §3), with its
+//! - [`reduced`]: the 16-state dimensionless model of seed Eqs. (16)–(23), corrected (docs/model.md), with its
 //!   analytic Jacobian — the model every analysis runs on;
 //! - [`physical`]: an independent 9-DOF physical-coordinate form (seed Eqs. (3)–(11)) kept as a test oracle;
 //! - [`support`]: the film-force trait through which dampers plug in;

@@ -1,16 +1,16 @@
 //! Physical (SI) parameters of the two-stage transmission and their dimensionless coefficients.
 //!
 //! Symbols follow the seed (Shi et al., Acta Mech. 235 (2024) 6011, §2.2, Eqs. (3)–(21)).
-//! The default set is the documented proposal of PARAMETERS.md (the seed's Tables 1–2 are missing).
+//! The default set is the documented proposal of docs/parameters.md (the seed's Tables 1–2 are missing).
 
 /// Which sign convention the intermediate-shaft torque equation (seed Eq. (8)) uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Equations {
-    /// Physical signs: `I23 θ2'' = +Fm1 Rb2 − Fm2 Rb3` (DESIGN §3, erratum 1).
+    /// Physical signs: `I23 θ2'' = +Fm1 Rb2 − Fm2 Rb3` (docs/model.md, correction 1).
     Corrected,
     /// The seed's printed Eq. (8), `I23 θ2'' = −Fm1 Rb2 + Fm2 Rb3`, kept for reproduction. Only this sign is
-    /// reverted; the other errata stay corrected (DESIGN §9).
+    /// reverted; the other errata stay corrected (docs/outputs.md).
     AsPrinted,
 }
 
@@ -72,7 +72,7 @@ pub struct GearParams {
 }
 
 impl Default for GearParams {
-    /// The default set of PARAMETERS.md.
+    /// The default set of docs/parameters.md.
     fn default() -> Self {
         Self {
             teeth: [25, 50, 25, 50],
@@ -119,7 +119,7 @@ impl GearParams {
         self.inertia_kg_m2[1] + self.inertia_kg_m2[2]
     }
 
-    /// The output torque that balances T1: T2 = T1 (Rb2/Rb1)(Rb4/Rb3) (DESIGN §3, static equilibrium).
+    /// The output torque that balances T1: T2 = T1 (Rb2/Rb1)(Rb4/Rb3) (docs/model.md, static equilibrium).
     pub fn balanced_output_torque_n_m(&self) -> f64 {
         let rb = self.base_radii_m();
         self.input_torque_n_m * (rb[1] / rb[0]) * (rb[3] / rb[2])
@@ -145,7 +145,7 @@ impl GearParams {
         self.mass_kg[0] * self.mass_kg[1] / (self.mass_kg[0] + self.mass_kg[1])
     }
 
-    /// ωn = sqrt(k_o1/M12) (rad/s), with the mean stiffness (DESIGN §3).
+    /// ωn = sqrt(k_o1/M12) (rad/s), with the mean stiffness (docs/model.md).
     pub fn omega_n_rad_s(&self) -> f64 {
         (self.mean_stiffness_n_m[0] / self.m12()).sqrt()
     }
@@ -156,7 +156,7 @@ impl GearParams {
         [w1, w1 * f64::from(self.teeth[2]) / f64::from(self.teeth[1])]
     }
 
-    /// Number of stage-1 mesh periods in one system period: z2 / gcd(z2, z3) (DESIGN §3, erratum 5).
+    /// Number of stage-1 mesh periods in one system period: z2 / gcd(z2, z3) (docs/model.md, correction 5).
     pub fn mesh_periods_per_system_period(&self) -> u32 {
         self.teeth[1] / gcd(self.teeth[1], self.teeth[2])
     }

@@ -3,7 +3,7 @@
 //!
 //! Coordinates q = (x1, y1, θ1, x2, y2, θ2, x4, y4, θ4) (seed Eq. (2)); state = (q, q'), time in s.
 //! The intermediate-shaft torque balance uses the corrected sign `I23 θ2'' = Fm1 Rb2 − Fm2 Rb3`
-//! (DESIGN §3, erratum 1) or the seed's printed Eq. (8) when `equations = as_printed`.
+//! (docs/model.md, correction 1) or the seed's printed Eq. (8) when `equations = as_printed`.
 
 use super::params::{Equations, GearParams, Harmonics};
 use super::reduced::backlash;

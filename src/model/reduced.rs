@@ -1,4 +1,4 @@
-//! The reduced 8-DOF / 16-state dimensionless model (seed Eqs. (16)–(23)) with the errata of DESIGN §3.
+//! The reduced 8-DOF / 16-state dimensionless model (seed Eqs. (16)–(23)) with the errata of docs/model.md.
 //!
 //! State order (seed Eq. (23)): X1, X1', Y1, Y1', X2, X2', Y2, Y2', X4, X4', Y4, Y4', Xr1, Xr1', Xr2, Xr2',
 //! displacements scaled by b1 and time τ = ωn t with ωn = sqrt(k_o1/M12).
@@ -156,7 +156,7 @@ impl Coefficients {
     pub fn excitation(&self, tau: f64) -> Excitation {
         let mut ex = Excitation::default();
         // Both mesh phases are integer multiples of the system phase θ0 = 2πτ/T (ω_m1 = (z2/g) 2π/T,
-        // ω_m2 = (z3/g) 2π/T, DESIGN §3 erratum 5): one sin_cos of θ0 and angle additions give both.
+        // ω_m2 = (z3/g) 2π/T, docs/model.md, correction 5): one sin_cos of θ0 and angle additions give both.
         let (s0, c0) = super::trig::sin_cos_turns(tau / self.period);
         for s in 0..2 {
             let m = self.multiple[s];

@@ -86,7 +86,7 @@ impl SupportForce for LinearDamper {
     }
 }
 
-/// The finite-element squeeze-film damper (DESIGN §4) as a support force.
+/// The finite-element squeeze-film damper (docs/sfd.md) as a support force.
 impl SupportForce for crate::sfd::SfdForceModel {
     fn describe(&self) -> String {
         let p = self.params();

@@ -130,7 +130,7 @@ pub struct CaseInfo {
     pub mesh_frequency_stage1_hz: f64,
     /// Stage-2 mesh frequency in Hz.
     pub mesh_frequency_stage2_hz: f64,
-    /// System period T in s (DESIGN §3 erratum 5).
+    /// System period T in s (docs/model.md, correction 5).
     pub system_period_s: f64,
     /// Length scale b1 (half backlash of stage 1) in m.
     pub length_scale_b1_m: f64,
@@ -259,7 +259,7 @@ impl<'de> Deserialize<'de> for DamperId {
     }
 }
 
-/// Cavitation model of an SFD solve (DESIGN §4).
+/// Cavitation model of an SFD solve (docs/sfd.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CavitationModel {
@@ -457,7 +457,7 @@ pub struct LyapunovResult {
     pub from_orbit: Option<bool>,
 }
 
-/// Motion class of a case (DESIGN §5).
+/// Motion class of a case (docs/outputs.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MotionClass {

@@ -47,7 +47,7 @@ impl Default for WriterOptions {
 
 impl WriterOptions {
     /// Chunks close only where the producer says ([`Writer::flush`], one chunk per finished point),
-    /// never on size: what a killed run keeps is then deterministic (DESIGN of the recording lifecycle).
+    /// never on size: what a killed run keeps is then deterministic (the recording lifecycle).
     pub fn groups_only(mut self) -> Self {
         self.chunk_size_bytes = u64::MAX;
         self

@@ -1,4 +1,4 @@
-//! Closed-form squeeze-film forces used as references (PARAMETERS.md "SFD closed forms").
+//! Closed-form squeeze-film forces used as references (docs/sfd.md, "Validation").
 //!
 //! Conventions of the seed: θ from the maximum film, `h = c(1 + ε cos θ)`,
 //! `∂h/∂t = c(ε̇ cos θ + ε φ̇ sin θ)`; radial/tangential force on the journal
@@ -9,7 +9,7 @@
 //!   `J_n^{ij} = ∫ sinⁱθ cosʲθ / (1 + ε cos θ)ⁿ dθ` (Booker, J. Lubr. Technol. 87 (1965) 534) over the
 //!   film region (2π, or the π film `θ₁ = π − atan2(ε̇, εφ̇)`, `θ₂ = θ₁ + π`).
 //! * Long bearing (Sommerfeld; San Andrés Notes 13): 2π-film and π-film circular-orbit formulas.
-//! * Centred damping `C0 = (12πμR³L/c³)[1 − tanh(L/D)/(L/D)]` (open ends, 2π film; DESIGN §9), half for
+//! * Centred damping `C0 = (12πμR³L/c³)[1 − tanh(L/D)/(L/D)]` (open ends, 2π film; docs/sfd.md), half for
 //!   the π film; its `L/D → 0` limit is `πμRL³/c³`.
 
 use super::{Cavitation, EndCondition, SfdParams};
@@ -55,7 +55,7 @@ pub fn short_bearing_forces(p: &SfdParams, eps: f64, eps_dot: f64, phi_dot: f64,
     [-k * (eps_dot * j02 + et * j11), -k * (eps_dot * j11 + et * j20)]
 }
 
-/// Short-bearing π-film circular centred orbit (`ε̇ = 0`), analytic (PARAMETERS.md).
+/// Short-bearing π-film circular centred orbit (`ε̇ = 0`), analytic (docs/sfd.md).
 pub fn short_bearing_pi_circular(p: &SfdParams, eps: f64, phi_dot: f64) -> [f64; 2] {
     let k = p.viscosity_pa_s * p.radius_m * p.length_m.powi(3) / p.clearance_m.powi(2);
     let q = 1.0 - eps * eps;
@@ -93,7 +93,7 @@ pub fn long_bearing_pi_circular(p: &SfdParams, eps: f64, phi_dot: f64) -> [f64; 
 
 /// Centred damping `C0` (N s/m), `F → −C0 v` as `ε → 0`.
 ///
-/// Open ends: `(12πμR³L/c³)[1 − tanh(L/D)/(L/D)]` (2π film, DESIGN §9); zero-flux ends: the long-bearing
+/// Open ends: `(12πμR³L/c³)[1 − tanh(L/D)/(L/D)]` (2π film, docs/sfd.md); zero-flux ends: the long-bearing
 /// value `12πμR³L/c³`. Halved for the π film (Gümbel). For the Reynolds LCP no closed form exists; the
 /// π-film value is returned as the reference.
 pub fn centred_damping_n_s_m(p: &SfdParams) -> f64 {

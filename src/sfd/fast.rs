@@ -1,4 +1,4 @@
-//! Fast SFD force evaluator, exact to FEM accuracy (DESIGN §4 "fast path").
+//! Fast SFD force evaluator, exact to FEM accuracy (docs/sfd.md "fast path").
 //!
 //! With zero supply pressure and `p_cav` equal to the end pressure (0), the aligned-frame force is
 //! `G(ε, v) = |v| g(ε, ψ)`, `ψ = atan2(v_t, v_r)` (positive homogeneity of degree 1 and rotational
@@ -12,11 +12,11 @@
 //!   storing prefix sums of `p_r,n w_n`, `p_t,n w_n` (and of their ε derivatives from the differentiated
 //!   FEM system) gives the *exact* discrete clamped force for any ψ with two binary searches. This keeps
 //!   the node-crossing structure of the discrete Gümbel force (≈1 % ripple at ε = 0.9 on 72 θ cells,
-//!   DESIGN §9) that a smooth ψ interpolant could not reproduce to 1e-3.
+//!   docs/sfd.md) that a smooth ψ interpolant could not reproduce to 1e-3.
 //!
 //! In ε the table is interpolated by cubic Hermite (Fritsch & Carlson, SIAM J. Numer. Anal. 17 (1980)
 //! 238, basis functions) with exact nodal ε derivatives, on a grid uniform in `ξ = −ln(1 − ε)` (clustered
-//! toward `ε_max`), after factoring out `(1 − ε²)^κ` (the short-bearing singularity, PARAMETERS.md).
+//! toward `ε_max`), after factoring out `(1 − ε²)^κ` (the short-bearing singularity, docs/parameters.md).
 //! Forces are C¹ in ε (hence in position); in the velocity direction the Gümbel force is the exact
 //! discrete one: continuous, with derivative jumps where FEM nodes switch between cavitated and
 //! uncavitated (inherent to the nodal clamp; full film is smooth).

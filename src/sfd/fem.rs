@@ -5,7 +5,7 @@
 //! `∂/∂x(h³ ∂p/∂x) + ∂/∂z(h³ ∂p/∂z) = 12 μ ∂h/∂t`, `x = R θ`.
 //! In the mesh's local angle `θ` (fixed-frame angle `Θ = θ0 + θ`) the film is written
 //! `h = c + A cos θ + B sin θ`, `∂h/∂t = C cos θ + D sin θ`; for the fixed frame (`θ0 = 0`)
-//! `A = −x_j, B = −y_j, C = −ẋ_j, D = −ẏ_j` (DESIGN §4), and in the frame aligned with the attitude
+//! `A = −x_j, B = −y_j, C = −ẋ_j, D = −ẏ_j` (docs/sfd.md), and in the frame aligned with the attitude
 //! angle (`θ0 = φ + π`, θ from the maximum film) `A = e, B = 0, C = ė, D = e φ̇`, i.e. the seed's
 //! `h = c(1 + ε cos θ)`, `∂h/∂t = c(ε̇ cos θ + ε φ̇ sin θ)`.
 //!
@@ -99,7 +99,7 @@ impl FilmSolver {
             }
             EndCondition::ZeroFlux => {
                 // p pinned to 0 on the mesh line θ = 0 (the maximum-film line in the aligned frame,
-                // DESIGN §9 "Long-bearing test").
+                // docs/sfd.md "Long-bearing test").
                 for k in 0..=mesh.n_z {
                     fixed[mesh.dof(0, k)] = true;
                 }
@@ -157,7 +157,7 @@ impl FilmSolver {
         &self.mesh
     }
 
-    /// Whether the solution is positively homogeneous of degree 1 in the velocity (DESIGN §4):
+    /// Whether the solution is positively homogeneous of degree 1 in the velocity (docs/sfd.md):
     /// no supply pressure and (for the clamping models) `p_cav` equal to the end pressure 0.
     pub fn is_homogeneous(&self) -> bool {
         self.p_supply == 0.0 && (self.cavitation == Cavitation::FullFilm || self.p_cav == 0.0)

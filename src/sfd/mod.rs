@@ -1,7 +1,7 @@
 //! Squeeze-film damper (SFD) oil-film forces: finite-element Reynolds solver, cavitation models and a
 //! fast, table-based force evaluator that is exact to FEM accuracy.
 //!
-//! Pure SI physics; knows nothing about gears, integrators or configuration files (DESIGN §2, §4).
+//! Pure SI physics; knows nothing about gears, integrators or configuration files (docs/sfd.md).
 //!
 //! * [`mesh`](crate::sfd::mesh) — structured periodic P1 triangulation of the unwrapped film.
 //! * [`banded`](crate::sfd::banded) — band Cholesky in preallocated storage.
@@ -11,9 +11,9 @@
 //! * [`closed_form`](crate::sfd::closed_form) — short- and long-bearing reference forces and the centred damping `C0`.
 //!
 //! Frames: journal centre `(x, y) = e (cos φ, sin φ)`, `ε = e/c`; the exact solve always uses a mesh whose
-//! θ origin is the maximum-film line `Θ = φ + π` (DESIGN §9: nodal clamping otherwise depends on the
+//! θ origin is the maximum-film line `Θ = φ + π` (docs/sfd.md: nodal clamping otherwise depends on the
 //! attitude angle), where the film reads `h = c(1 + ε cos θ)`, `∂h/∂t = c(ε̇ cos θ + ε φ̇ sin θ)` and the
-//! force components are `F_r = R∬ p cos θ`, `F_t = R∬ p sin θ`, `F = Rot(φ) (F_r, F_t)` (PARAMETERS.md).
+//! force components are `F_r = R∬ p cos θ`, `F_t = R∬ p sin θ`, `F = Rot(φ) (F_r, F_t)` (docs/sfd.md).
 //!
 //! Accuracy and limits (measured by the `sfd_*` tests):
 //! * O(h²) mesh convergence; at the default 72 × 12 cells the force is ≈1 % from the Richardson limit
@@ -67,11 +67,11 @@ pub enum EndCondition {
     /// Open ends, `p = 0` gauge (default).
     #[default]
     Open,
-    /// Sealed ends `∂p/∂z = 0`, with `p = 0` pinned on the maximum-film line `Θ = φ + π` (DESIGN §9).
+    /// Sealed ends `∂p/∂z = 0`, with `p = 0` pinned on the maximum-film line `Θ = φ + π` (docs/sfd.md).
     ZeroFlux,
 }
 
-/// Cavitation model (DESIGN §4).
+/// Cavitation model (docs/sfd.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum Cavitation {
@@ -96,7 +96,7 @@ pub enum EvaluatorMode {
     Exact,
 }
 
-/// SFD data, SI units. Defaults: PARAMETERS.md "SFD".
+/// SFD data, SI units. Defaults: docs/parameters.md.
 ///
 /// `supply_pressure_pa ≠ 0` adds a central circumferential groove (node row `z = 0`, `n_z` even) held at
 /// the supply pressure; with a zero supply pressure there is no groove.
@@ -118,7 +118,7 @@ pub struct SfdParams {
 }
 
 impl Default for SfdParams {
-    /// PARAMETERS.md: R = 0.040 m, L = 0.020 m, c = 1.5e-4 m, μ = 0.020 Pa s, open ends, Gümbel,
+    /// docs/parameters.md: R = 0.040 m, L = 0.020 m, c = 1.5e-4 m, μ = 0.020 Pa s, open ends, Gümbel,
     /// p_cav = 0 gauge, no supply, 72 × 12 cells, ε_max = 0.95, fast evaluator.
     fn default() -> Self {
         Self {
@@ -335,7 +335,7 @@ impl SfdForceModel {
     }
 
     /// Evaluator actually used: `Fast` only for full film / Gümbel with zero supply pressure and
-    /// `p_cav = 0` (homogeneity, DESIGN §4); Reynolds LCP and the other cases use `Exact`.
+    /// `p_cav = 0` (homogeneity, docs/sfd.md); Reynolds LCP and the other cases use `Exact`.
     pub fn effective_mode(&self) -> EvaluatorMode {
         if self.table.is_some() { EvaluatorMode::Fast } else { EvaluatorMode::Exact }
     }
@@ -471,7 +471,7 @@ impl SfdForceModel {
     }
 
     /// Centred damping `C0` (N s/m) from the closed form for the configured L/D and cavitation model
-    /// (DESIGN §9): `(12πμR³L/c³)[1 − tanh(L/D)/(L/D)]` for open ends, halved for the π film.
+    /// (docs/sfd.md): `(12πμR³L/c³)[1 − tanh(L/D)/(L/D)]` for open ends, halved for the π film.
     pub fn centred_damping_n_s_m(&self) -> f64 {
         closed_form::centred_damping_n_s_m(&self.params)
     }
