@@ -280,3 +280,57 @@ fn period_doubling_of_the_mathieu_duffing_oscillator_at_the_tongue_boundary() {
     let mu = Multipliers::of(&m, &MultiplierOptions::default()).unwrap();
     assert!(mu.values.iter().any(|z| (z.re + 1.0).abs() < 1e-6 && z.im == 0.0), "{:?}", mu.values);
 }
+
+/// Stroboscopic points and the PPV of x over `periods` periods of the Duffing system at `omega` from `y0`.
+fn rerun(omega: f64, y0: &[f64], periods: usize) -> (Vec<Vec<f64>>, f64) {
+    use gearsfd::analysis::stroboscopic_points;
+    use gearsfd::integrate::{Rk4, State};
+    let model = DuffingFamily { force: 0.3 };
+    let mut sys = model.system(omega);
+    let period = model.period(omega);
+    let mut rk = Rk4::with_steps_per_period(2, period, 200).unwrap();
+    let mut st = State::new(0.0, y0.to_vec());
+    let pts =
+        stroboscopic_points(&mut sys, &mut rk, &mut st, period / 200.0, periods * 200, &Limits::default())
+            .unwrap();
+    let (lo, hi) =
+        pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.y[0]), b.max(p.y[0])));
+    let strobe = pts.iter().skip(199).step_by(200).map(|p| p.y.clone()).collect();
+    (strobe, hi - lo)
+}
+
+#[test]
+fn inside_a_bistable_range_both_attractors_persist_and_outside_they_merge() {
+    let model = DuffingFamily { force: 0.3 };
+    let up = grid(0.80, 2.20, 0.01);
+    let down: Vec<f64> = up.iter().rev().copied().collect();
+    let (fwd, bwd) = (sweep(&model, &up), sweep(&model, &down));
+    let (f, b) = (summaries(&fwd), summaries(&bwd));
+    let ev = sweep_events(Some(&f), Some(&b), &EventOptions::default());
+    let r = &ev.bistable_ranges[0];
+    let at = |c: &ParametrisedChain<'_, DuffingFamily>, omega: f64| {
+        c.points.iter().find(|p| (p.summary.param - omega).abs() < 1e-9).unwrap().clone()
+    };
+    let window = settings(false).window_periods as usize;
+    // inside: each attractor, re-run from its hand-over state for twice the window, stays itself
+    for omega in [r.lo, 0.5 * (r.lo + r.hi), r.hi] {
+        let omega = (omega * 100.0).round() / 100.0;
+        let (pf, pb) = (at(&fwd, omega), at(&bwd, omega));
+        let (sf, ppv_f) = rerun(omega, &pf.end_state, 2 * window);
+        let (sb, ppv_b) = rerun(omega, &pb.end_state, 2 * window);
+        let h = gearsfd::sweep::events::hausdorff(&sf[sf.len() - 1..], &sb[sb.len() - 1..]);
+        let size = pf.summary.size.max(pb.summary.size);
+        println!("Ω = {omega}: PPV {ppv_f:.4} vs {ppv_b:.4}, Hausdorff {h:.4} (size {size:.3})");
+        assert!(h > 1e-3 * size, "Ω = {omega}: the two attractors merged");
+        assert!((ppv_f - pf.summary.ppv[0]).abs() < 1e-3 * ppv_f, "the forward attractor persists");
+        assert!((ppv_b - pb.summary.ppv[0]).abs() < 1e-3 * ppv_b, "the backward attractor persists");
+    }
+    // outside: the forward case started from the backward state converges to the forward attractor
+    for omega in [1.00, 2.00] {
+        let (pf, pb) = (at(&fwd, omega), at(&bwd, omega));
+        let (sf, _) = rerun(omega, &pb.end_state, 4 * window);
+        let d = gearsfd::sweep::events::hausdorff(&sf[sf.len() - 1..], &[pf.end_state.clone()]);
+        println!("Ω = {omega}: from the backward state, distance {d:.2e} to the forward attractor");
+        assert!(d < 1e-6 * pf.summary.size.max(1e-9) + 1e-9, "Ω = {omega}: {d}");
+    }
+}
