@@ -329,7 +329,7 @@ fn inside_a_bistable_range_both_attractors_persist_and_outside_they_merge() {
     for omega in [1.00, 2.00] {
         let (pf, pb) = (at(&fwd, omega), at(&bwd, omega));
         let (sf, _) = rerun(omega, &pb.end_state, 4 * window);
-        let d = gearsfd::sweep::events::hausdorff(&sf[sf.len() - 1..], &[pf.end_state.clone()]);
+        let d = gearsfd::sweep::events::hausdorff(&sf[sf.len() - 1..], std::slice::from_ref(&pf.end_state));
         println!("Ω = {omega}: from the backward state, distance {d:.2e} to the forward attractor");
         assert!(d < 1e-6 * pf.summary.size.max(1e-9) + 1e-9, "Ω = {omega}: {d}");
     }
