@@ -6,8 +6,8 @@
 mod record_support;
 
 use gearsfd::record::{
-    CaseFailure, CaseInfo, CaseSummary, DamperId, FloquetResult, LyapunovResult, PoincareSet, RecordMessage,
-    SfdPressure, StateBlock, SweepResult,
+    CaseFailure, CaseInfo, CaseSummary, DamperId, FloquetResult, LyapunovResult, MapResult, PoincareSet,
+    RecordMessage, SfdPressure, StateBlock, SweepResult,
 };
 use record_support as s;
 use serde_json::{Value, json};
@@ -69,7 +69,7 @@ fn check_type<M: RecordMessage>(full: &M) -> Value {
     assert!(jsonschema::meta::is_valid(&schema), "{} is not a valid JSON Schema", M::SCHEMA_NAME);
     assert_eq!(schema["$schema"], "https://json-schema.org/draft/2020-12/schema");
     assert_eq!(schema["title"], M::SCHEMA_NAME);
-    assert!(schema["$id"].as_str().unwrap().starts_with("urn:gearsfd:schema:2:"));
+    assert!(schema["$id"].as_str().unwrap().starts_with("urn:gearsfd:schema:3:"));
     assert_eq!(schema["additionalProperties"], false);
 
     let value = assert_valid(full);
@@ -203,6 +203,48 @@ fn sweep_validates_and_breaks() {
     let mut b = v;
     b["bifurcation_events"][0]["bifurcation"] = json!("none");
     assert_invalid::<SweepResult>(b, "event without a bifurcation");
+}
+
+#[test]
+fn map_validates_and_breaks() {
+    let v = check_type(&s::map());
+    // the cell definition mirrors MapCell with every optional field present
+    let schema = schema_of::<MapResult>();
+    assert_mirrors(&schema, &schema["$defs"]["cell"], &v["directions"][0]["cells"][0][0], "cell");
+    let mut b = v.clone();
+    b["directions"][0]["cells"][0][0]["motion_class"] = json!("wobbly");
+    assert_invalid::<MapResult>(b, "unknown motion class");
+    let mut b = v.clone();
+    b["directions"][0]["cells"][0][0]["support_force_max_n"] = json!([1.0, 2.0]);
+    assert_invalid::<MapResult>(b, "two support forces");
+    let mut b = v.clone();
+    b["directions"][1]["direction"] = json!("sideways");
+    assert_invalid::<MapResult>(b, "unknown direction");
+    let mut b = v.clone();
+    b["scale"] = json!("cubic");
+    assert_invalid::<MapResult>(b, "unknown scale");
+    let mut b = v;
+    b["bistable"][0][0] = json!(1);
+    assert_invalid::<MapResult>(b, "a number as a flag");
+    // the shape invariant: rows = values, columns = speeds
+    let mut m = s::map();
+    m.directions[0].cells[1].pop();
+    let why = gearsfd::record::RecordMessage::invariant_violation(&m).unwrap();
+    assert!(why.contains("cells must be 2 rows"), "{why}");
+}
+
+#[test]
+fn case_and_sweep_chain_is_key_and_value() {
+    let v = serde_json::to_value(s::case(1, 1000.0)).unwrap();
+    assert_eq!(v["chain"], json!({"key": "sfd.clearance_m", "value": 1.2e-4}));
+    let mut b = v;
+    b["chain"] = json!(3);
+    assert_invalid::<CaseInfo>(b.clone(), "a v2-style chain index in chain");
+    assert!(serde_json::from_value::<CaseInfo>(b).is_err());
+    let v = serde_json::to_value(s::sweep(vec![1, 2])).unwrap();
+    let mut b = v;
+    b["chain"].as_object_mut().unwrap().remove("value");
+    assert_invalid::<SweepResult>(b, "chain without a value");
 }
 
 #[test]

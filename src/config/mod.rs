@@ -893,6 +893,167 @@ fn to_toml_string(t: &ConfigToml) -> String {
     )
 }
 
+/// The sections whose numeric keys `gearsfd map --vary` may vary: the physical model. `[integrator]`,
+/// `[output]`, `[sweep]` and `[study]` describe how a map is computed, not what is mapped.
+pub const VARIABLE_SECTIONS: [&str; 5] = ["gears", "mesh", "supports", "sfd", "load"];
+
+/// A real-valued configuration key with an index path, e.g. `sfd.clearance_m`,
+/// `mesh.ste_harmonics_m[0][0]`, `supports.cage_stiffness_n_m[*]` (`[*]`: every entry at that level).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct KeyPath {
+    /// Section, e.g. `sfd`.
+    pub section: String,
+    /// Key inside the section, e.g. `clearance_m`.
+    pub name: String,
+    /// Indices into nested arrays; `None` = `[*]`.
+    pub indices: Vec<Option<usize>>,
+}
+
+impl std::fmt::Display for KeyPath {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}.{}", self.section, self.name)?;
+        for i in &self.indices {
+            match i {
+                Some(i) => write!(f, "[{i}]")?,
+                None => write!(f, "[*]")?,
+            }
+        }
+        Ok(())
+    }
+}
+
+impl KeyPath {
+    /// Parse `section.name[i][*]…`.
+    pub fn parse(text: &str) -> Result<Self, ConfigError> {
+        let bad = |why: &str| invalid("--vary", text, why.to_string());
+        let (head, mut rest) = match text.find('[') {
+            Some(k) => (&text[..k], &text[k..]),
+            None => (text, ""),
+        };
+        let Some((section, name)) = head.split_once('.') else {
+            return Err(bad(
+                "expected SECTION.KEY with optional indices, e.g. sfd.clearance_m or supports.cage_stiffness_n_m[*]",
+            ));
+        };
+        if !VARIABLE_SECTIONS.contains(&section) {
+            return Err(bad(&format!(
+                "only keys of the sections {} can be varied (the physical model)",
+                VARIABLE_SECTIONS.join(", ")
+            )));
+        }
+        if name.is_empty() || !name.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+        {
+            return Err(bad("the key name must be lower-case letters, digits and underscores"));
+        }
+        let mut indices = Vec::new();
+        while !rest.is_empty() {
+            let Some(close) = rest.find(']').filter(|_| rest.starts_with('[')) else {
+                return Err(bad("indices are written [N] or [*]"));
+            };
+            let inner = &rest[1..close];
+            indices.push(if inner == "*" {
+                None
+            } else {
+                Some(inner.parse::<usize>().map_err(|_| bad("indices are written [N] or [*]"))?)
+            });
+            rest = &rest[close + 1..];
+        }
+        Ok(Self { section: section.to_string(), name: name.to_string(), indices })
+    }
+}
+
+/// Set every number at `path` of the value tree to `value`: the leaves must be real numbers (TOML
+/// floats), reached through one index per array level.
+fn set_at(
+    v: &mut toml::Value,
+    indices: &[Option<usize>],
+    at: &str,
+    value: f64,
+) -> Result<usize, ConfigError> {
+    match (v, indices.split_first()) {
+        (toml::Value::Float(x), None) => {
+            *x = value;
+            Ok(1)
+        }
+        (toml::Value::Integer(_), None) => {
+            Err(invalid(at, value, "is an integer key; only real-valued keys can be varied"))
+        }
+        (toml::Value::Array(a), None) => {
+            Err(invalid(at, value, format!("is an array of {} entries: add an index [N] or [*]", a.len())))
+        }
+        (toml::Value::Array(a), Some((i, rest))) => {
+            let n = a.len();
+            match i {
+                Some(i) => match a.get_mut(*i) {
+                    Some(e) => set_at(e, rest, &format!("{at}[{i}]"), value),
+                    None => Err(invalid(
+                        format!("{at}[{i}]"),
+                        value,
+                        format!("index out of range: {at} has {n} entries"),
+                    )),
+                },
+                None if n == 0 => Err(invalid(format!("{at}[*]"), value, format!("{at} is empty"))),
+                None => {
+                    let mut k = 0;
+                    for (j, e) in a.iter_mut().enumerate() {
+                        k += set_at(e, rest, &format!("{at}[{j}]"), value)?;
+                    }
+                    Ok(k)
+                }
+            }
+        }
+        (_, Some(_)) => Err(invalid(at, value, "is not an array: remove the index")),
+        (_, None) => Err(invalid(at, value, "is not a number; only real-valued keys can be varied")),
+    }
+}
+
+/// The configuration `t` with the real-valued key `key` (a [`KeyPath`]) set to `value`. Varying
+/// `load.input_torque_n_m` also sets `load.output_torque_n_m` to the balanced T2 = T1 (Rb2/Rb1)(Rb4/Rb3)
+/// (docs/model.md, static equilibrium), so every value of a torque map is a valid configuration. The
+/// result is not validated: [`RunConfig::from_toml`] does that (ranges, static film closure).
+pub fn vary(t: &ConfigToml, key: &str, value: f64) -> Result<ConfigToml, ConfigError> {
+    let path = KeyPath::parse(key)?;
+    if !value.is_finite() {
+        return Err(invalid(key, value, "must be finite"));
+    }
+    let mut tree = toml::Value::try_from(t).map_err(|e| ConfigError::Syntax(e.to_string()))?;
+    let leaf = tree
+        .get_mut(path.section.as_str())
+        .and_then(|s| s.get_mut(path.name.as_str()))
+        .ok_or_else(|| invalid(key, value, format!("[{}] has no key {:?}", path.section, path.name)))?;
+    set_at(leaf, &path.indices, &format!("{}.{}", path.section, path.name), value)?;
+    let mut out: ConfigToml =
+        tree.try_into().map_err(|e: toml::de::Error| ConfigError::Syntax(e.to_string()))?;
+    if path.section == "load" && path.name == "input_torque_n_m" {
+        let g = GearParams {
+            teeth: out.gears.teeth,
+            module_m: out.gears.module_m,
+            pressure_angle_rad: out.gears.pressure_angle_deg.map(f64::to_radians),
+            input_torque_n_m: out.load.input_torque_n_m,
+            ..GearParams::default()
+        };
+        out.load.output_torque_n_m = g.balanced_output_torque_n_m();
+    }
+    Ok(out)
+}
+
+/// The part of `t` that a case with damper `d` uses: `supports.damper = d`, and the sections `d` does not
+/// read reset to the defaults (`[sfd]` without the film, `supports.linear_damping_n_s_m` without the
+/// linear damper). Two configurations whose views are equal give the same cases with `d`: a map plans
+/// such chains once.
+pub fn used_by(t: &ConfigToml, d: DamperKind) -> ConfigToml {
+    let mut u = t.clone();
+    u.supports.damper = d;
+    let default = ConfigToml::default();
+    if d != DamperKind::Sfd {
+        u.sfd = default.sfd;
+    }
+    if d != DamperKind::Linear {
+        u.supports.linear_damping_n_s_m = default.supports.linear_damping_n_s_m;
+    }
+    u
+}
+
 /// Validate an input speed given on the command line.
 pub fn check_speed_rpm(key: &str, v: f64) -> Result<f64, ConfigError> {
     if v.is_finite() && v > 0.0 && v <= 1.0e6 {

@@ -141,6 +141,7 @@ pub fn case_info(
         state_recorded_periods: spec.window.recorded_periods,
         damper: Some(damper(spec.damper)),
         chain_index: place.chain,
+        chain: None,
         point_index: place.point_index,
         start: Some(if place.handover {
             CaseStart::Handover

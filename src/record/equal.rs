@@ -58,10 +58,13 @@ pub fn compare(a: &Reader, b: &Reader) -> Result<(), Difference> {
             (Some(m), "schema_version") => m.schema_version.clone(),
             (Some(m), "config_toml") => m.config_toml.clone(),
             (Some(m), "preset") => m.preset.clone().unwrap_or_default(),
+            (Some(m), "plan_digest") => m.plan_digest.clone().unwrap_or_default(),
+            (Some(m), "shard") => m.shard_json.clone().unwrap_or_default(),
             (Some(m), _) => m.plan_json.clone().unwrap_or_default(),
         }
     };
-    for key in ["software_version", "schema_version", "config_toml", "preset", "plan"] {
+    for key in ["software_version", "schema_version", "config_toml", "preset", "plan", "plan_digest", "shard"]
+    {
         let (x, y) = (field(ma, key), field(mb, key));
         if x != y {
             return Err(Difference::Metadata { key, a: x, b: y });

@@ -150,6 +150,9 @@ pub struct CaseInfo {
     /// v2: index of the continuation chain in the plan (absent for a single run).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chain_index: Option<u32>,
+    /// v3: the configuration value of a map chain (absent outside maps, and for chains planned once).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chain: Option<CaseChain>,
     /// v2: index of the point along its chain (0 = first speed of the chain).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub point_index: Option<u32>,
@@ -162,6 +165,16 @@ pub struct CaseInfo {
     /// v2: stroboscopic points of the case.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub poincare_points: Option<u32>,
+}
+
+/// The configuration value of a map chain (`/case.chain`, `/sweep.chain`, v3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseChain {
+    /// The varied key with its index path, e.g. `supports.cage_stiffness_n_m[*]`.
+    pub key: String,
+    /// Its value in the unit of the key.
+    pub value: f64,
 }
 
 /// Damper model of a case (`/case.damper`, `/sweep.damper`).
@@ -815,6 +828,96 @@ pub struct SweepResult {
     pub bifurcation_events: Vec<BifurcationEvent>,
     /// Largest PPV per lateral coordinate and largest transmitted force per support, per direction.
     pub maxima: Vec<SweepMax>,
+    /// v3: the configuration value of a map's chains (absent outside maps, and for chains planned once).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chain: Option<CaseChain>,
+}
+
+/// Spacing of a map's values (`/map.scale`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MapScale {
+    /// Equally spaced values.
+    Linear,
+    /// Equally spaced logarithms.
+    Log,
+}
+
+/// Where a map cell's max|μ| comes from (`/map` `multiplier_role`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MultiplierRole {
+    /// The Newton-converged orbit of the observed motion.
+    Attractor,
+    /// The seed's monodromy along the settled trajectory.
+    SteadyState,
+}
+
+/// One point of a map (`/map` cells).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapCell {
+    /// The point failed (only `motion_class` = unclassified then).
+    pub failed: bool,
+    /// Motion class.
+    pub motion_class: MotionClass,
+    /// Period n of periodic motion.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub period_n: Option<u32>,
+    /// Leading Lyapunov exponent in 1/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lambda_1_s: Option<f64>,
+    /// Largest Floquet multiplier modulus.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_multiplier: Option<f64>,
+    /// The Floquet result `max_multiplier` comes from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub multiplier_role: Option<MultiplierRole>,
+    /// PPV of x1 in µm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ppv_x1_um: Option<f64>,
+    /// PPV of y1 in µm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ppv_y1_um: Option<f64>,
+    /// Largest transmitted |F| in N at damper 1, damper 2, the gear-4 bearing.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub support_force_max_n: Option<[f64; 3]>,
+}
+
+/// The grids of one direction of a map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapLayer {
+    /// Sweep direction.
+    pub direction: Direction,
+    /// Case id per cell, `[value][speed]`.
+    pub case_ids: Vec<Vec<u32>>,
+    /// Results per cell, `[value][speed]`.
+    pub cells: Vec<Vec<MapCell>>,
+}
+
+/// `/map` (v3): the stability map of one damper variant over (value × speed), both directions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapResult {
+    /// Damper variant.
+    pub damper: Damper,
+    /// Support label (as `/case`).
+    pub label: String,
+    /// The varied key with its index path.
+    pub key: String,
+    /// Spacing of the values.
+    pub scale: MapScale,
+    /// The values (rows), increasing.
+    pub values: Vec<f64>,
+    /// Whether this damper's cases depend on the key (false: one chain pair, repeated in every row).
+    pub depends_on_key: bool,
+    /// Speeds in rpm (columns), increasing.
+    pub speeds_rpm: Vec<f64>,
+    /// One layer per direction (forward first).
+    pub directions: Vec<MapLayer>,
+    /// Bistable flag per cell, `[value][speed]` (empty unless both directions ran).
+    pub bistable: Vec<Vec<bool>>,
 }
 
 macro_rules! record_message {
@@ -911,6 +1014,7 @@ record_message!(
     case = |_m| None,
     time = |_m| None
 );
+record_message!(MapResult, "/map", "gearsfd.MapResult", "map.json", case = |_m| None, time = |_m| None);
 
 /// Cross-field checks per message type (lengths the schemas cannot tie together).
 trait Invariants {
@@ -985,6 +1089,28 @@ impl Invariants for LyapunovResult {
 }
 impl Invariants for CaseSummary {}
 impl Invariants for CaseFailure {}
+impl Invariants for MapResult {
+    fn violation(&self) -> Option<String> {
+        let (nv, ns) = (self.values.len(), self.speeds_rpm.len());
+        let shape = |name: &str, rows: Vec<usize>| {
+            (rows.len() != nv || rows.iter().any(|&r| r != ns)).then(|| {
+                format!("{name} must be {nv} rows (values) of {ns} entries (speeds), found rows of {rows:?}")
+            })
+        };
+        for l in &self.directions {
+            if let Some(v) = shape("case_ids", l.case_ids.iter().map(Vec::len).collect())
+                .or_else(|| shape("cells", l.cells.iter().map(Vec::len).collect()))
+            {
+                return Some(v);
+            }
+        }
+        if self.bistable.is_empty() {
+            None
+        } else {
+            shape("bistable", self.bistable.iter().map(Vec::len).collect())
+        }
+    }
+}
 impl Invariants for SweepResult {
     fn violation(&self) -> Option<String> {
         let n = self.speeds_rpm.len();

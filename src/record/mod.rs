@@ -21,7 +21,7 @@
 //! where t_s is the message's own simulated time: 0 for `/case`, `t0_s` for `/state`, `t_s` for
 //! `/sfd/pressure`, the last point's time for `/poincare`. Messages that describe a whole case
 //! (`/stability/*`, `/summary`, `/failure`) carry no time of their own and take the next nanosecond
-//! after the case's previous message. Sweep-level messages (`/sweep`) take the slot after all planned
+//! after the case's previous message. Sweep-level messages (`/sweep`, then `/map`) take the slot after all planned
 //! cases. Within a case (and within the sweep level) log_time is strictly increasing:
 //! `log_time = max(candidate, previous of the same case + 1)`; across the file it is not, because
 //! points are written in completion order (MCAP readers order by log_time through the chunk indexes).
@@ -42,12 +42,13 @@ pub mod equal;
 pub mod thread;
 
 pub use messages::{
-    Bifurcation, BifurcationEvent, BifurcationKind, BistableRange, BistableReason, CaseFailure, CaseInfo,
-    CaseStart, CaseSummary, CavitationModel, ClassRange, Damper, DamperId, Direction, EventSource,
+    Bifurcation, BifurcationEvent, BifurcationKind, BistableRange, BistableReason, CaseChain, CaseFailure,
+    CaseInfo, CaseStart, CaseSummary, CavitationModel, ClassRange, Damper, DamperId, Direction, EventSource,
     FailureKind, FilmStats, FloquetMethod, FloquetResult, FloquetRole, ImpactRegime, Jump, LyapunovHistory,
-    LyapunovResult, MeshForceStats, MotionClass, PoincareSet, RecordMessage, STATE_DIM, STATE_NAMES,
-    SfdPressure, SpeedRange, StabilityChange, StateBlock, StateNames, StateRow, SupportForceStats,
-    SweepDirection, SweepMax, SweepResult, TransientEndedBy, TransientInfo,
+    LyapunovResult, MapCell, MapLayer, MapResult, MapScale, MeshForceStats, MotionClass, MultiplierRole,
+    PoincareSet, RecordMessage, STATE_DIM, STATE_NAMES, SfdPressure, SpeedRange, StabilityChange, StateBlock,
+    StateNames, StateRow, SupportForceStats, SweepDirection, SweepMax, SweepResult, TransientEndedBy,
+    TransientInfo,
 };
 pub use reader::{RawMessage, Reader, StateHistory};
 pub use stream::{RecordingStream, ScanStop, StreamReport, TailCheck};
@@ -56,10 +57,11 @@ pub use writer::{WriteSummary, Writer, WriterOptions, free_default_path, partial
 
 /// Version of the message schemas in `schemas/`, stored in the `gearsfd` metadata record.
 /// Bump it on any incompatible schema change.
-pub const SCHEMA_VERSION: &str = "2";
+/// Version 3 adds `/map`, `/case.chain` and `/sweep.chain` (maps).
+pub const SCHEMA_VERSION: &str = "3";
 
-/// Schema versions this reader understands (version 1 files are read with every version-2 field absent).
-pub const SUPPORTED_SCHEMA_VERSIONS: &[&str] = &["1", SCHEMA_VERSION];
+/// Schema versions this reader understands (older files are read with the newer fields absent).
+pub const SUPPORTED_SCHEMA_VERSIONS: &[&str] = &["1", "2", SCHEMA_VERSION];
 
 /// Name of the MCAP metadata record describing the run.
 pub const METADATA_NAME: &str = "gearsfd";
@@ -75,7 +77,7 @@ pub const MESSAGE_ENCODING: &str = "json";
 pub const SCHEMA_ENCODING: &str = "jsonschema";
 
 /// All topics with their schema names and schema text, in documentation order.
-pub const TOPICS: [(&str, &str, &str); 9] = [
+pub const TOPICS: [(&str, &str, &str); 10] = [
     (CaseInfo::TOPIC, CaseInfo::SCHEMA_NAME, CaseInfo::SCHEMA_JSON),
     (StateBlock::TOPIC, StateBlock::SCHEMA_NAME, StateBlock::SCHEMA_JSON),
     (PoincareSet::TOPIC, PoincareSet::SCHEMA_NAME, PoincareSet::SCHEMA_JSON),
@@ -85,6 +87,7 @@ pub const TOPICS: [(&str, &str, &str); 9] = [
     (CaseSummary::TOPIC, CaseSummary::SCHEMA_NAME, CaseSummary::SCHEMA_JSON),
     (CaseFailure::TOPIC, CaseFailure::SCHEMA_NAME, CaseFailure::SCHEMA_JSON),
     (SweepResult::TOPIC, SweepResult::SCHEMA_NAME, SweepResult::SCHEMA_JSON),
+    (MapResult::TOPIC, MapResult::SCHEMA_NAME, MapResult::SCHEMA_JSON),
 ];
 
 /// What the producer tells the writer about the run; stored in the `gearsfd` metadata record.
@@ -100,6 +103,11 @@ pub struct RunInfo {
     pub plan_json: Option<String>,
     /// Number of planned cases: case k has log_time slot k; sweep-level messages take slot `case_slots`.
     pub case_slots: u64,
+    /// v3: SHA-256 (hex) of the resolved configuration, the plan and the software version (maps): shards
+    /// of one map share it.
+    pub plan_digest: Option<String>,
+    /// v3: the shard this file holds, as JSON (a shard of a map; absent in complete and merged files).
+    pub shard_json: Option<String>,
 }
 
 /// The `gearsfd` metadata record of a recording.
@@ -117,6 +125,10 @@ pub struct RecordingMetadata {
     pub preset: Option<String>,
     /// v2: the plan as JSON.
     pub plan_json: Option<String>,
+    /// v3: the plan digest (maps).
+    pub plan_digest: Option<String>,
+    /// v3: the shard this file holds, as JSON (shards of a map only).
+    pub shard_json: Option<String>,
 }
 
 /// How the producer ended the file (the `gearsfd.end` metadata record).

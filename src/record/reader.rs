@@ -365,6 +365,11 @@ impl Reader {
     pub fn sweeps(&self) -> Result<Vec<SweepResult>, RecordError> {
         self.read_all()
     }
+
+    /// All `/map` messages (v3), in file order.
+    pub fn maps(&self) -> Result<Vec<super::MapResult>, RecordError> {
+        self.read_all()
+    }
 }
 
 /// Decode one raw message as `M`, checking its schema name.
@@ -483,6 +488,8 @@ pub(super) fn parse_metadata(
         config_toml: get("config_toml")?,
         preset: map.get("preset").cloned(),
         plan_json: map.get("plan").cloned(),
+        plan_digest: map.get("plan_digest").cloned(),
+        shard_json: map.get("shard").cloned(),
     })
 }
 

@@ -7,8 +7,8 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use super::messages::{
-    CaseFailure, CaseInfo, CaseSummary, FloquetResult, LyapunovResult, PoincareSet, SfdPressure, StateBlock,
-    SweepResult,
+    CaseFailure, CaseInfo, CaseSummary, FloquetResult, LyapunovResult, MapResult, PoincareSet, SfdPressure,
+    StateBlock, SweepResult,
 };
 use super::{RecordError, WriteSummary, Writer};
 
@@ -35,6 +35,8 @@ pub enum AnyMessage {
     Failure(CaseFailure),
     #[allow(missing_docs)]
     Sweep(SweepResult),
+    #[allow(missing_docs)]
+    Map(MapResult),
     /// A message copied from another recording with its log_time (resume, merge).
     Raw {
         /// Topic.
@@ -61,6 +63,7 @@ impl AnyMessage {
             Self::Summary(m) => w.write(m).map(drop),
             Self::Failure(m) => w.write(m).map(drop),
             Self::Sweep(m) => w.write(m).map(drop),
+            Self::Map(m) => w.write(m).map(drop),
             Self::Raw { topic, log_time_ns, case_id, data } => {
                 w.write_raw(topic, *log_time_ns, *case_id, data)
             }

@@ -244,6 +244,12 @@ impl<W: Write + Seek> Writer<W> {
         if let Some(p) = &run.plan_json {
             metadata.insert("plan".to_owned(), p.clone());
         }
+        if let Some(p) = &run.plan_digest {
+            metadata.insert("plan_digest".to_owned(), p.clone());
+        }
+        if let Some(p) = &run.shard_json {
+            metadata.insert("shard".to_owned(), p.clone());
+        }
         mcap.write_metadata(&Metadata { name: METADATA_NAME.to_owned(), metadata }).map_err(mcap_err)?;
 
         // All channels up front, so channel ids are the same in every recording.

@@ -14,8 +14,8 @@ use crate::produce::{
     CaseOutcome, CasePlace, Grouping, ProduceError, RecordedCase, convert, run_recorded_case,
 };
 use crate::record::{
-    AnyMessage, Bifurcation, CaseInfo, CaseSummary, FloquetResult, FloquetRole, MotionClass, PoincareSet,
-    STATE_DIM, StateBlock,
+    AnyMessage, Bifurcation, CaseChain, CaseInfo, CaseSummary, FloquetResult, FloquetRole, MapCell,
+    MotionClass, MultiplierRole, PoincareSet, STATE_DIM, StateBlock,
 };
 
 fn stability_of(b: Bifurcation) -> Stability {
@@ -75,6 +75,7 @@ impl<'a> PointMessages<'a> {
                 AnyMessage::Pressure(_)
                 | AnyMessage::Lyapunov(_)
                 | AnyMessage::Sweep(_)
+                | AnyMessage::Map(_)
                 | AnyMessage::Raw { .. } => {}
             }
         }
@@ -158,6 +159,59 @@ pub fn point_summary(m: &PointMessages<'_>) -> Option<PointSummary> {
     })
 }
 
+/// The map's view of one recorded point (a `/map` cell), from its messages like [`point_summary`]. `None`
+/// when the point is incomplete.
+pub fn map_cell(m: &PointMessages<'_>) -> Option<MapCell> {
+    m.case?;
+    let empty = MapCell {
+        failed: false,
+        motion_class: MotionClass::Unclassified,
+        period_n: None,
+        lambda_1_s: None,
+        max_multiplier: None,
+        multiplier_role: None,
+        ppv_x1_um: None,
+        ppv_y1_um: None,
+        support_force_max_n: None,
+    };
+    if m.failed {
+        return Some(MapCell { failed: true, ..empty });
+    }
+    let s = m.summary?;
+    let role = |r: FloquetRole| m.floquet.iter().find(|f| f.role == Some(r));
+    let (max_multiplier, multiplier_role) =
+        match (role(FloquetRole::Attractor), role(FloquetRole::SteadyState)) {
+            (Some(f), _) => (Some(f.max_modulus), Some(MultiplierRole::Attractor)),
+            (None, Some(f)) => (Some(f.max_modulus), Some(MultiplierRole::SteadyState)),
+            (None, None) => (None, None),
+        };
+    Some(MapCell {
+        motion_class: s.motion_class,
+        period_n: s.period_n,
+        lambda_1_s: s.lambda_max_1_s,
+        max_multiplier,
+        multiplier_role,
+        ppv_x1_um: s.ppv_um.get("x1_m").copied(),
+        ppv_y1_um: s.ppv_um.get("y1_m").copied(),
+        support_force_max_n: s.support_force.as_ref().map(|f| [f[0].max_n, f[1].max_n, f[2].max_n]),
+        ..empty
+    })
+}
+
+/// A finished point as the sweep-level and map-level results see it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GearPoint {
+    /// For `/sweep`.
+    pub summary: PointSummary,
+    /// For `/map`.
+    pub cell: MapCell,
+}
+
+/// [`point_summary`] and [`map_cell`] of one recorded point.
+pub fn gear_point(m: &PointMessages<'_>) -> Option<GearPoint> {
+    Some(GearPoint { summary: point_summary(m)?, cell: map_cell(m)? })
+}
+
 /// Names of the extra quantities of a gear [`PointSummary`] (largest transmitted |F| per support).
 pub const EXTRA: [&str; 3] = ["support_1", "support_2", "gear4_bearing"];
 
@@ -203,8 +257,8 @@ pub struct GearChain<'a> {
     pub chain: &'a Chain,
     /// Hands a finished point's group to the recording.
     pub emit: &'a (dyn Fn(Vec<AnyMessage>) -> Result<(), crate::record::thread::WriterStopped> + Sync),
-    /// Summaries of the solved points, in chain order.
-    pub points: Vec<PointSummary>,
+    /// The solved points, in chain order.
+    pub points: Vec<GearPoint>,
     /// Called after each finished point (progress).
     pub on_point: &'a (dyn Fn() + Sync),
 }
@@ -319,7 +373,15 @@ impl PointSolver for GearChain<'_> {
                 }
             }
         };
-        if let Some(p) = point_summary(&PointMessages::of(&group)) {
+        // A map chain's configuration value belongs to the chain: it goes on the point's /case here.
+        if let Some(v) = &chain.variant {
+            for m in &mut group {
+                if let AnyMessage::Case(c) = m {
+                    c.chain = Some(CaseChain { key: v.key.clone(), value: v.value });
+                }
+            }
+        }
+        if let Some(p) = gear_point(&PointMessages::of(&group)) {
             self.points.push(p);
         }
         (self.emit)(group)?;

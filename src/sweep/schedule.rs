@@ -4,11 +4,10 @@
 //! computed from the same inputs whichever thread runs it, and it is recorded in its own slot.
 
 use super::continuation::{ChainStart, run_chain};
-use super::events::PointSummary;
-use super::gear::GearChain;
+use super::gear::{GearChain, GearPoint};
 use super::plan::Plan;
 use crate::case::{Completion, Interrupt, Setup};
-use crate::config::{DamperKind, RunConfig};
+use crate::config::RunConfig;
 use crate::produce::ProduceError;
 use crate::record::AnyMessage;
 use crate::record::thread::WriterStopped;
@@ -18,32 +17,34 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// What the chains produced.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScheduleOutcome {
-    /// Per chain (plan order): the summaries of all its points (reused and computed), chain order.
-    pub chains: Vec<Vec<PointSummary>>,
+    /// Per chain (plan order): all its points (reused and computed), chain order; empty for chains not
+    /// selected.
+    pub chains: Vec<Vec<GearPoint>>,
     /// Whether the run was interrupted.
     pub interrupted: bool,
     /// Worker threads that ran chains.
     pub threads_used: usize,
 }
 
-/// Relative cost of a chain's points: the SFD film makes each model evaluation about 5 times dearer
-/// (0.73 µs against 0.15 µs for the RHS and Jacobian, `cargo bench --bench core`).
-fn cost(d: DamperKind) -> usize {
-    match d {
-        DamperKind::Sfd => 5,
-        DamperKind::Linear | DamperKind::None => 1,
-    }
+/// The configuration and setup of one chain (a map's chains differ in one configuration value).
+#[derive(Debug, Clone, Copy)]
+pub struct ChainEnv<'a> {
+    /// Configuration.
+    pub cfg: &'a RunConfig,
+    /// Its setup.
+    pub setup: &'a Setup,
 }
 
-/// Run the chains of `plan` from `starts` (one per chain; `reused` holds the summaries of points already
-/// in the file) on up to `threads` threads. `emit` records a finished point's group.
+/// Run the chains of `plan` that have an environment (`envs[i]`: chain i's configuration and setup; a
+/// chain without one is not part of this run, e.g. of another shard, and keeps its `reused` points) from
+/// `starts` (one per chain; `reused` holds the points already in the file) on up to `threads` threads.
+/// `emit` records a finished point's group.
 #[allow(clippy::too_many_arguments)]
 pub fn run_chains(
-    cfg: &RunConfig,
-    setup: &Setup,
+    envs: &[Option<ChainEnv<'_>>],
     plan: &Plan,
     starts: Vec<ChainStart>,
-    reused: Vec<Vec<PointSummary>>,
+    reused: Vec<Vec<GearPoint>>,
     emit: &(dyn Fn(Vec<AnyMessage>) -> Result<(), WriterStopped> + Sync),
     on_point: &(dyn Fn() + Sync),
     threads: usize,
@@ -51,17 +52,19 @@ pub fn run_chains(
 ) -> Result<ScheduleOutcome, ProduceError> {
     let n = plan.chains.len();
     // dearest first: the longest chains start early and the queue ends with cheap ones
-    let mut order: Vec<usize> = (0..n).collect();
+    let mut order: Vec<usize> = (0..n).filter(|&i| envs.get(i).is_some_and(Option::is_some)).collect();
     order.sort_by_key(|&i| {
-        let todo = plan.chains[i].case_ids.len().saturating_sub(starts[i].first);
-        std::cmp::Reverse(todo * cost(plan.chains[i].damper))
+        let c = &plan.chains[i];
+        let todo = c.case_ids.len().saturating_sub(starts[i].first) as u64;
+        (std::cmp::Reverse(todo * super::plan::point_cost(c.damper)), i)
     });
+    let todo = order.len();
     let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<Vec<PointSummary>>>> = Mutex::new(vec![None; n]);
+    let results: Mutex<Vec<Option<Vec<GearPoint>>>> = Mutex::new(vec![None; n]);
     let error: Mutex<Option<ProduceError>> = Mutex::new(None);
     let used = AtomicUsize::new(0);
     let abort = interrupt.child();
-    let workers = threads.clamp(1, n.max(1));
+    let workers = threads.clamp(1, todo.max(1));
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| {
@@ -76,6 +79,7 @@ pub fn run_chains(
                     let chain = &plan.chains[i];
                     let params: Vec<f64> =
                         chain.case_ids.iter().map(|&c| plan.cases[c as usize].speed_rpm).collect();
+                    let Some(ChainEnv { cfg, setup }) = envs[i] else { continue };
                     let mut solver =
                         GearChain { cfg, setup, plan, chain, emit, points: Vec::new(), on_point };
                     let r = run_chain(&mut solver, &params, starts[i].clone(), &abort);

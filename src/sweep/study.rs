@@ -1,21 +1,24 @@
-//! A recorded sweep or study from plan to file: the recording lifecycle, resume from an interrupted or
-//! killed recording, the chains on worker threads, and the `/sweep` message of each damper variant.
+//! A recorded sweep, study or map from plan to file: the recording lifecycle, resume from an interrupted
+//! or killed recording, the chains (of one shard) on worker threads, and the plan-level results
+//! ([`plan_results`]: the `/sweep` message of each damper variant — of each (value, damper) in a map — and
+//! a map's `/map` messages), which `gearsfd merge` computes with the same function.
 
 use super::continuation::ChainStart;
 use super::events::{Dir, EventKind, EventOptions, PointSummary, SweepEvents, refine, sweep_events};
-use super::gear::{EXTRA, GearChain, GearShooter, PointMessages, point_summary};
-use super::plan::Plan;
-use super::schedule::run_chains;
+use super::gear::{EXTRA, GearChain, GearPoint, GearShooter, PointMessages, gear_point};
+use super::map::{ChainConfigs, MapError, map_messages, plan_digest};
+use super::plan::{Plan, PlanKind, Shard, ShardInfo};
+use super::schedule::{ChainEnv, run_chains};
 use crate::case::stability::{Class, FamilySeed};
 use crate::case::{CaseError, Interrupt, LATERAL, Setup};
 use crate::config::{DamperKind, RunConfig, SweepDirectionToml};
 use crate::produce::{ProduceError, Recording, RecordingReport, convert};
 use crate::record::thread::ThreadError;
 use crate::record::{
-    AnyMessage, BifurcationEvent, BifurcationKind, BistableRange, BistableReason, CaseFailure, CaseInfo,
-    CaseSummary, ClassRange, Direction, EventSource, FloquetResult, Jump, LyapunovResult, PoincareSet,
-    RawMessage, Reader, RecordError, RecordMessage, RunInfo, SfdPressure, SpeedRange, StabilityChange,
-    StateBlock, SweepMax, SweepResult, partial_path,
+    AnyMessage, BifurcationEvent, BifurcationKind, BistableRange, BistableReason, CaseChain, CaseFailure,
+    CaseInfo, CaseSummary, ClassRange, Direction, EventSource, FloquetResult, Jump, LyapunovResult,
+    MapResult, PoincareSet, RawMessage, Reader, RecordError, RecordMessage, RunInfo, SfdPressure, SpeedRange,
+    StabilityChange, StateBlock, SweepMax, SweepResult, partial_path,
 };
 use std::path::{Path, PathBuf};
 
@@ -34,6 +37,9 @@ pub enum StudyError {
     /// The writer failed.
     #[error(transparent)]
     Thread(#[from] ThreadError),
+    /// A map chain's configuration.
+    #[error(transparent)]
+    Map(#[from] MapError),
     /// The file to resume does not belong to this plan.
     #[error(
         "--resume {}: {what} differs from this run's ({hint}; first difference: {first}); resume with the same configuration and flags, or start a new recording",
@@ -81,6 +87,10 @@ pub struct StudyRequest<'a> {
     pub force: bool,
     /// Resume this recording (FILE or FILE.partial).
     pub resume: Option<PathBuf>,
+    /// Run only this shard of the plan's chains (no plan-level results).
+    pub shard: Option<Shard>,
+    /// The map arguments that rerun a shard (recorded with the shard, for `gearsfd merge`'s rerun line).
+    pub shard_args: Vec<String>,
     /// Worker threads.
     pub threads: usize,
     /// Called after each finished point.
@@ -103,8 +113,14 @@ impl std::fmt::Debug for StudyRequest<'_> {
 pub struct StudyResult {
     /// The recording.
     pub recording: RecordingReport,
-    /// Sweep-level results per damper variant (empty when interrupted).
+    /// Sweep-level results per damper variant (empty when interrupted or for a shard).
     pub sweeps: Vec<SweepResult>,
+    /// A map's `/map` messages (empty when interrupted, for a shard, or outside maps).
+    pub maps: Vec<MapResult>,
+    /// Chains run (the shard's, or all).
+    pub chains: usize,
+    /// Points of those chains.
+    pub planned_points: usize,
     /// Points copied from the resumed file.
     pub reused: usize,
     /// Points computed.
@@ -117,6 +133,8 @@ pub struct StudyResult {
     pub threads_used: usize,
     /// Time spent building the dampers (s).
     pub setup_s: f64,
+    /// A map's plan digest.
+    pub plan_digest: Option<String>,
 }
 
 /// Decode one stored message into its typed form.
@@ -137,12 +155,12 @@ fn typed(raw: &RawMessage) -> Result<Option<AnyMessage>, RecordError> {
 
 /// The complete points of `reader` for `plan`: per chain the longest prefix of finished points (each with
 /// its `/case` and a `/summary` or `/failure`), the chain's start after it (hand-over state and family
-/// replayed as the run did), their summaries, and their raw messages per case in file order.
+/// replayed as the run did), the points, and their raw messages per case in file order.
 #[allow(clippy::type_complexity)]
 pub fn complete_points(
     reader: &Reader,
     plan: &Plan,
-) -> Result<(Vec<ChainStart>, Vec<Vec<PointSummary>>, Vec<Vec<RawMessage>>), RecordError> {
+) -> Result<(Vec<ChainStart>, Vec<Vec<GearPoint>>, Vec<Vec<RawMessage>>), RecordError> {
     let n = plan.cases.len();
     let mut per_case: Vec<Vec<RawMessage>> = vec![Vec::new(); n];
     for m in reader.all_messages() {
@@ -164,10 +182,10 @@ pub fn complete_points(
                 raws.iter().filter_map(|r| typed(r).transpose()).collect::<Result<_, _>>()?;
             let m = PointMessages::of(&group);
             let finished = m.case.is_some() && (m.summary.is_some() || m.failed);
-            let Some(p) = finished.then(|| point_summary(&m)).flatten() else { break };
+            let Some(p) = finished.then(|| gear_point(&m)).flatten() else { break };
             if let Some(s) = m.summary.and_then(|s| s.end_state) {
                 start.state = Some(s.to_vec());
-                start.family = p.family.as_ref().map(|f| FamilySeed { ..f.seed.clone() });
+                start.family = p.summary.family.as_ref().map(|f| FamilySeed { ..f.seed.clone() });
             }
             start.first = index + 1;
             points.push(p);
@@ -194,10 +212,26 @@ pub fn sweep_message(
     bwd: Option<&[PointSummary]>,
     ev: &SweepEvents,
 ) -> SweepResult {
+    let group: Vec<u32> = plan.chains.iter().filter(|c| c.damper == damper).map(|c| c.index).collect();
+    twins_message(plan, &group, fwd, bwd, ev)
+}
+
+/// The `/sweep` message of the twin chains `group` (one damper, one configuration value; forward and/or
+/// backward) from their points.
+fn twins_message(
+    plan: &Plan,
+    group: &[u32],
+    fwd: Option<&[PointSummary]>,
+    bwd: Option<&[PointSummary]>,
+    ev: &SweepEvents,
+) -> SweepResult {
+    let first = group.first().map(|&i| &plan.chains[i as usize]);
+    let damper = first.map_or(DamperKind::None, |c| c.damper);
     let ids = |d: SweepDirectionToml| {
-        plan.chains
+        group
             .iter()
-            .find(|c| c.damper == damper && c.direction == d)
+            .map(|&i| &plan.chains[i as usize])
+            .find(|c| c.direction == d)
             .map(|c| {
                 // case id per speed of the grid, increasing
                 let mut v: Vec<(f64, u32)> =
@@ -288,6 +322,9 @@ pub fn sweep_message(
                 value: m.value,
             })
             .collect(),
+        chain: first
+            .and_then(|c| c.variant.as_ref())
+            .map(|v| CaseChain { key: v.key.clone(), value: v.value }),
     }
 }
 
@@ -300,33 +337,42 @@ pub fn event_options(cfg: &RunConfig) -> EventOptions {
     }
 }
 
-/// The `/sweep` messages of all damper variants of `plan` from the chains' points (plan order), refined
-/// along the families with the model when `refine` is given.
-pub fn sweep_messages(
-    cfg: &RunConfig,
+/// The plan-level results from the points of every chain (plan order, each in chain order): one `/sweep`
+/// per twin group ([`Plan::twins`]: per damper variant in a study, per (value, damper) in a map), refined
+/// along the families with the model when `refine_with` holds the setups (per configuration of
+/// `configs`), and a map's `/map` messages ([`map_messages`]). `gearsfd map` and `gearsfd merge` both
+/// call this, so a merged recording equals the unsharded one.
+pub fn plan_results(
+    configs: &ChainConfigs,
     plan: &Plan,
-    chains: &[Vec<PointSummary>],
-    refine_with: Option<&Setup>,
-) -> Result<Vec<SweepResult>, CaseError> {
-    let o = event_options(cfg);
-    let mut out = Vec::new();
-    for &damper in &plan.dampers {
+    chains: &[Vec<GearPoint>],
+    refine_with: Option<&[Option<Setup>]>,
+) -> Result<(Vec<SweepResult>, Vec<MapResult>), CaseError> {
+    let o = event_options(&configs.configs[0]);
+    let summaries: Vec<Vec<PointSummary>> =
+        chains.iter().map(|c| c.iter().map(|p| p.summary.clone()).collect()).collect();
+    let mut sweeps = Vec::new();
+    for group in plan.twins() {
         let pts = |d: SweepDirectionToml| {
-            plan.chains
+            group
                 .iter()
-                .position(|c| c.damper == damper && c.direction == d)
-                .map(|i| chains[i].as_slice())
+                .find(|&&i| plan.chains[i as usize].direction == d)
+                .and_then(|&i| summaries.get(i as usize))
+                .map(Vec::as_slice)
         };
         let (f, b) = (pts(SweepDirectionToml::Forward), pts(SweepDirectionToml::Backward));
         let mut ev = sweep_events(f, b, &o);
-        if let Some(setup) = refine_with {
+        let k = configs.of_chain[group[0] as usize];
+        if let Some(Some(setup)) = refine_with.and_then(|s| s.get(k)) {
+            let cfg = &configs.configs[k];
+            let damper = plan.chains[group[0] as usize].damper;
             let opts = GearChain::options(cfg, plan, plan.speeds_rpm[0]);
             let mut shooter = GearShooter { cfg, setup, damper, opts: &opts };
             refine(&mut ev, f, b, &mut shooter, cfg.study.refine_tolerance_rpm)?;
         }
-        out.push(sweep_message(plan, damper, f, b, &ev));
+        sweeps.push(twins_message(plan, &group, f, b, &ev));
     }
-    Ok(out)
+    Ok((sweeps, map_messages(plan, chains, &o)))
 }
 
 fn aside(path: &Path) -> PathBuf {
@@ -340,13 +386,33 @@ fn aside(path: &Path) -> PathBuf {
 pub fn run_study(req: StudyRequest<'_>) -> Result<StudyResult, StudyError> {
     let cfg = req.cfg;
     let plan = &req.plan;
+    let config_toml = cfg.to_toml();
+    let plan_json = plan.to_json();
+    // the chains of this run: one shard's, or all
+    let selected: Vec<u32> = match req.shard {
+        Some(s) => plan.shard(s),
+        None => (0..plan.chains.len() as u32).collect(),
+    };
+    let digest = (plan.kind == PlanKind::Map)
+        .then(|| plan_digest(&config_toml, &plan_json, env!("CARGO_PKG_VERSION")));
     let run = RunInfo {
         command_line: req.command_line.clone(),
-        config_toml: cfg.to_toml(),
+        config_toml,
         preset: req.preset.clone(),
-        plan_json: Some(plan.to_json()),
+        plan_json: Some(plan_json),
         case_slots: plan.cases.len() as u64,
+        plan_digest: digest.clone(),
+        shard_json: req.shard.map(|s| {
+            ShardInfo {
+                index: s.index,
+                count: s.count,
+                chains: selected.clone(),
+                args: req.shard_args.clone(),
+            }
+            .to_json()
+        }),
     };
+    let configs = ChainConfigs::resolve(cfg, plan)?;
     // Resume: read the source, check it is this plan, move it aside.
     let mut source: Option<(PathBuf, Reader)> = None;
     if let Some(path) = &req.resume {
@@ -393,6 +459,18 @@ pub fn run_study(req: StudyRequest<'_>) -> Result<StudyResult, StudyError> {
                 ),
             });
         }
+        if meta.shard_json != run.shard_json {
+            return Err(StudyError::ResumeMismatch {
+                path: path.clone(),
+                what: "the shard",
+                hint: "same --shard and map arguments",
+                first: format!(
+                    "{:?} vs {:?}",
+                    meta.shard_json.as_deref().unwrap_or("(none)"),
+                    run.shard_json.as_deref().unwrap_or("(none)")
+                ),
+            });
+        }
         let moved = aside(&from);
         std::fs::rename(&from, &moved)
             .map_err(|source| StudyError::ResumeIo { path: from.clone(), source })?;
@@ -400,8 +478,17 @@ pub fn run_study(req: StudyRequest<'_>) -> Result<StudyResult, StudyError> {
     }
     let rec = Recording::start(&req.out, &run, req.force, req.interrupt)?;
     let start = std::time::Instant::now();
-    let setup = Setup::for_dampers(cfg, &plan.dampers)?;
+    let setups = configs.setups(plan, &selected)?;
     let setup_s = start.elapsed().as_secs_f64();
+    let envs: Vec<Option<ChainEnv<'_>>> = (0..plan.chains.len())
+        .map(|i| {
+            let k = configs.of_chain[i];
+            setups[k]
+                .as_ref()
+                .filter(|_| selected.contains(&(i as u32)))
+                .map(|setup| ChainEnv { cfg: &configs.configs[k], setup })
+        })
+        .collect();
     let (starts, reused, copied) = match &source {
         Some((_, reader)) => complete_points(reader, plan)?,
         None => {
@@ -422,8 +509,7 @@ pub fn run_study(req: StudyRequest<'_>) -> Result<StudyResult, StudyError> {
         rec.emit(group).map_err(ProduceError::from)?;
     }
     let emit = |g: Vec<AnyMessage>| rec.emit(g);
-    let outcome =
-        run_chains(cfg, &setup, plan, starts, reused, &emit, req.on_point, req.threads, req.interrupt);
+    let outcome = run_chains(&envs, plan, starts, reused, &emit, req.on_point, req.threads, req.interrupt);
     let outcome = match outcome {
         Ok(o) => o,
         // A stopped writer's own error (e.g. a full disk) is the one to report.
@@ -439,15 +525,19 @@ pub fn run_study(req: StudyRequest<'_>) -> Result<StudyResult, StudyError> {
         }
     };
     let total: usize = outcome.chains.iter().map(Vec::len).sum();
-    let failed = outcome.chains.iter().flatten().filter(|p| p.failed).count();
-    let sweeps = if outcome.interrupted {
-        Vec::new()
+    let failed = outcome.chains.iter().flatten().filter(|p| p.summary.failed).count();
+    let (sweeps, maps) = if outcome.interrupted || req.shard.is_some() {
+        (Vec::new(), Vec::new())
     } else {
-        let sweeps = sweep_messages(cfg, plan, &outcome.chains, cfg.study.refine.then_some(&setup))?;
+        let refine_with = cfg.study.refine.then_some(setups.as_slice());
+        let (sweeps, maps) = plan_results(&configs, plan, &outcome.chains, refine_with)?;
         for s in &sweeps {
             rec.emit(vec![AnyMessage::Sweep(s.clone())]).map_err(ProduceError::from)?;
         }
-        sweeps
+        for m in &maps {
+            rec.emit(vec![AnyMessage::Map(m.clone())]).map_err(ProduceError::from)?;
+        }
+        (sweeps, maps)
     };
     let recording = rec.finish()?;
     if let Some((moved, _)) = source {
@@ -457,6 +547,10 @@ pub fn run_study(req: StudyRequest<'_>) -> Result<StudyResult, StudyError> {
     Ok(StudyResult {
         recording,
         sweeps,
+        maps,
+        chains: selected.len(),
+        planned_points: selected.iter().map(|&i| plan.chains[i as usize].case_ids.len()).sum(),
+        plan_digest: digest,
         reused: n_reused,
         computed: total - n_reused,
         failed,

@@ -26,6 +26,7 @@ pub fn run_info() -> RunInfo {
         preset: Some("default".to_owned()),
         plan_json: Some("{\"kind\":\"sweep\"}".to_owned()),
         case_slots: 64,
+        ..RunInfo::default()
     }
 }
 
@@ -46,6 +47,7 @@ pub fn case(case_id: u32, speed_rpm: f64) -> CaseInfo {
         state_recorded_periods: 64,
         damper: Some(Damper::Sfd),
         chain_index: Some(0),
+        chain: Some(gearsfd::record::CaseChain { key: "sfd.clearance_m".into(), value: 1.2e-4 }),
         point_index: Some(case_id),
         start: Some(CaseStart::Handover),
         window_periods: Some(200),
@@ -301,6 +303,60 @@ pub fn sweep(case_ids: Vec<u32>) -> SweepResult {
             speed_rpm: 2000.0,
             value: 25.0,
         }],
+        chain: Some(gearsfd::record::CaseChain {
+            key: "supports.cage_stiffness_n_m[*]".into(),
+            value: 2.5e6,
+        }),
+    }
+}
+
+/// A `/map` of 2 values × 3 speeds, both directions, every optional cell field present in one cell.
+pub fn map() -> gearsfd::record::MapResult {
+    use gearsfd::record::{MapCell, MapLayer, MapResult, MapScale, MultiplierRole};
+    let full = MapCell {
+        failed: false,
+        motion_class: MotionClass::Periodic,
+        period_n: Some(2),
+        lambda_1_s: Some(-12.5),
+        max_multiplier: Some(0.93),
+        multiplier_role: Some(MultiplierRole::Attractor),
+        ppv_x1_um: Some(14.2),
+        ppv_y1_um: Some(3.5),
+        support_force_max_n: Some([120.0, 240.0, 1e3]),
+    };
+    let failed = MapCell {
+        failed: true,
+        motion_class: MotionClass::Unclassified,
+        period_n: None,
+        lambda_1_s: None,
+        max_multiplier: None,
+        multiplier_role: None,
+        ppv_x1_um: None,
+        ppv_y1_um: None,
+        support_force_max_n: None,
+    };
+    let cells = vec![vec![full.clone(), full.clone(), failed], vec![full.clone(), full.clone(), full]];
+    MapResult {
+        damper: Damper::Sfd,
+        label: "with_sfd".into(),
+        key: "sfd.clearance_m".into(),
+        scale: MapScale::Linear,
+        values: vec![1e-4, 1.5e-4],
+        depends_on_key: true,
+        speeds_rpm: vec![1000.0, 2000.0, 3000.0],
+        directions: vec![
+            MapLayer {
+                direction: Direction::Forward,
+                case_ids: vec![vec![0, 1, 2], vec![6, 7, 8]],
+                cells: cells.clone(),
+            },
+            MapLayer {
+                direction: Direction::Backward,
+                case_ids: vec![vec![5, 4, 3], vec![11, 10, 9]],
+                cells,
+            },
+        ],
+        bistable: vec![vec![false, true, false], vec![false, false, false]],
     }
 }
 

@@ -6,6 +6,7 @@
 //! else succeeded.
 
 mod case_args;
+mod map;
 mod modes;
 mod output;
 mod params;
@@ -44,6 +45,11 @@ enum Command {
     Sweep(study::OneSweepArgs),
     /// Linearised natural frequencies, damping ratios and critical speeds (Campbell table).
     Modes(modes::Args),
+    /// A stability map: studies over the values of one configuration key (motion class, λ1, max|μ|, PPV,
+    /// transmitted force, bistability over value × speed), recorded; `--shard I/N` runs one shard.
+    Map(map::MapArgs),
+    /// Merge the shards of a map (gearsfd map --shard I/N) into the recording the unsharded map writes.
+    Merge(map::MergeArgs),
 }
 
 /// How a command ended (errors are separate: exit 1, or 2 for usage).
@@ -79,6 +85,8 @@ fn main() -> ExitCode {
         Command::Study(a) => study::main_study(a),
         Command::Sweep(a) => study::main_sweep(a),
         Command::Modes(a) => modes::main(a),
+        Command::Map(a) => map::main_map(a),
+        Command::Merge(a) => map::main_merge(a),
     };
     match result {
         Ok(Outcome::Complete) => ExitCode::SUCCESS,

@@ -118,6 +118,7 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
         preset,
         plan_json: Some(plan.to_string()),
         case_slots: 1,
+        ..RunInfo::default()
     };
     // the file, its header and metadata exist before anything is computed (the SFD tables included)
     let rec = Recording::start(&path, &run, a.force, &interrupt)?;

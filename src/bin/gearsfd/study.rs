@@ -128,7 +128,7 @@ pub struct OneSweepArgs {
 /// The longest history `--history-periods` may ask for.
 const MAX_HISTORY_PERIODS: u32 = 100_000;
 
-fn parse_grid(text: &str) -> Result<(f64, f64, f64), Usage> {
+pub fn parse_grid(text: &str) -> Result<(f64, f64, f64), Usage> {
     let bad = || {
         Usage(format!(
             "--rpm {text}: expected LO:HI:STEP in rpm, e.g. 2000:20000:200, with 0 < LO ≤ HI ≤ 1e6 and STEP > 0"
@@ -257,6 +257,8 @@ fn run(mode: PlanKind, s: &SweepArgs, dampers: Vec<DamperKind>) -> anyhow::Resul
         out,
         force: s.force,
         resume: s.resume.clone(),
+        shard: None,
+        shard_args: Vec::new(),
         threads,
         on_point: &tick,
         interrupt: &interrupt,

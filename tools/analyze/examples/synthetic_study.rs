@@ -49,6 +49,7 @@ fn main() -> anyhow::Result<()> {
                     state_recorded_periods: periods as u32,
                     damper: None,
                     chain_index: None,
+                    chain: None,
                     point_index: None,
                     start: None,
                     window_periods: None,

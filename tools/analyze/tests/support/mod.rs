@@ -58,6 +58,7 @@ impl Synthetic {
             state_recorded_periods: PERIODS as u32,
             damper: None,
             chain_index: None,
+            chain: None,
             point_index: None,
             start: None,
             window_periods: None,
