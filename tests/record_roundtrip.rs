@@ -209,8 +209,10 @@ fn topics_and_schema_names_are_the_documented_ones() {
             "/stability/lyapunov",
             "/summary",
             "/failure",
-            "/sweep"
+            "/sweep",
+            "/map"
         ]
     );
     assert_eq!(gearsfd::record::StateBlock::SCHEMA_NAME, "gearsfd.StateBlock");
+    assert_eq!(gearsfd::record::MapResult::SCHEMA_NAME, "gearsfd.MapResult");
 }

@@ -72,6 +72,13 @@ pub fn map_plan(
             views[k].push(used_by(&t, d));
         }
     }
+    // one more value, different from all, so that a one-value map also knows what depends on the key
+    let probe = axis.values.iter().fold(1.0_f64, |m, v| m.max(v.abs())) * 2.0;
+    let t =
+        vary(base, key, probe).map_err(|source| MapError::Value { key: key.into(), value: probe, source })?;
+    for (k, &d) in dampers.iter().enumerate() {
+        views[k].push(used_by(&t, d));
+    }
     axis.dependent =
         dampers.iter().zip(&views).filter(|(_, v)| v.iter().any(|x| *x != v[0])).map(|(d, _)| *d).collect();
     if axis.dependent.is_empty() {
