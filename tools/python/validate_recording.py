@@ -48,7 +48,7 @@ import jsonschema
 
 import gearsfd_mcap as G
 
-SUPPORTED_SCHEMA_VERSIONS = {"1"}
+SUPPORTED_SCHEMA_VERSIONS = {"1", "2", "3"}
 METADATA_KEYS = ("software_version", "schema_version", "command_line", "config_toml")
 # topic -> schema name (schemas/README.md); /failure arrives with schema version 2
 TOPICS = {
@@ -60,6 +60,8 @@ TOPICS = {
     "/stability/lyapunov": "gearsfd.LyapunovResult",
     "/summary": "gearsfd.CaseSummary",
     "/sweep": "gearsfd.SweepResult",
+    "/failure": "gearsfd.CaseFailure",
+    "/map": "gearsfd.MapResult",
 }
 FINISHING_TOPICS = ("/summary", "/failure")
 MAX_REPORTED = 20
