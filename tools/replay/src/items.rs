@@ -1,0 +1,121 @@
+//! What the mapping produces: a list of (entity path, timeline values, component arrays), free of
+//! any viewer type. [`crate::sink`] turns each [`Item`] into Rerun calls; tests inspect the list.
+
+/// Timeline of the per-case histories: simulated time of the case, a duration in seconds.
+pub const SIM_TIME: &str = "sim_time";
+
+/// Timeline of the sweep-level series: the case's shaft speed in rpm, rounded to an integer
+/// (Rerun has no float timeline; sequence timelines are integers).
+pub const SPEED_RPM: &str = "speed_rpm";
+
+/// An RGBA colour.
+pub type Rgba = [u8; 4];
+
+/// Where the rows of an item sit in time.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Index {
+    /// Static data: one row on every timeline.
+    Static,
+    /// One row per value, on [`SIM_TIME`] (seconds).
+    SimTime(Vec<f64>),
+    /// One row per value, on [`SPEED_RPM`] (integer rpm).
+    SpeedRpm(Vec<i64>),
+}
+
+/// The component arrays of an item.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Data {
+    /// One scalar per row (`Scalars`, sent in bulk as a column of unit batches).
+    Scalars(Vec<f64>),
+    /// Name and colour of the series at this entity (`SeriesLines`, plus `SeriesPoints` with
+    /// `markers`), static.
+    SeriesStyle {
+        /// Series name shown in the legend.
+        name: String,
+        /// Line / marker colour.
+        color: Rgba,
+        /// Also draw a marker at every value (needed where a series may have one point only).
+        markers: bool,
+    },
+    /// Polylines (`LineStrips2D`).
+    LineStrips2D {
+        /// The strips, each a list of (x, y).
+        strips: Vec<Vec<[f32; 2]>>,
+        /// Colour of every strip.
+        color: Rgba,
+        /// Line radius in UI points.
+        radius_ui: f32,
+    },
+    /// Points (`Points2D`).
+    Points2D {
+        /// Positions (x, y).
+        positions: Vec<[f32; 2]>,
+        /// Colour of every point.
+        color: Rgba,
+        /// Point radius in UI points.
+        radius_ui: f32,
+    },
+    /// A colour-mapped field (`DepthImage` with a colormap): `values[row * width + col]`.
+    DepthImage {
+        /// Pixels per row.
+        width: u32,
+        /// Rows.
+        height: u32,
+        /// Pixel values, row-major.
+        values: Vec<f32>,
+        /// Value range mapped onto the colormap.
+        range: [f64; 2],
+    },
+    /// A markdown document (`TextDocument`).
+    TextDocument(String),
+}
+
+/// One unit of the mapping: an entity path, its timeline values and its component arrays.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Item {
+    /// Rerun entity path, `/`-separated, without a leading `/`.
+    pub path: String,
+    /// Timeline values of the rows.
+    pub index: Index,
+    /// Component arrays.
+    pub data: Data,
+}
+
+impl Item {
+    /// Number of rows this item becomes in the recording (1 for static data).
+    pub fn rows(&self) -> usize {
+        match &self.index {
+            Index::Static => 1,
+            Index::SimTime(t) => t.len(),
+            Index::SpeedRpm(s) => s.len(),
+        }
+    }
+
+    /// Rough size of the component data in bytes (for the size estimate and the progress bar).
+    pub fn payload_bytes(&self) -> usize {
+        let index = match &self.index {
+            Index::Static => 0,
+            Index::SimTime(t) => 8 * t.len(),
+            Index::SpeedRpm(s) => 8 * s.len(),
+        };
+        let data = match &self.data {
+            Data::Scalars(v) => 8 * v.len(),
+            Data::SeriesStyle { name, .. } => name.len() + 8,
+            Data::LineStrips2D { strips, .. } => strips.iter().map(|s| 8 * s.len()).sum(),
+            Data::Points2D { positions, .. } => 8 * positions.len(),
+            Data::DepthImage { values, .. } => 4 * values.len(),
+            Data::TextDocument(text) => text.len(),
+        };
+        index + data
+    }
+}
+
+/// Number of rows per entity path over a list of items (a path may get several items, e.g. the
+/// scalars and the static series style).
+pub fn rows_per_path(items: &[Item]) -> std::collections::BTreeMap<String, usize> {
+    let mut rows = std::collections::BTreeMap::new();
+    for item in items {
+        *rows.entry(item.path.clone()).or_insert(0) += item.rows();
+    }
+    rows
+}

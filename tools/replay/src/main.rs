@@ -1,0 +1,306 @@
+//! `gearsfd-replay`: replay a gearsfd recording in the Rerun viewer (see README.md).
+//!
+//! Exit codes: 0 complete; 1 failure; 2 usage; 3 finished on a recovered (interrupted or
+//! truncated) input; 130 interrupted by the user. A closed stdout pipe exits 0 silently.
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use clap::Parser;
+use gearsfd::record::{EndStatus, Reader, RecordError};
+use gearsfd_replay::items::rows_per_path;
+use gearsfd_replay::mapping::{self, CaseView};
+use gearsfd_replay::select::{self, Selection};
+use gearsfd_replay::sink;
+
+/// Default gRPC proxy of a running viewer.
+const DEFAULT_CONNECT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
+
+/// Replays of at most one case with fewer JSON bytes than this report no progress (they take
+/// well under a second; the reference run replays in 0.02 s).
+const SMALL_REPLAY_JSON_BYTES: u64 = 4_000_000;
+
+/// How long a connected or spawned viewer gets to take the data before giving up.
+const FLUSH_TIMEOUT: Duration = Duration::from_secs(60);
+
+/// Replay a gearsfd MCAP recording in the Rerun viewer: state histories, orbits, Poincaré
+/// sections, Floquet multipliers, SFD pressure fields, summaries and the sweep plots.
+#[derive(Debug, Parser)]
+#[command(name = "gearsfd-replay", version, about)]
+#[command(group = clap::ArgGroup::new("sink").required(true).multiple(false))]
+struct Cli {
+    /// The recording (.mcap) written by gearsfd.
+    file: PathBuf,
+    /// Write a Rerun recording (.rrd) to this file.
+    #[arg(long, value_name = "OUT.rrd", group = "sink")]
+    save: Option<PathBuf>,
+    /// Stream to a running viewer's gRPC proxy.
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = DEFAULT_CONNECT_URL, group = "sink")]
+    connect: Option<String>,
+    /// Start a native viewer (`rerun` on PATH, listening on 127.0.0.1 only) and stream to it.
+    #[arg(long, group = "sink")]
+    spawn: bool,
+    /// Replay only this case.
+    #[arg(long, value_name = "ID", conflicts_with_all = ["rpm", "damper", "direction"])]
+    case: Option<u32>,
+    /// Replay the cases at this speed (within 0.5 rpm).
+    #[arg(long, value_name = "N")]
+    rpm: Option<f64>,
+    /// Replay the cases of this damper variant (sfd, none, linear).
+    #[arg(long, value_name = "D")]
+    damper: Option<String>,
+    /// Replay the cases of this sweep direction (forward, backward, none).
+    #[arg(long, value_name = "R")]
+    direction: Option<String>,
+    /// Replay the whole file even if it has more than 50 cases or an estimated .rrd over 500 MB.
+    #[arg(long)]
+    all: bool,
+    /// No progress on stderr.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+/// How the run ended, decided once in `main`.
+enum Outcome {
+    Complete,
+    Recovered,
+    Interrupted,
+}
+
+/// A failure with its exit code (1 failure, 2 usage).
+struct Failure {
+    code: u8,
+    error: anyhow::Error,
+}
+
+macro_rules! failure_from {
+    ($($t:ty),*) => {$(
+        impl From<$t> for Failure {
+            fn from(e: $t) -> Self {
+                Failure { code: 1, error: e.into() }
+            }
+        }
+    )*};
+}
+failure_from!(anyhow::Error, RecordError, mapping::MapError, sink::SendError);
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match run(&cli) {
+        Ok(Outcome::Complete) => ExitCode::SUCCESS,
+        Ok(Outcome::Recovered) => ExitCode::from(3),
+        Ok(Outcome::Interrupted) => ExitCode::from(130),
+        Err(Failure { code, error }) => {
+            eprintln!("gearsfd-replay: {error:#}");
+            ExitCode::from(code)
+        }
+    }
+}
+
+/// Open the input with a message that names the file and the problem.
+fn open(path: &Path) -> Result<Reader, Failure> {
+    let shown = path.display();
+    let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => anyhow::anyhow!("{shown}: no such file"),
+        _ => anyhow::anyhow!("{shown}: cannot read: {e}"),
+    })?;
+    if meta.is_dir() {
+        return Err(anyhow::anyhow!("{shown}: is a directory, not an MCAP recording").into());
+    }
+    Reader::open(path).map_err(|e| match e {
+        RecordError::Io { source, .. } => anyhow::anyhow!("{shown}: cannot read: {source}").into(),
+        RecordError::SchemaVersion { found, supported } => anyhow::anyhow!(
+            "{shown}: recording schema_version {found:?} is not supported (this gearsfd-replay reads {supported:?})"
+        )
+        .into(),
+        other => Failure::from(other),
+    })
+}
+
+/// Progress on stderr (house style: a bar on a terminal, else one line per finished tenth).
+enum Progress {
+    Quiet,
+    Bar(indicatif::ProgressBar),
+    Lines { total: u64, done: u64, tenth: u64, cases: usize, cases_done: usize },
+}
+
+impl Progress {
+    fn new(quiet: bool, total: u64, cases: usize) -> Self {
+        if quiet {
+            Progress::Quiet
+        } else if std::io::stderr().is_terminal() {
+            let bar = indicatif::ProgressBar::new(total.max(1));
+            if let Ok(style) = indicatif::ProgressStyle::with_template(
+                "replay {bar:40} {percent:>3}% {msg} [{elapsed_precise}, eta {eta}]",
+            ) {
+                bar.set_style(style);
+            }
+            Progress::Bar(bar)
+        } else {
+            Progress::Lines { total: total.max(1), done: 0, tenth: 0, cases, cases_done: 0 }
+        }
+    }
+
+    fn advance(&mut self, units: u64, case_done: bool) {
+        match self {
+            Progress::Quiet => {}
+            Progress::Bar(bar) => bar.inc(units),
+            Progress::Lines { total, done, tenth, cases, cases_done } => {
+                *done = (*done + units).min(*total);
+                *cases_done += usize::from(case_done);
+                let now = *done * 10 / *total;
+                while *tenth < now {
+                    *tenth += 1;
+                    eprintln!("gearsfd-replay: {}% ({cases_done} of {cases} cases)", *tenth * 10);
+                }
+            }
+        }
+    }
+
+    fn finish(&self) {
+        if let Progress::Bar(bar) = self {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+fn run(cli: &Cli) -> Result<Outcome, Failure> {
+    let started = Instant::now();
+    let interrupted = Arc::new(AtomicBool::new(false));
+    {
+        let flag = Arc::clone(&interrupted);
+        ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
+            .context("cannot install the Ctrl-C handler")?;
+    }
+
+    let reader = open(&cli.file)?;
+    let shown = cli.file.display().to_string();
+    for w in reader.warnings() {
+        eprintln!("gearsfd-replay: warning: {w}");
+    }
+    let recovered = !reader.warnings().is_empty() || reader.end_status() == Some(EndStatus::Interrupted);
+
+    let views = mapping::case_views(&reader).with_context(|| format!("{shown}: cannot read the cases"))?;
+    let selection = Selection {
+        case: cli.case,
+        rpm: cli.rpm,
+        damper: cli.damper.clone(),
+        direction: cli.direction.clone(),
+        all: cli.all,
+    };
+    let selected = select::select(&views, &selection)
+        .map_err(|e| Failure { code: 2, error: anyhow::anyhow!("{shown}: {e}") })?;
+    let chosen: Vec<&CaseView> =
+        selected.iter().filter_map(|id| views.iter().find(|v| v.info.case_id == *id)).collect();
+
+    // The stream and its sink.
+    let stem = cli.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let builder = rerun::RecordingStreamBuilder::new("gearsfd").recording_name(stem);
+    let (rec, sink_name) = if let Some(out) = &cli.save {
+        let rec = builder.save(out).with_context(|| format!("{}: cannot write the .rrd", out.display()))?;
+        (rec, out.display().to_string())
+    } else if let Some(url) = &cli.connect {
+        let rec =
+            builder.connect_grpc_opts(url.clone()).with_context(|| format!("cannot connect to {url}"))?;
+        (rec, url.clone())
+    } else {
+        let opts = rerun::SpawnOptions {
+            extra_args: vec!["--bind".to_owned(), "127.0.0.1".to_owned()],
+            ..Default::default()
+        };
+        let rec = builder.spawn_opts(&opts).context("cannot spawn the Rerun viewer (is `rerun` on PATH?)")?;
+        (rec, format!("spawned viewer on {}", opts.connect_addr()))
+    };
+
+    let mut groups: Vec<(String, String)> =
+        views.iter().map(|v| (v.damper.clone(), v.direction.clone())).collect();
+    groups.sort();
+    groups.dedup();
+    sink::send_blueprint(&rec, &sink::blueprint(chosen.first().copied(), &groups, views.len() > 1))
+        .context("cannot send the blueprint")?;
+
+    // Work units for the progress: JSON bytes of the chosen cases, plus the sweep level.
+    let sweep_units: u64 = views.iter().map(|v| v.json_bytes as u64 / 8).sum::<u64>().max(1);
+    let total: u64 = chosen.iter().map(|v| v.json_bytes as u64).sum::<u64>() + sweep_units;
+    // A small replay (one case of a few MB) takes well under a second: no progress for it.
+    let quiet = cli.quiet || (chosen.len() <= 1 && total < SMALL_REPLAY_JSON_BYTES);
+    let mut progress = Progress::new(quiet, total, chosen.len());
+
+    let mut rows = std::collections::BTreeMap::new();
+    let mut send_all = |items: Vec<gearsfd_replay::items::Item>| -> Result<(), Failure> {
+        for (path, n) in rows_per_path(&items) {
+            *rows.entry(path).or_insert(0usize) += n;
+        }
+        for item in &items {
+            sink::send(&rec, item)?;
+        }
+        Ok(())
+    };
+    send_all(mapping::map_recording_info(&reader, &views)?)?;
+    let mut cases_done = 0;
+    for view in &chosen {
+        if interrupted.load(Ordering::SeqCst) {
+            break;
+        }
+        send_all(
+            mapping::map_case(&reader, view)
+                .with_context(|| format!("{shown}: case {}", view.info.case_id))?,
+        )?;
+        cases_done += 1;
+        progress.advance(view.json_bytes as u64, true);
+    }
+    if !interrupted.load(Ordering::SeqCst) {
+        send_all(
+            mapping::map_sweep_level(&reader, &views).with_context(|| format!("{shown}: sweep level"))?,
+        )?;
+        progress.advance(sweep_units, false);
+    }
+    progress.finish();
+
+    if cli.save.is_some() {
+        rec.flush_blocking().with_context(|| format!("{sink_name}: cannot finish the .rrd"))?;
+    } else {
+        rec.flush_with_timeout(FLUSH_TIMEOUT)
+            .with_context(|| format!("{sink_name}: the viewer did not take the data"))?;
+    }
+    drop(rec);
+
+    let n_rows: usize = rows.values().sum();
+    let line = format!(
+        "{shown}: replayed {cases_done} of {} cases ({} entities, {n_rows} rows) to {sink_name} in {:.2} s",
+        views.len(),
+        rows.len(),
+        started.elapsed().as_secs_f64()
+    );
+    // A closed stdout (e.g. `| head -0`) is not an error.
+    let _ = writeln!(std::io::stdout().lock(), "{line}");
+
+    if interrupted.load(Ordering::SeqCst) {
+        eprintln!(
+            "gearsfd-replay: interrupted after {cases_done} of {} selected cases; what was sent is kept",
+            chosen.len()
+        );
+        return Ok(Outcome::Interrupted);
+    }
+    if recovered {
+        let why = match reader.end_status() {
+            Some(EndStatus::Interrupted) => "the producer was interrupted".to_owned(),
+            _ => format!("only the complete chunks were read ({} messages)", reader.message_count()),
+        };
+        eprintln!("gearsfd-replay: {shown}: recovered input: {why}; replayed what is complete");
+        return Ok(Outcome::Recovered);
+    }
+    Ok(Outcome::Complete)
+}

@@ -1,0 +1,67 @@
+//! The .rrd files written by `gearsfd-replay --save` checked by Rerun's own reader (Python
+//! rerun-sdk 0.36.3, the interpreter named by `GEARSFD_PYTHON`): `rerun rrd verify`, then every
+//! expected entity path with its row count (`tools/replay/check_rrd.py` over `RrdReader`).
+//! Fails without rerun-sdk unless `GEARSFD_SKIP_RERUN_SDK=1`.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
+
+mod support;
+
+use std::path::Path;
+use std::process::Command;
+
+use gearsfd::record::Reader;
+use gearsfd_replay::items::rows_per_path;
+use gearsfd_replay::mapping::{case_views, map_recording};
+use support::tools::{self, python, replay, text};
+
+fn manifest(p: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
+}
+
+fn verify_and_check(rrd: &Path, expected_tsv: &Path) -> String {
+    let out = Command::new(python()).args(["-m", "rerun_cli", "rrd", "verify"]).arg(rrd).output().unwrap();
+    let all = format!("{}{}", text(&out.stdout), text(&out.stderr));
+    assert!(out.status.success(), "rrd verify failed: {all}");
+    assert!(all.contains("1 file verified without error."), "{all}");
+    let out =
+        Command::new(python()).arg(manifest("check_rrd.py")).arg(rrd).arg(expected_tsv).output().unwrap();
+    let stdout = text(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", text(&out.stderr));
+    stdout
+}
+
+#[test]
+fn reference_rrd_verifies_with_every_entity_and_row_count() {
+    if tools::require("GEARSFD_SKIP_RERUN_SDK", tools::rerun_sdk()).is_err() {
+        return;
+    }
+    let rrd = Path::new(env!("CARGO_TARGET_TMPDIR")).join("reference.rrd");
+    let out = replay(&[support::reference().to_str().unwrap(), "--save", rrd.to_str().unwrap(), "--quiet"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let stdout = verify_and_check(&rrd, &manifest("tests/reference-entities.tsv"));
+    assert!(stdout.ends_with("rrd check: 65 passed, 0 failed\n"), "{stdout}");
+}
+
+#[test]
+fn study_rrd_verifies_with_every_entity_and_row_count() {
+    if tools::require("GEARSFD_SKIP_RERUN_SDK", tools::rerun_sdk()).is_err() {
+        return;
+    }
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let (mcap, cases) = support::default_study(dir, "rrd-study.mcap");
+    // Expected entities: the mapping's own list for the whole file.
+    let reader = Reader::open(&mcap).unwrap();
+    let ids: Vec<u32> = case_views(&reader).unwrap().iter().map(|v| v.info.case_id).collect();
+    assert_eq!(ids.len(), cases.len());
+    let rows = rows_per_path(&map_recording(&reader, &ids).unwrap());
+    let tsv = dir.join("rrd-study-entities.tsv");
+    std::fs::write(&tsv, rows.iter().map(|(p, n)| format!("{p}\t{n}\n")).collect::<String>()).unwrap();
+
+    let rrd = dir.join("rrd-study.rrd");
+    let out = replay(&[mcap.to_str().unwrap(), "--save", rrd.to_str().unwrap(), "--quiet"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let stdout = verify_and_check(&rrd, &tsv);
+    // 6 cases with film (37 entities), 6 without (27), 24 sweep-level, 3 recording-level.
+    assert_eq!(rows.len(), 6 * 37 + 6 * 27 + 24 + 3);
+    assert!(stdout.ends_with(&format!("rrd check: {} passed, 0 failed\n", rows.len())), "{stdout}");
+}

@@ -1,0 +1,264 @@
+//! A synthetic multi-case study recording written with `gearsfd::record::Writer`, with values
+//! chosen so that the tests can predict every mapped number. Not physics: a sine history, two
+//! Poincaré points at ±(speed in krpm) µm, a 3 × 2 pressure grid, fixed stability results.
+#![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
+
+pub mod tools;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use gearsfd::record::{
+    Bifurcation, BifurcationEvent, BifurcationKind, CaseInfo, CaseSummary, CavitationModel, DamperId,
+    Direction, FloquetMethod, FloquetResult, LyapunovHistory, LyapunovResult, MeshForceStats, MotionClass,
+    PoincareSet, RunInfo, STATE_DIM, SfdPressure, StateBlock, StateNames, StateRow, SweepDirection,
+    SweepResult, Writer, WriterOptions,
+};
+
+/// One case of the synthetic study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Case {
+    pub id: u32,
+    pub label: &'static str,
+    pub direction: SweepDirection,
+    pub speed_rpm: f64,
+}
+
+/// Cases: labels × directions × speeds, ids in that order.
+pub fn plan(labels: &[&'static str], directions: &[SweepDirection], speeds: &[f64]) -> Vec<Case> {
+    let mut cases = Vec::new();
+    for label in labels {
+        for direction in directions {
+            let ordered: Vec<f64> = match direction {
+                SweepDirection::Backward => speeds.iter().rev().copied().collect(),
+                _ => speeds.to_vec(),
+            };
+            for speed_rpm in ordered {
+                cases.push(Case { id: cases.len() as u32, label, direction: *direction, speed_rpm });
+            }
+        }
+    }
+    cases
+}
+
+pub const T0_S: f64 = 0.1;
+pub const DT_S: f64 = 1e-4;
+pub const ROWS: usize = 64;
+
+/// How much each case records.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Size {
+    /// State samples.
+    pub rows: usize,
+    /// Pressure grid: Θ nodes.
+    pub n_theta: usize,
+    /// Pressure grid: z nodes.
+    pub n_z: usize,
+    /// Pressure fields per damper.
+    pub instants: usize,
+}
+
+/// The tests' size: 64 samples, 3 × 2 grid at 2 instants.
+pub const SMALL: Size = Size { rows: ROWS, n_theta: 3, n_z: 2, instants: 2 };
+
+/// The producer's defaults (64 periods × 32 samples, 72 × 13 grid at 8 instants).
+pub const DEFAULT_RUN: Size = Size { rows: 2048, n_theta: 72, n_z: 13, instants: 8 };
+
+/// State row at time t: state k = (k + 1) µm · sin(2π·100 Hz·t) (velocities likewise, in m/s).
+pub fn state_row(t_s: f64, speed_rpm: f64) -> StateRow {
+    let mut row = [0.0; STATE_DIM];
+    for (k, v) in row.iter_mut().enumerate() {
+        *v = (k as f64 + 1.0) * 1e-6 * (2.0 * std::f64::consts::PI * 100.0 * t_s).sin() * speed_rpm / 1000.0;
+    }
+    row
+}
+
+pub fn case_info(c: &Case) -> CaseInfo {
+    let f1 = c.speed_rpm / 60.0 * 25.0;
+    CaseInfo {
+        case_id: c.id,
+        label: c.label.to_owned(),
+        sweep_direction: c.direction,
+        speed_rpm: c.speed_rpm,
+        mesh_frequency_stage1_hz: f1,
+        mesh_frequency_stage2_hz: f1 / 2.0,
+        system_period_s: 2.0 / f1,
+        length_scale_b1_m: 5e-5,
+        time_scale_s: 4.4e-5,
+        integrator: "rk4".to_owned(),
+        steps_per_period: 80,
+        state_samples_per_period: 32,
+        state_recorded_periods: 2,
+    }
+}
+
+/// Pressure grid: n_theta Θ nodes × n_z z nodes, p[i·n_z + j] = (10·i + j + 1) kPa · (damper id).
+pub fn pressure(c: &Case, damper: u8, t_s: f64, size: Size) -> SfdPressure {
+    let n_z = size.n_z;
+    let pressure_pa: Vec<f64> = (0..size.n_theta)
+        .flat_map(|i| (0..n_z).map(move |j| (10.0 * i as f64 + j as f64 + 1.0) * 1e3 * damper as f64))
+        .collect();
+    SfdPressure {
+        case_id: c.id,
+        damper_id: if damper == 1 { DamperId::First } else { DamperId::Second },
+        t_s,
+        cavitation_model: CavitationModel::Gumbel,
+        theta_rad: (0..size.n_theta).map(|i| 2.0 * i as f64).collect(),
+        z_m: (0..n_z).map(|j| -0.01 + 0.02 * j as f64 / (n_z.max(2) - 1) as f64).collect(),
+        peak_pa: pressure_pa.iter().copied().fold(0.0, f64::max),
+        pressure_pa,
+        eps: 0.25 * damper as f64,
+        attitude_rad: 0.0,
+        force_n: [3.0 * damper as f64, 4.0 * damper as f64],
+        cavitated_fraction: 0.5,
+    }
+}
+
+/// λ1 of a case: −speed/100 1/s.
+pub fn lambda1(c: &Case) -> f64 {
+    -c.speed_rpm / 100.0
+}
+
+/// PPV of x1: speed/100 µm (+1 for the backward direction, so the directions differ).
+pub fn ppv_x1(c: &Case) -> f64 {
+    c.speed_rpm / 100.0 + if c.direction == SweepDirection::Backward { 1.0 } else { 0.0 }
+}
+
+fn summary(c: &Case) -> CaseSummary {
+    let stats = MeshForceStats {
+        mean_n: 1000.0,
+        max_n: 2000.0,
+        dynamic_factor: 2.0,
+        separated_fraction: 0.0,
+        back_contact_fraction: 0.0,
+    };
+    CaseSummary {
+        case_id: c.id,
+        ppv_um: BTreeMap::from([("x1_m".to_owned(), ppv_x1(c)), ("y1_m".to_owned(), 2.0)]),
+        motion_class: MotionClass::Periodic,
+        period_n: Some(1),
+        lambda_max_1_s: Some(lambda1(c)),
+        mesh_force_stage1: stats.clone(),
+        mesh_force_stage2: stats,
+        squeeze_reynolds_number: Some(10.0),
+        steps: 1000,
+    }
+}
+
+/// Write the study at the tests' size; cases labelled `with_sfd` get pressure fields.
+pub fn write_study(path: &Path, cases: &[Case]) {
+    write_study_sized(path, cases, SMALL);
+}
+
+/// Write the study with `size` samples and fields per case.
+pub fn write_study_sized(path: &Path, cases: &[Case], size: Size) {
+    let run = RunInfo {
+        command_line: "gearsfd study --synthetic".to_owned(),
+        config_toml: "[study]\nspeeds = \"synthetic\"\n".to_owned(),
+    };
+    // Small chunks (16 KiB), so a cut file loses only its last cases.
+    let options = WriterOptions { chunk_size_bytes: 16 * 1024, ..WriterOptions::default() };
+    let mut w = Writer::create(path, &run, options).unwrap();
+    for c in cases {
+        w.write(&case_info(c)).unwrap();
+        w.write(&StateBlock {
+            case_id: c.id,
+            t0_s: T0_S,
+            dt_s: DT_S,
+            state_names: StateNames,
+            rows: (0..size.rows).map(|i| state_row(T0_S + i as f64 * DT_S, c.speed_rpm)).collect(),
+        })
+        .unwrap();
+        let krpm_m = c.speed_rpm / 1000.0 * 1e-6;
+        let mut p1 = [0.0; STATE_DIM];
+        p1[0] = krpm_m;
+        let mut p2 = [0.0; STATE_DIM];
+        p2[0] = -krpm_m;
+        w.write(&PoincareSet {
+            case_id: c.id,
+            strobe_period_s: 0.001,
+            state_names: StateNames,
+            t_s: vec![0.105, 0.106],
+            points: vec![p1, p2],
+        })
+        .unwrap();
+        if c.label == "with_sfd" {
+            for k in 0..size.instants {
+                let t = (1061 + k) as f64 / 1e4;
+                for d in [1, 2] {
+                    w.write(&pressure(c, d, t, size)).unwrap();
+                }
+            }
+        }
+        w.write(&FloquetResult {
+            case_id: c.id,
+            method: FloquetMethod::Shooting,
+            period_n: 1,
+            multipliers_re: vec![0.5, 0.5, -0.25],
+            multipliers_im: vec![0.1, -0.1, 0.0],
+            max_modulus: 0.5f64.hypot(0.1),
+            bifurcation: Bifurcation::None,
+            seed_wording: "stable".to_owned(),
+            orbit_residual: 1e-12,
+            newton_iterations: 3,
+            precision: 1e-9,
+        })
+        .unwrap();
+        w.write(&LyapunovResult {
+            case_id: c.id,
+            exponents_1_s: vec![lambda1(c), -500.0],
+            exponents_per_period: vec![lambda1(c) * 0.001, -0.5],
+            sum_1_s: lambda1(c) - 500.0,
+            mean_trace_1_s: lambda1(c) - 500.0,
+            settle_periods: 10,
+            accumulated_periods: 10,
+            convergence_1_s: 1.0,
+            history: LyapunovHistory {
+                time_s: vec![0.2, 0.3, 0.4],
+                exponents_1_s: vec![vec![1.0, -400.0], vec![0.5, -450.0], vec![lambda1(c), -500.0]],
+            },
+        })
+        .unwrap();
+        w.write(&summary(c)).unwrap();
+    }
+    let labels: Vec<&str> = {
+        let mut l: Vec<&str> = cases.iter().map(|c| c.label).collect();
+        l.dedup();
+        l
+    };
+    for label in labels {
+        let of: Vec<&Case> = cases.iter().filter(|c| c.label == label).collect();
+        w.write(&SweepResult {
+            label: label.to_owned(),
+            speeds_rpm: of.iter().map(|c| c.speed_rpm).collect(),
+            case_ids: of.iter().map(|c| c.id).collect(),
+            bistable_ranges_rpm: vec![[3000.0, 5000.0]],
+            jumps: vec![],
+            bifurcation_events: vec![BifurcationEvent {
+                speed_lo_rpm: 4000.0,
+                speed_hi_rpm: 6000.0,
+                direction: Direction::Forward,
+                bifurcation: BifurcationKind::PeriodDoubling,
+            }],
+        })
+        .unwrap();
+    }
+    w.finish().unwrap();
+}
+
+/// The default synthetic study: `with_sfd` and `without_sfd`, forward and backward, 3 speeds.
+pub fn default_study(dir: &Path, name: &str) -> (PathBuf, Vec<Case>) {
+    let cases = plan(
+        &["with_sfd", "without_sfd"],
+        &[SweepDirection::Forward, SweepDirection::Backward],
+        &[2000.0, 4000.0, 6000.0],
+    );
+    let path = dir.join(name);
+    write_study(&path, &cases);
+    (path, cases)
+}
+
+/// The committed reference recording.
+pub fn reference() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../recordings/reference/run-8000rpm.mcap")
+}

@@ -1,0 +1,77 @@
+//! Outside tools of the tests (Python rerun-sdk, Chromium, the npm harness) and the skip policy:
+//! a missing tool fails the test unless `GEARSFD_SKIP_<NAME>=1` is set (CI never sets it).
+#![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// `Ok(())` if the tool is there; `Err(())` if it is missing and its skip variable is set (the
+/// test then returns early, saying so); panics if it is missing without the skip variable.
+pub fn require(skip_var: &str, present: Result<(), String>) -> Result<(), ()> {
+    match present {
+        Ok(()) => Ok(()),
+        Err(why) if std::env::var(skip_var).as_deref() == Ok("1") => {
+            eprintln!("skipped ({skip_var}=1): {why}");
+            Err(())
+        }
+        Err(why) => panic!("{why}; install it (see tools/replay/README.md) or set {skip_var}=1 to skip"),
+    }
+}
+
+/// The Python interpreter of the checks: `GEARSFD_PYTHON`, default `python3`.
+pub fn python() -> String {
+    std::env::var("GEARSFD_PYTHON").unwrap_or_else(|_| "python3".to_owned())
+}
+
+/// Does the Python interpreter have rerun-sdk 0.36.3?
+pub fn rerun_sdk() -> Result<(), String> {
+    let py = python();
+    let out = Command::new(&py).args(["-c", "import rerun; print(rerun.__version__)"]).output();
+    match out {
+        Ok(o) if o.status.success() && String::from_utf8_lossy(&o.stdout).trim() == "0.36.3" => Ok(()),
+        Ok(o) => Err(format!(
+            "{py} has no rerun-sdk 0.36.3 (printed {:?}, {})",
+            String::from_utf8_lossy(&o.stdout).trim(),
+            String::from_utf8_lossy(&o.stderr).lines().last().unwrap_or("")
+        )),
+        Err(e) => Err(format!("cannot run {py}: {e}")),
+    }
+}
+
+pub fn chromium() -> Result<(), String> {
+    let path = std::env::var("GEARSFD_CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".to_owned());
+    match Command::new(&path).arg("--version").output() {
+        Ok(o) if o.status.success() => Ok(()),
+        Ok(o) => Err(format!("{path} --version failed: {}", String::from_utf8_lossy(&o.stderr))),
+        Err(e) => Err(format!("no Chromium at {path}: {e}")),
+    }
+}
+
+/// tools/browser with its npm packages installed (`npm ci`).
+pub fn browser_harness() -> Result<PathBuf, String> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../browser");
+    if !dir.join("node_modules/playwright-core/package.json").is_file() {
+        return Err(format!("{} has no node_modules/playwright-core (run `npm ci` there)", dir.display()));
+    }
+    match Command::new("node").arg("--version").output() {
+        Ok(o) if o.status.success() => Ok(dir),
+        _ => Err("no `node` on PATH".to_owned()),
+    }
+}
+
+/// Run the replay binary of this build (test profile).
+pub fn replay(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gearsfd-replay")).args(args).output().unwrap()
+}
+
+pub fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// [`require`] for a check that yields a value.
+pub fn require_value<T>(skip_var: &str, present: Result<T, String>) -> Result<T, ()> {
+    match present {
+        Ok(v) => Ok(v),
+        Err(why) => require(skip_var, Err(why)).map(|()| unreachable!()),
+    }
+}
