@@ -25,6 +25,9 @@ const DEFAULT_CONNECT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
 /// well under a second; the reference run replays in 0.02 s).
 const SMALL_REPLAY_JSON_BYTES: u64 = 4_000_000;
 
+/// How long a spawned viewer gets to start listening.
+const SPAWN_TIMEOUT: Duration = Duration::from_secs(10);
+
 /// How long a connected or spawned viewer gets to take the data before giving up.
 const FLUSH_TIMEOUT: Duration = Duration::from_secs(60);
 
@@ -176,13 +179,45 @@ impl Progress {
     }
 }
 
+/// Is a viewer listening at the gRPC URL (`rerun+http://HOST:PORT/proxy`)? A URL this cannot
+/// parse is left to the SDK.
+fn reachable(url: &str) -> Result<(), Failure> {
+    use std::net::ToSocketAddrs;
+    let Some(authority) = url.split_once("://").map(|(_, rest)| rest.split('/').next().unwrap_or(rest))
+    else {
+        return Ok(());
+    };
+    let Ok(addrs) = authority.to_socket_addrs() else { return Ok(()) };
+    let mut last = None;
+    for addr in addrs {
+        match std::net::TcpStream::connect_timeout(&addr, Duration::from_secs(5)) {
+            Ok(_) => return Ok(()),
+            Err(e) => last = Some(e),
+        }
+    }
+    match last {
+        Some(e) => Err(anyhow::anyhow!(
+            "no Rerun viewer at {url}: {e} (start one with `rerun`, or use --spawn or --save)"
+        )
+        .into()),
+        None => Ok(()),
+    }
+}
+
 fn run(cli: &Cli) -> Result<Outcome, Failure> {
     let started = Instant::now();
     let interrupted = Arc::new(AtomicBool::new(false));
     {
+        // First Ctrl-C: stop after the current case, keep what was sent. A second one (e.g. while
+        // a viewer stalls the stream) exits at once.
         let flag = Arc::clone(&interrupted);
-        ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))
-            .context("cannot install the Ctrl-C handler")?;
+        ctrlc::set_handler(move || {
+            if flag.swap(true, Ordering::SeqCst) {
+                eprintln!("gearsfd-replay: interrupted");
+                std::process::exit(130);
+            }
+        })
+        .context("cannot install the Ctrl-C handler")?;
     }
 
     let reader = open(&cli.file)?;
@@ -212,6 +247,8 @@ fn run(cli: &Cli) -> Result<Outcome, Failure> {
         let rec = builder.save(out).with_context(|| format!("{}: cannot write the .rrd", out.display()))?;
         (rec, out.display().to_string())
     } else if let Some(url) = &cli.connect {
+        // The SDK's gRPC client waits forever for an absent viewer: look first.
+        reachable(url)?;
         let rec =
             builder.connect_grpc_opts(url.clone()).with_context(|| format!("cannot connect to {url}"))?;
         (rec, url.clone())
@@ -220,8 +257,19 @@ fn run(cli: &Cli) -> Result<Outcome, Failure> {
             extra_args: vec!["--bind".to_owned(), "127.0.0.1".to_owned()],
             ..Default::default()
         };
-        let rec = builder.spawn_opts(&opts).context("cannot spawn the Rerun viewer (is `rerun` on PATH?)")?;
-        (rec, format!("spawned viewer on {}", opts.connect_addr()))
+        rerun::spawn(&opts).context("cannot spawn the Rerun viewer (is `rerun` on PATH?)")?;
+        let url = format!("rerun+http://{}/proxy", opts.connect_addr());
+        // Give the viewer time to bind; one that cannot start (e.g. no display) never does.
+        let started = Instant::now();
+        while reachable(&url).is_err() && started.elapsed() < SPAWN_TIMEOUT {
+            std::thread::sleep(Duration::from_millis(200));
+        }
+        reachable(&url).map_err(|_| {
+            anyhow::anyhow!("the spawned Rerun viewer did not listen on {url} within {SPAWN_TIMEOUT:?}")
+        })?;
+        let rec =
+            builder.connect_grpc_opts(url.clone()).with_context(|| format!("cannot connect to {url}"))?;
+        (rec, format!("spawned viewer at {url}"))
     };
 
     let mut groups: Vec<(String, String)> =
@@ -271,9 +319,13 @@ fn run(cli: &Cli) -> Result<Outcome, Failure> {
 
     if cli.save.is_some() {
         rec.flush_blocking().with_context(|| format!("{sink_name}: cannot finish the .rrd"))?;
-    } else {
-        rec.flush_with_timeout(FLUSH_TIMEOUT)
-            .with_context(|| format!("{sink_name}: the viewer did not take the data"))?;
+    } else if let Err(e) = rec.flush_with_timeout(FLUSH_TIMEOUT) {
+        // Dropping the stream would wait forever for the viewer; the process ends instead.
+        std::mem::forget(rec);
+        return Err(anyhow::anyhow!(
+            "{sink_name}: the viewer did not take the data within {FLUSH_TIMEOUT:?}: {e}"
+        )
+        .into());
     }
     drop(rec);
 

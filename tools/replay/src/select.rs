@@ -9,10 +9,11 @@ pub const MAX_CASES_WITHOUT_ALL: usize = 50;
 /// An estimated .rrd larger than this is refused without `--all`.
 pub const MAX_ESTIMATED_BYTES_WITHOUT_ALL: u64 = 500_000_000;
 
-/// Estimated .rrd bytes per byte of the cases' JSON messages. Measured on replays of gearsfd
-/// recordings (tools/replay/README.md, "Benchmarks"): state histories dominate both, and a
-/// 16-float JSON row (≈ 340 B) becomes 16 Rerun rows of time + value + row id.
-pub const RRD_BYTES_PER_JSON_BYTE: f64 = 0.75;
+/// Estimated .rrd bytes per byte of the cases' JSON messages. Measured (README, "Benchmarks"):
+/// 0.94 on a 40-case study at the producer's default sampling (33.3 MB of JSON → 31.2 MB), where
+/// state histories dominate both; small files are dominated by fixed overhead (1.7 on the
+/// 0.3 MB reference run), which never approaches the limit.
+pub const RRD_BYTES_PER_JSON_BYTE: f64 = 1.0;
 
 /// The selectors given on the command line.
 #[derive(Debug, Clone, Default, PartialEq)]

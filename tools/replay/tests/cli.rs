@@ -156,7 +156,7 @@ fn large_files_need_a_selector_or_all() {
     assert_eq!(
         text(&out.stderr),
         format!(
-            "gearsfd-replay: {}: the file has 51 cases and an estimated .rrd of 0 MB (limits without --all: 50 cases, 500 MB); \
+            "gearsfd-replay: {}: the file has 51 cases and an estimated .rrd of 1 MB (limits without --all: 50 cases, 500 MB); \
              select with --case ID, or --rpm N --damper D --direction R, or pass --all to replay everything\n",
             p.display()
         )
@@ -189,4 +189,20 @@ fn quiet_and_a_closed_stdout_exit_0_silently() {
     assert_eq!(out.status.code(), Some(0));
     assert_eq!(text(&out.stderr), "");
     assert!(std::fs::metadata(&rrd).unwrap().len() > 100_000);
+}
+
+#[test]
+fn connect_without_a_viewer_fails_at_once() {
+    let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let started = std::time::Instant::now();
+    let out = replay(&[s(&support::reference()), "--connect", &url]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(started.elapsed().as_secs() < 10, "{:?}", started.elapsed());
+    assert_eq!(
+        text(&out.stderr),
+        format!(
+            "gearsfd-replay: no Rerun viewer at {url}: Connection refused (os error 111) (start one with `rerun`, or use --spawn or --save)\n"
+        )
+    );
 }

@@ -298,10 +298,22 @@ fn more_than_fifty_cases_need_a_selector_or_all() {
     let err = select(&views, &Selection::default()).unwrap_err();
     assert_eq!(
         err.to_string(),
-        "the file has 51 cases and an estimated .rrd of 0 MB (limits without --all: 50 cases, 500 MB); \
+        "the file has 51 cases and an estimated .rrd of 1 MB (limits without --all: 50 cases, 500 MB); \
          select with --case ID, or --rpm N --damper D --direction R, or pass --all to replay everything"
     );
     assert_eq!(select(&views, &Selection { all: true, ..Default::default() }).unwrap().len(), 51);
+    // The size limit alone: one case of 600 MB of JSON.
+    let mut big = views[0].clone();
+    big.json_bytes = 600_000_000;
+    assert_eq!(
+        select(std::slice::from_ref(&big), &Selection::default()).unwrap_err().to_string(),
+        "the file has 1 cases and an estimated .rrd of 600 MB (limits without --all: 50 cases, 500 MB); \
+         select with --case ID, or --rpm N --damper D --direction R, or pass --all to replay everything"
+    );
+    assert_eq!(
+        select(std::slice::from_ref(&big), &Selection { case: Some(0), ..Default::default() }).unwrap(),
+        vec![0]
+    );
     assert_eq!(select(&views, &Selection { rpm: Some(1500.0), ..Default::default() }).unwrap(), vec![5]);
 }
 

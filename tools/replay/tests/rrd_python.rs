@@ -42,6 +42,59 @@ fn reference_rrd_verifies_with_every_entity_and_row_count() {
     assert!(stdout.ends_with("rrd check: 65 passed, 0 failed\n"), "{stdout}");
 }
 
+/// `--connect` streams to a running Rerun server: `rerun --test-receive` (127.0.0.1 only) takes
+/// the messages and exits 0 once the client has gone.
+#[test]
+fn connect_streams_to_a_running_viewer() {
+    if tools::require("GEARSFD_SKIP_RERUN_SDK", tools::rerun_sdk()).is_err() {
+        return;
+    }
+    let out = Command::new(python())
+        .args([
+            "-c",
+            "import os, rerun_cli; print(os.path.join(os.path.dirname(rerun_cli.__file__), 'rerun'))",
+        ])
+        .output()
+        .unwrap();
+    let cli = text(&out.stdout).trim().to_owned();
+    let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let mut receiver = Command::new(&cli)
+        .args(["--bind", "127.0.0.1", "--port", &port.to_string(), "--test-receive"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        if started.elapsed().as_secs() > 30 {
+            let _ = receiver.kill();
+            panic!("rerun --test-receive did not listen on 127.0.0.1:{port}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let out = replay(&[support::reference().to_str().unwrap(), "--connect", &url]);
+    if out.status.code() != Some(0) {
+        let _ = receiver.kill();
+        panic!("{}", text(&out.stderr));
+    }
+    assert!(
+        text(&out.stdout).contains(&format!("replayed 1 of 1 cases (65 entities, 5866 rows) to {url}")),
+        "{}",
+        text(&out.stdout)
+    );
+    let done = receiver.wait_with_output().unwrap();
+    let log = format!("{}{}", text(&done.stdout), text(&done.stderr));
+    assert!(done.status.success(), "{log}");
+    let received: usize = log
+        .split("successfully receiving ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{log}"));
+    assert!(received > 100, "{received} messages: {log}");
+}
+
 #[test]
 fn study_rrd_verifies_with_every_entity_and_row_count() {
     if tools::require("GEARSFD_SKIP_RERUN_SDK", tools::rerun_sdk()).is_err() {

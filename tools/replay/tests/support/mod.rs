@@ -3,6 +3,7 @@
 //! Poincaré points at ±(speed in krpm) µm, a 3 × 2 pressure grid, fixed stability results.
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
+#[cfg(test)]
 pub mod tools;
 
 use std::collections::BTreeMap;
