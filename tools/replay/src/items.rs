@@ -90,24 +90,6 @@ impl Item {
             Index::SpeedRpm(s) => s.len(),
         }
     }
-
-    /// Rough size of the component data in bytes (for the size estimate and the progress bar).
-    pub fn payload_bytes(&self) -> usize {
-        let index = match &self.index {
-            Index::Static => 0,
-            Index::SimTime(t) => 8 * t.len(),
-            Index::SpeedRpm(s) => 8 * s.len(),
-        };
-        let data = match &self.data {
-            Data::Scalars(v) => 8 * v.len(),
-            Data::SeriesStyle { name, .. } => name.len() + 8,
-            Data::LineStrips2D { strips, .. } => strips.iter().map(|s| 8 * s.len()).sum(),
-            Data::Points2D { positions, .. } => 8 * positions.len(),
-            Data::DepthImage { values, .. } => 4 * values.len(),
-            Data::TextDocument(text) => text.len(),
-        };
-        index + data
-    }
 }
 
 /// Number of rows per entity path over a list of items (a path may get several items, e.g. the

@@ -123,9 +123,9 @@ fn web_viewer_draws_the_replayed_reference_run() {
     if tools::require("GEARSFD_SKIP_RERUN_SDK", tools::rerun_sdk()).is_err() {
         return;
     }
-    if tools::require("GEARSFD_SKIP_CHROMIUM", tools::chromium()).is_err() {
+    let Ok(chromium) = tools::require_value("GEARSFD_SKIP_CHROMIUM", tools::chromium()) else {
         return;
-    }
+    };
     let Ok(harness) = tools::require_value("GEARSFD_SKIP_CHROMIUM", tools::browser_harness()) else {
         return;
     };
@@ -170,6 +170,7 @@ fn web_viewer_draws_the_replayed_reference_run() {
             "--height",
             &VIEWPORT.1.to_string(),
         ])
+        .args(["--chromium", &chromium])
         .output()
         .unwrap();
     assert!(out.status.success(), "screenshot failed: {}{}", text(&out.stdout), text(&out.stderr));

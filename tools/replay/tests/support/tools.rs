@@ -38,10 +38,11 @@ pub fn rerun_sdk() -> Result<(), String> {
     }
 }
 
-pub fn chromium() -> Result<(), String> {
+/// The Chromium executable: `GEARSFD_CHROMIUM`, default Debian's `/usr/bin/chromium`.
+pub fn chromium() -> Result<String, String> {
     let path = std::env::var("GEARSFD_CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".to_owned());
     match Command::new(&path).arg("--version").output() {
-        Ok(o) if o.status.success() => Ok(()),
+        Ok(o) if o.status.success() => Ok(path),
         Ok(o) => Err(format!("{path} --version failed: {}", String::from_utf8_lossy(&o.stderr))),
         Err(e) => Err(format!("no Chromium at {path}: {e}")),
     }
