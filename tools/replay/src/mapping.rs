@@ -377,6 +377,13 @@ fn json_rows(prefix: &str, value: &Value, skip: &[&str], rows: &mut Vec<(String,
             }
         }
         Value::Array(a) if a.len() > 6 => rows.push((prefix.to_owned(), format!("[{} values]", a.len()))),
+        // A short list of records (e.g. schema 2's `support_force`, one per support): by index.
+        Value::Array(a) if a.iter().any(Value::is_object) => {
+            for (i, v) in a.iter().enumerate() {
+                let key = if prefix.is_empty() { i.to_string() } else { format!("{prefix}.{i}") };
+                json_rows(&key, v, &[], rows);
+            }
+        }
         Value::String(s) => rows.push((prefix.to_owned(), s.clone())),
         other => rows.push((prefix.to_owned(), other.to_string())),
     }
@@ -682,7 +689,7 @@ mod tests {
         let summary = serde_json::json!({
             "ppv_um": {"x1_m": 2.5},
             "ppv_recorded_um": {"x1_m": 3.5},
-            "support_force": {"damper1": {"max_n": 120.0, "rms_n": 80.0}, "class": "periodic"}
+            "support_force": [{"mean_n": [1.0, 2.0], "max_n": 120.0, "rms_dynamic_n": 80.0}, {"max_n": 60.0}]
         });
         let view = CaseView {
             info: serde_json::from_value(serde_json::json!({
@@ -708,7 +715,11 @@ mod tests {
         assert_eq!(got["ppv_recorded_um"], vec![("x1".to_owned(), 3.5)]);
         assert_eq!(
             got["transmitted_force_n"],
-            vec![("damper1_max_n".to_owned(), 120.0), ("damper1_rms_n".to_owned(), 80.0)]
+            vec![
+                ("0_max_n".to_owned(), 120.0),
+                ("0_rms_dynamic_n".to_owned(), 80.0),
+                ("1_max_n".to_owned(), 60.0)
+            ]
         );
         assert_eq!(got["max_modulus"], vec![("family".to_owned(), 1.02)]);
         assert_eq!(got["lambda1_1_s"], vec![]);
