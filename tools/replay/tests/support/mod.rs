@@ -10,11 +10,11 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use gearsfd::record::{
-    Bifurcation, BifurcationEvent, BifurcationKind, CaseInfo, CaseSummary, CavitationModel, DamperId,
-    Direction, FloquetMethod, FloquetResult, LyapunovHistory, LyapunovResult, MeshForceStats, MotionClass,
-    PoincareSet, RunInfo, STATE_DIM, SfdPressure, StateBlock, StateNames, StateRow, SweepDirection,
-    SweepResult, Writer, WriterOptions,
+    BifurcationEvent, BifurcationKind, CaseInfo, CaseSummary, CavitationModel, DamperId, Direction,
+    FloquetResult, LyapunovResult, PoincareSet, RunInfo, STATE_DIM, SfdPressure, StateBlock, StateNames,
+    StateRow, SweepDirection, SweepResult, Writer, WriterOptions,
 };
+use serde_json::json;
 
 /// One case of the synthetic study.
 #[derive(Debug, Clone, PartialEq)]
@@ -74,23 +74,30 @@ pub fn state_row(t_s: f64, speed_rpm: f64) -> StateRow {
     row
 }
 
+/// Messages are built from their JSON (fields of schema 1 only), so that they also parse where
+/// a newer schema adds optional fields; `RunInfo` and `SweepResult` below are the two literals a
+/// schema change can break.
+fn from_json<T: serde::de::DeserializeOwned>(v: serde_json::Value) -> T {
+    serde_json::from_value(v).unwrap()
+}
+
 pub fn case_info(c: &Case) -> CaseInfo {
     let f1 = c.speed_rpm / 60.0 * 25.0;
-    CaseInfo {
-        case_id: c.id,
-        label: c.label.to_owned(),
-        sweep_direction: c.direction,
-        speed_rpm: c.speed_rpm,
-        mesh_frequency_stage1_hz: f1,
-        mesh_frequency_stage2_hz: f1 / 2.0,
-        system_period_s: 2.0 / f1,
-        length_scale_b1_m: 5e-5,
-        time_scale_s: 4.4e-5,
-        integrator: "rk4".to_owned(),
-        steps_per_period: 80,
-        state_samples_per_period: 32,
-        state_recorded_periods: 2,
-    }
+    from_json(json!({
+        "case_id": c.id,
+        "label": c.label,
+        "sweep_direction": c.direction,
+        "speed_rpm": c.speed_rpm,
+        "mesh_frequency_stage1_hz": f1,
+        "mesh_frequency_stage2_hz": f1 / 2.0,
+        "system_period_s": 2.0 / f1,
+        "length_scale_b1_m": 5e-5,
+        "time_scale_s": 4.4e-5,
+        "integrator": "rk4",
+        "steps_per_period": 80,
+        "state_samples_per_period": 32,
+        "state_recorded_periods": 2
+    }))
 }
 
 /// Pressure grid: n_theta Θ nodes × n_z z nodes, p[i·n_z + j] = (10·i + j + 1) kPa · (damper id).
@@ -126,24 +133,21 @@ pub fn ppv_x1(c: &Case) -> f64 {
 }
 
 fn summary(c: &Case) -> CaseSummary {
-    let stats = MeshForceStats {
-        mean_n: 1000.0,
-        max_n: 2000.0,
-        dynamic_factor: 2.0,
-        separated_fraction: 0.0,
-        back_contact_fraction: 0.0,
-    };
-    CaseSummary {
-        case_id: c.id,
-        ppv_um: BTreeMap::from([("x1_m".to_owned(), ppv_x1(c)), ("y1_m".to_owned(), 2.0)]),
-        motion_class: MotionClass::Periodic,
-        period_n: Some(1),
-        lambda_max_1_s: Some(lambda1(c)),
-        mesh_force_stage1: stats.clone(),
-        mesh_force_stage2: stats,
-        squeeze_reynolds_number: Some(10.0),
-        steps: 1000,
-    }
+    let stats = json!({
+        "mean_n": 1000.0, "max_n": 2000.0, "dynamic_factor": 2.0, "separated_fraction": 0.0,
+        "back_contact_fraction": 0.0
+    });
+    from_json(json!({
+        "case_id": c.id,
+        "ppv_um": BTreeMap::from([("x1_m", ppv_x1(c)), ("y1_m", 2.0)]),
+        "motion_class": "periodic",
+        "period_n": 1,
+        "lambda_max_1_s": lambda1(c),
+        "mesh_force_stage1": stats,
+        "mesh_force_stage2": stats,
+        "squeeze_reynolds_number": 10.0,
+        "steps": 1000
+    }))
 }
 
 /// Write the study at the tests' size; cases labelled `with_sfd` get pressure fields.
@@ -191,35 +195,35 @@ pub fn write_study_sized(path: &Path, cases: &[Case], size: Size) {
                 }
             }
         }
-        w.write(&FloquetResult {
-            case_id: c.id,
-            method: FloquetMethod::Shooting,
-            period_n: 1,
-            multipliers_re: vec![0.5, 0.5, -0.25],
-            multipliers_im: vec![0.1, -0.1, 0.0],
-            max_modulus: 0.5f64.hypot(0.1),
-            bifurcation: Bifurcation::None,
-            seed_wording: "stable".to_owned(),
-            orbit_residual: 1e-12,
-            newton_iterations: 3,
-            precision: 1e-9,
-        })
-        .unwrap();
-        w.write(&LyapunovResult {
-            case_id: c.id,
-            exponents_1_s: vec![lambda1(c), -500.0],
-            exponents_per_period: vec![lambda1(c) * 0.001, -0.5],
-            sum_1_s: lambda1(c) - 500.0,
-            mean_trace_1_s: lambda1(c) - 500.0,
-            settle_periods: 10,
-            accumulated_periods: 10,
-            convergence_1_s: 1.0,
-            history: LyapunovHistory {
-                time_s: vec![0.2, 0.3, 0.4],
-                exponents_1_s: vec![vec![1.0, -400.0], vec![0.5, -450.0], vec![lambda1(c), -500.0]],
-            },
-        })
-        .unwrap();
+        let floquet: FloquetResult = from_json(json!({
+            "case_id": c.id,
+            "method": "shooting",
+            "period_n": 1,
+            "multipliers_re": [0.5, 0.5, -0.25],
+            "multipliers_im": [0.1, -0.1, 0.0],
+            "max_modulus": 0.5f64.hypot(0.1),
+            "bifurcation": "none",
+            "seed_wording": "stable",
+            "orbit_residual": 1e-12,
+            "newton_iterations": 3,
+            "precision": 1e-9
+        }));
+        w.write(&floquet).unwrap();
+        let lyapunov: LyapunovResult = from_json(json!({
+            "case_id": c.id,
+            "exponents_1_s": [lambda1(c), -500.0],
+            "exponents_per_period": [lambda1(c) * 0.001, -0.5],
+            "sum_1_s": lambda1(c) - 500.0,
+            "mean_trace_1_s": lambda1(c) - 500.0,
+            "settle_periods": 10,
+            "accumulated_periods": 10,
+            "convergence_1_s": 1.0,
+            "history": {
+                "time_s": [0.2, 0.3, 0.4],
+                "exponents_1_s": [[1.0, -400.0], [0.5, -450.0], [lambda1(c), -500.0]]
+            }
+        }));
+        w.write(&lyapunov).unwrap();
         w.write(&summary(c)).unwrap();
     }
     let labels: Vec<&str> = {
