@@ -35,7 +35,9 @@ fn err(text: &str) -> String {
 #[test]
 fn a_version_1_file_is_read_and_resolved_to_version_2() {
     // version 1: one output.periods for window and history, no [study] section
-    let v1 = default_text()
+    let plain: String =
+        default_text().lines().filter(|l| !l.starts_with('#')).map(|l| format!("{l}\n")).collect();
+    let v1 = plain
         .replace("schema_version = 2", "schema_version = 1")
         .replace("window_periods = 64\nrecorded_periods = 64\n", "periods = 12\n");
     let v1 = match v1.find("[study]") {
@@ -48,7 +50,7 @@ fn a_version_1_file_is_read_and_resolved_to_version_2() {
     assert!(c.to_toml().contains("schema_version = 2"), "the resolved configuration is current");
     // a version 2 file may not use the version 1 key, and vice versa
     assert_eq!(
-        err(&default_text().replace("window_periods = 64\n", "periods = 64\nwindow_periods = 64\n")),
+        err(&plain.replace("window_periods = 64\n", "periods = 64\nwindow_periods = 64\n")),
         "output.periods = 64: version 2 splits it: use output.window_periods (statistics) and output.recorded_periods (history)"
     );
     assert_eq!(
@@ -63,7 +65,7 @@ fn printed_defaults_parse_back_to_the_same_configuration() {
     let parsed = RunConfig::from_toml_str(&text).unwrap();
     assert_eq!(parsed, RunConfig::default());
     assert_eq!(parsed.to_toml(), text, "printing is a fixed point");
-    // the embedded set is PARAMETERS.md
+    // the embedded default set
     let g = &parsed.gears;
     assert_eq!(g.teeth, [25, 50, 25, 50]);
     assert_eq!(g.mean_stiffness_n_m, [4.0e8, 5.0e8]);
@@ -90,43 +92,54 @@ fn an_edited_file_changes_the_run() {
 #[test]
 fn each_class_of_bad_value_gives_the_documented_error() {
     let cases: [(&str, &str, &str, &str); 14] = [
-        ("gears", "mass_kg", "[1.2, -2.2, 1.0, 2.8]", "gears.mass_kg[1] = -2.2: must be finite and > 0"),
+        (
+            "gears",
+            "mass_kg",
+            "[1.2, -2.2, 1.0, 2.8]",
+            "gears.mass_kg[1] = -2.2: must be in [0.001, 10000] kg",
+        ),
         (
             "gears",
             "inertia_kg_m2",
             "[0.0, 6.5e-3, 6.5e-4, 8.5e-3]",
-            "gears.inertia_kg_m2[0] = 0: must be finite and > 0",
+            "gears.inertia_kg_m2[0] = 0: must be in [1e-7, 1000] kg m²",
         ),
-        ("gears", "module_m", "[nan, 0.003]", "gears.module_m[0] = NaN: must be finite and > 0"),
+        ("gears", "module_m", "[nan, 0.003]", "gears.module_m[0] = NaN: must be in [0.0001, 0.1] m"),
         (
             "gears",
             "pressure_angle_deg",
             "[20.0, 50.0]",
             "gears.pressure_angle_deg[1] = 50: must be in (0, 45) degrees",
         ),
-        ("gears", "teeth", "[25, 50, 3, 50]", "gears.teeth[2] = 3: must be an integer ≥ 5"),
-        ("mesh", "damping_n_s_m", "[-1.0, 2570.0]", "mesh.damping_n_s_m[0] = -1: must be finite and ≥ 0"),
-        ("mesh", "half_backlash_m", "[5.0e-5, inf]", "mesh.half_backlash_m[1] = inf: must be finite and > 0"),
+        ("gears", "teeth", "[25, 50, 3, 50]", "gears.teeth[2] = 3: must be an integer in [5, 1000]"),
+        ("mesh", "damping_n_s_m", "[-1.0, 2570.0]", "mesh.damping_n_s_m[0] = -1: must be in [0, 1e6] N s/m"),
+        (
+            "mesh",
+            "half_backlash_m",
+            "[5.0e-5, inf]",
+            "mesh.half_backlash_m[1] = inf: must be in [1e-7, 0.001] m",
+        ),
         (
             "load",
             "output_torque_n_m",
             "300.0",
-            "load.output_torque_n_m = 300: must equal T1 (Rb2/Rb1)(Rb4/Rb3) = 400 N m for the given input torque and teeth",
+            "load.output_torque_n_m = 300: must equal T1 (Rb2/Rb1)(Rb4/Rb3) = 400 N m for load.input_torque_n_m = \
+             100 N m and gears.teeth = [25, 50, 25, 50]",
         ),
         (
             "integrator",
             "steps_per_period",
             "0",
-            "integrator.steps_per_period = 0: must be an integer ≥ 1 or \"auto\"",
+            "integrator.steps_per_period = 0: must be an integer in [1, 1e6]",
         ),
-        ("integrator", "abstol", "0.0", "integrator.abstol = 0: must be finite and > 0"),
-        ("output", "window_periods", "0", "output.window_periods = 0: must be ≥ 1"),
-        ("study", "lyapunov_exponents", "17", "study.lyapunov_exponents = 17: must be in 1…16"),
+        ("integrator", "abstol", "0.0", "integrator.abstol = 0: must be in [1e-14, 0.01]"),
+        ("output", "window_periods", "0", "output.window_periods = 0: must be an integer in [1, 1e5]"),
+        ("study", "lyapunov_exponents", "17", "study.lyapunov_exponents = 17: must be an integer in [1, 16]"),
         (
             "study",
             "dampers",
             "[]",
-            "study.dampers = []: must list at least one of \"sfd\", \"none\", \"linear\"",
+            "study.dampers = []: must be a list of distinct \"sfd\", \"none\", \"linear\" (1 to 3)",
         ),
         (
             "sweep",
@@ -158,45 +171,64 @@ fn each_class_of_bad_value_gives_the_documented_error() {
 }
 
 #[test]
-fn unknown_keys_wrong_types_and_missing_keys_are_syntax_errors_naming_the_key() {
+fn unknown_keys_wrong_types_and_missing_keys_are_errors_naming_the_key() {
     let typo = default_text().replace("mass_kg =", "mass_kgs =");
-    match RunConfig::from_toml_str(&typo).unwrap_err() {
-        ConfigError::Syntax(m) => assert!(m.contains("unknown field `mass_kgs`"), "{m}"),
-        e => panic!("{e}"),
-    }
-    let wrong = with("integrator", "method", "\"euler\"");
-    match RunConfig::from_toml_str(&wrong).unwrap_err() {
-        ConfigError::Syntax(m) => assert!(m.contains("euler") && m.contains("method"), "{m}"),
-        e => panic!("{e}"),
-    }
+    assert_eq!(
+        err(&typo),
+        "gears.mass_kgs = (unknown key): not a key of [gears] (expected one of `teeth`, `module_m`, \
+         `pressure_angle_deg`, `mass_kg`, `inertia_kg_m2`)"
+    );
+    assert_eq!(
+        err(&with("integrator", "method", "\"euler\"")),
+        "integrator.method = \"euler\": must be `rk4` or `dopri5`"
+    );
     let missing: String =
         default_text().lines().filter(|l| !l.starts_with("reltol")).collect::<Vec<_>>().join("\n");
-    match RunConfig::from_toml_str(&missing).unwrap_err() {
-        ConfigError::Syntax(m) => assert!(m.contains("missing field `reltol`"), "{m}"),
+    assert_eq!(
+        err(&missing),
+        "integrator.reltol = (missing): required: `gearsfd params` prints a complete configuration"
+    );
+    assert_eq!(
+        err(&with("gears", "mass_kg", "[1.2, \"x\", 1.0, 2.8]")),
+        "gears.mass_kg[1] = \"x\": must be a number"
+    );
+    assert_eq!(
+        err(&with("gears", "teeth", "[25, -50, 25, 50]")),
+        "gears.teeth[1] = -50: must be a non-negative integer"
+    );
+    assert_eq!(
+        err(&format!("unknown = 1\n{}", default_text())).split(':').next(),
+        Some("unknown = (unknown key)")
+    );
+    // not TOML at all: an error with the line and column, no panic
+    match RunConfig::from_toml_str("[[[").unwrap_err() {
+        ConfigError::Syntax(m) => assert!(m.starts_with("line 1, column "), "{m}"),
         e => panic!("{e}"),
     }
-    // not TOML at all: an error, no panic
-    assert!(matches!(RunConfig::from_toml_str("[[[").unwrap_err(), ConfigError::Syntax(_)));
-    assert!(matches!(RunConfig::from_toml_str("").unwrap_err(), ConfigError::Syntax(_)));
+    assert_eq!(RunConfig::from_toml_str("").unwrap_err().key(), Some("schema_version"));
 }
 
 #[test]
 fn sfd_section_errors_name_the_key() {
-    // a clearance the static load would close: static ε = |F|/k_e/c ≥ 0.9 (PARAMETERS.md: ε ≈ 0.38 by default)
+    // a clearance the static load would close: static ε = |F|/k_e/c ≥ 0.9 (ε ≈ 0.38 by default)
     assert_eq!(
         err(&with("sfd", "clearance_m", "6.0e-5")),
-        "sfd.clearance_m = 0.00006: the static load would close the film at damper 1: static eccentricity ratio \
-         0.946 (load 2837.8 N / cage stiffness 5e7 N/m) must be < 0.9, i.e. clearance_m > 6.3062e-5 m"
+        "sfd.clearance_m = 6e-5: the static load would close the film at damper 1: static eccentricity ratio \
+         0.946 (load 2837.8 N / cage stiffness 5e7 N/m) must be < 0.9, i.e. clearance_m > 6.3062e-5 m (or stiffer \
+         cages, supports.cage_stiffness_n_m)"
     );
     // …but the same clearance is fine without the film
     let text = with("sfd", "clearance_m", "6.0e-5").replace("damper = \"sfd\"", "damper = \"none\"");
     assert!(RunConfig::from_toml_str(&text).is_ok());
     assert_eq!(
         err(&with("sfd", "viscosity_pa_s", "-0.02")),
-        "sfd.viscosity_pa_s = -0.02: must be finite and > 0"
+        "sfd.viscosity_pa_s = -0.02: must be in [0.0001, 10] Pa s"
     );
     assert_eq!(err(&with("sfd", "n_theta", "4")), "sfd.n_theta = 4: must be an integer in [8, 4096]");
-    assert_eq!(err(&with("sfd", "density_kg_m3", "0.0")), "sfd.density_kg_m3 = 0: must be finite and > 0");
+    assert_eq!(
+        err(&with("sfd", "density_kg_m3", "0.0")),
+        "sfd.density_kg_m3 = 0: must be in [100, 20000] kg/m³"
+    );
     // the default set's static eccentricity is the documented ≈ 0.38
     let g = RunConfig::default().gears;
     let load = g.static_support_loads_n()[0];

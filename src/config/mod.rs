@@ -1,9 +1,17 @@
 //! The run configuration: the only TOML-aware code of the crate.
 //!
 //! A configuration is TOML in SI units with the unit in every key. [`RunConfig::from_toml_str`] parses and
-//! validates in one pass: unknown keys are rejected (`deny_unknown_fields`), and every bad value yields a
-//! [`ConfigError`] naming the key, the value and what is allowed. The default set (PARAMETERS.md) is embedded;
-//! `RunConfig::default().to_toml()` is what `gearsfd params` prints, and parsing it back gives the same run.
+//! validates in one pass: unknown keys, wrong types and wrong array lengths are refused while reading
+//! ([`ConfigToml::from_toml_str`]), and every value is checked against the documented range of its key
+//! (the table of `keys.rs`, which `gearsfd params` prints as a comment above each key). Every error is one
+//! [`ConfigError`] line naming the key, the value and what is allowed. `RunConfig::default().to_toml()` is
+//! what `gearsfd params` prints, and parsing it back gives the same run.
+
+mod de;
+mod keys;
+
+pub use de::MAX_CONFIG_BYTES;
+pub use keys::{MAX_HARMONICS, MAX_PERIODS, MAX_RECORDED_SAMPLES, MAX_SWEEP_SPEEDS, fmt_value};
 
 use crate::model::{Equations, GearParams, Harmonics};
 use crate::sfd::{Cavitation, EndCondition, EvaluatorMode, SfdError, SfdParams};
@@ -16,30 +24,50 @@ pub const SCHEMA_VERSION: u32 = 2;
 /// Configuration versions this build reads.
 pub const READABLE_SCHEMA_VERSIONS: [u32; 2] = [1, 2];
 
-/// A configuration error. The text always names the key, the value and the allowed range.
+/// A configuration error. The text always names the key (or, for text that is not TOML, the line and
+/// column), the value and the allowed range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ConfigError {
-    /// The text is not valid TOML, has an unknown key or a value of the wrong type.
-    #[error("configuration is not valid: {0}")]
+    /// The text is not TOML at all (no key can be named): line, column and what the parser expected.
+    #[error("configuration is not valid TOML: {0}")]
     Syntax(String),
-    /// A value outside its allowed range.
+    /// The text is longer than any configuration.
+    #[error("configuration of {bytes} bytes: at most {max} bytes (`gearsfd params` prints about 6 kB)")]
+    TooLarge {
+        /// Bytes given (read).
+        bytes: u64,
+        /// The limit, [`MAX_CONFIG_BYTES`].
+        max: u64,
+    },
+    /// A key that is unknown or missing, or a value of the wrong type, length or range.
     #[error("{key} = {value}: {allowed}")]
     Invalid {
         /// Dotted key, e.g. `gears.mass_kg[1]`.
         key: String,
-        /// The offending value as written.
+        /// The offending value as written (`(missing)`, `(unknown key)` for key errors).
         value: String,
         /// What is allowed.
         allowed: String,
     },
 }
 
+impl ConfigError {
+    /// The key the error names (`None` for text that is not TOML or too large).
+    pub fn key(&self) -> Option<&str> {
+        match self {
+            Self::Invalid { key, .. } => Some(key),
+            Self::Syntax(_) | Self::TooLarge { .. } => None,
+        }
+    }
+}
+
 fn invalid(key: impl Into<String>, value: impl std::fmt::Display, allowed: impl Into<String>) -> ConfigError {
     ConfigError::Invalid { key: key.into(), value: value.to_string(), allowed: allowed.into() }
 }
 
-/// Either the word `"auto"` or an explicit value.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// Either the word `"auto"` or an explicit value (read by a visitor whose error says which values the key
+/// takes).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum Auto<T> {
     /// An explicit value.
@@ -103,14 +131,19 @@ pub enum InitialState {
 #[serde(deny_unknown_fields)]
 pub struct GearsToml {
     /// z1, z2, z3, z4.
+    #[serde(deserialize_with = "de::fixed")]
     pub teeth: [u32; 4],
     /// Module of stage 1 and 2 (m).
+    #[serde(deserialize_with = "de::fixed")]
     pub module_m: [f64; 2],
     /// Pressure angle of stage 1 and 2 (degrees).
+    #[serde(deserialize_with = "de::fixed")]
     pub pressure_angle_deg: [f64; 2],
     /// m1, m2, m3, m4 (kg).
+    #[serde(deserialize_with = "de::fixed")]
     pub mass_kg: [f64; 4],
     /// I1, I2, I3, I4 (kg m²).
+    #[serde(deserialize_with = "de::fixed")]
     pub inertia_kg_m2: [f64; 4],
 }
 
@@ -119,18 +152,25 @@ pub struct GearsToml {
 #[serde(deny_unknown_fields)]
 pub struct MeshToml {
     /// Mean mesh stiffness k_o of each stage (N/m).
+    #[serde(deserialize_with = "de::fixed")]
     pub mean_stiffness_n_m: [f64; 2],
     /// TVMS harmonic amplitudes per stage, j = 1, 2, … (N/m).
+    #[serde(deserialize_with = "de::fixed")]
     pub stiffness_harmonics_n_m: [Vec<f64>; 2],
     /// TVMS harmonic phases (rad).
+    #[serde(deserialize_with = "de::fixed")]
     pub stiffness_phases_rad: [Vec<f64>; 2],
     /// STE harmonic amplitudes per stage (m).
+    #[serde(deserialize_with = "de::fixed")]
     pub ste_harmonics_m: [Vec<f64>; 2],
     /// STE harmonic phases (rad).
+    #[serde(deserialize_with = "de::fixed")]
     pub ste_phases_rad: [Vec<f64>; 2],
     /// Half backlash b of each stage (m).
+    #[serde(deserialize_with = "de::fixed")]
     pub half_backlash_m: [f64; 2],
     /// Mesh damping of each stage (N s/m).
+    #[serde(deserialize_with = "de::fixed")]
     pub damping_n_s_m: [f64; 2],
     /// Keep mesh damping while the teeth are separated (seed Eq. (12)).
     pub damping_in_backlash: bool,
@@ -143,8 +183,10 @@ pub struct MeshToml {
 #[serde(deny_unknown_fields)]
 pub struct SupportsToml {
     /// Squirrel-cage stiffness at gear 1 and the intermediate shaft (N/m).
+    #[serde(deserialize_with = "de::fixed")]
     pub cage_stiffness_n_m: [f64; 2],
     /// Squirrel-cage damping (N s/m).
+    #[serde(deserialize_with = "de::fixed")]
     pub cage_damping_n_s_m: [f64; 2],
     /// Gear-4 bearing stiffness (N/m).
     pub gear4_stiffness_n_m: f64,
@@ -153,6 +195,7 @@ pub struct SupportsToml {
     /// Damper model: `"sfd"` (default), `"linear"` or `"none"`.
     pub damper: DamperKind,
     /// Linear damper coefficient at each location (N s/m), used when `damper = "linear"`.
+    #[serde(deserialize_with = "de::fixed")]
     pub linear_damping_n_s_m: [f64; 2],
 }
 
@@ -532,82 +575,194 @@ impl Default for RunConfig {
     }
 }
 
-struct Check<'a> {
-    errors: &'a mut Vec<ConfigError>,
+/// Collects range errors in key order; the first is reported.
+struct Check {
+    errors: Vec<ConfigError>,
 }
 
-impl Check<'_> {
-    fn positive(&mut self, key: &str, v: f64) {
-        if !(v.is_finite() && v > 0.0) {
-            self.errors.push(invalid(key, v, "must be finite and > 0"));
+impl Check {
+    fn push(&mut self, e: ConfigError) {
+        self.errors.push(e);
+    }
+
+    /// The documented range of `key` (the table in `keys.rs`; a test checks that every key has one).
+    fn allowed(key: &str) -> keys::Allowed {
+        let base = key.split('[').next().unwrap_or(key);
+        keys::key_doc(base).map_or(keys::Allowed::Words("documented"), |d| d.allowed)
+    }
+
+    /// `key` = `v` must lie in the documented range.
+    fn real(&mut self, key: &str, v: f64) {
+        let a = Self::allowed(key);
+        if !a.contains(v) {
+            self.push(invalid(key, fmt_value(v), format!("must be {}", a.describe())));
         }
     }
-    fn non_negative(&mut self, key: &str, v: f64) {
-        if !(v.is_finite() && v >= 0.0) {
-            self.errors.push(invalid(key, v, "must be finite and ≥ 0"));
-        }
-    }
-    fn finite(&mut self, key: &str, v: f64) {
-        if !v.is_finite() {
-            self.errors.push(invalid(key, v, "must be finite"));
-        }
-    }
-    fn positive_all(&mut self, key: &str, v: &[f64]) {
+
+    /// Every element, named `key[i]`.
+    fn reals(&mut self, key: &str, v: &[f64]) {
         for (i, x) in v.iter().enumerate() {
-            self.positive(&format!("{key}[{i}]"), *x);
+            self.real(&format!("{key}[{i}]"), *x);
         }
     }
-    fn non_negative_all(&mut self, key: &str, v: &[f64]) {
-        for (i, x) in v.iter().enumerate() {
-            self.non_negative(&format!("{key}[{i}]"), *x);
+
+    fn int(&mut self, key: &str, v: u64) {
+        let a = Self::allowed(key);
+        if !a.contains(v as f64) {
+            self.push(invalid(key, v, format!("must be {}", a.describe())));
         }
+    }
+
+    fn ints(&mut self, key: &str, v: &[u32]) {
+        for (i, x) in v.iter().enumerate() {
+            self.int(&format!("{key}[{i}]"), u64::from(*x));
+        }
+    }
+
+    /// A list of distinct words with at least one entry.
+    fn distinct<T: PartialEq + Serialize>(&mut self, key: &str, v: &[T]) {
+        let words = || {
+            let w: Vec<String> = v.iter().map(|x| serde_json::to_string(x).unwrap_or_default()).collect();
+            format!("[{}]", w.join(", "))
+        };
+        let repeated = v.iter().enumerate().any(|(i, x)| v[..i].contains(x));
+        if v.is_empty() || repeated {
+            self.push(invalid(key, words(), format!("must be {}", Self::allowed(key).describe())));
+        }
+    }
+}
+
+/// The squeeze-film data at `sfd.*` keys: the SFD's own structural checks, then what the configured
+/// evaluator can do.
+fn check_sfd(c: &mut Check, t: &SfdToml, sfd: &SfdParams) {
+    match sfd.validate() {
+        Ok(()) => {}
+        Err(SfdError::InvalidParameter { field, value, allowed }) => {
+            c.push(invalid(format!("sfd.{field}"), fmt_value(value), format!("must be {allowed}")));
+        }
+        Err(SfdError::MeshTooLarge { n_theta, n_z, cost, limit }) => {
+            // Name the dimension that is far from the default aspect (72 × 12) — both are in the text.
+            let (key, value, other) = if n_z * 6 > n_theta {
+                ("sfd.n_z", n_z, format!("n_theta = {n_theta}"))
+            } else {
+                ("sfd.n_theta", n_theta, format!("n_z = {n_z}"))
+            };
+            c.push(invalid(
+                key,
+                format!("{value} (with {other})"),
+                format!(
+                    "the {n_theta} × {n_z} FEM mesh needs ≈ {} MiB and ≈ {:.1} s to build the fast table \
+                     (≈ {:.2} ms per film solve) on one core; the limit is {} MiB and {:.0} s: use fewer cells \
+                     (the default is 72 × 12)",
+                    cost.memory_bytes >> 20,
+                    cost.table_build_s,
+                    cost.solve_s * 1e3,
+                    limit.memory_bytes >> 20,
+                    limit.table_build_s,
+                ),
+            ));
+        }
+        Err(e) => c.push(invalid("sfd", "(section)", e.to_string())),
+    }
+    if t.mode == EvaluatorMode::Fast {
+        let exact = || {
+            format!(
+                "set sfd.mode = \"exact\" to solve the film by FEM at every force call (≈ {:.2} ms per call, 8 \
+                 calls per RK4 step: ≈ {:.1} s per system period at 8000 rpm with the default step)",
+                sfd.mesh_cost().solve_s * 1e3,
+                sfd.mesh_cost().solve_s * 8.0 * 80.0,
+            )
+        };
+        if t.cavitation == Cavitation::Reynolds {
+            c.push(invalid(
+                "sfd.cavitation",
+                "\"reynolds\"",
+                format!("the fast tables cover \"gumbel\" and \"full_film\" only: {}", exact()),
+            ));
+        } else if t.supply_pressure_pa != 0.0 {
+            c.push(invalid(
+                "sfd.supply_pressure_pa",
+                fmt_value(t.supply_pressure_pa),
+                format!("the fast tables need supply_pressure_pa = 0 (no groove): {}", exact()),
+            ));
+        } else if t.cavitation == Cavitation::Gumbel && t.cavitation_pressure_pa != 0.0 {
+            c.push(invalid(
+                "sfd.cavitation_pressure_pa",
+                fmt_value(t.cavitation_pressure_pa),
+                format!("the fast tables need cavitation_pressure_pa = 0 with \"gumbel\": {}", exact()),
+            ));
+        }
+    }
+}
+
+impl ConfigToml {
+    /// Read configuration text as written: TOML syntax, the type of every value, the length of every
+    /// fixed-length array and the set of keys (unknown and missing keys are errors naming them). The
+    /// ranges are checked by [`RunConfig::from_toml`], after any edits (e.g. command-line flags).
+    pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
+        de::parse(text)
     }
 }
 
 impl RunConfig {
     /// Parse and validate a TOML configuration.
     pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
-        let t: ConfigToml =
-            toml::from_str(text).map_err(|e| ConfigError::Syntax(e.to_string().trim().to_string()))?;
-        Self::from_toml(t)
+        Self::from_toml(ConfigToml::from_toml_str(text)?)
     }
 
-    /// The configuration as TOML text (complete: every key present).
+    /// The configuration as TOML text (complete: every key present, each documented by a comment with its
+    /// unit and allowed range).
     pub fn to_toml(&self) -> String {
         to_toml_string(&self.toml)
     }
 
-    /// Validate the text form. Reports the first error found, in key order.
+    /// With `damper` at the two damper locations, the static load through each squirrel cage must leave
+    /// the film open (static eccentricity ratio < 0.9); other dampers need nothing.
+    pub fn check_damper(&self, damper: DamperKind) -> Result<(), ConfigError> {
+        if damper != DamperKind::Sfd {
+            return Ok(());
+        }
+        let g = &self.gears;
+        for (k, load) in g.static_support_loads_n().iter().enumerate() {
+            let f = load[0].hypot(load[1]);
+            let eps = f / g.cage_stiffness_n_m[k] / self.sfd.clearance_m;
+            if eps >= 0.9 {
+                return Err(invalid(
+                    "sfd.clearance_m",
+                    fmt_value(self.sfd.clearance_m),
+                    format!(
+                        "the static load would close the film at damper {}: static eccentricity ratio {eps:.3} \
+                         (load {f:.1} N / cage stiffness {} N/m) must be < 0.9, i.e. clearance_m > {:.4e} m \
+                         (or stiffer cages, supports.cage_stiffness_n_m)",
+                        k + 1,
+                        fmt_value(g.cage_stiffness_n_m[k]),
+                        f / g.cage_stiffness_n_m[k] / 0.9
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Validate the text form: every key against its documented range, then the cross-field rules.
+    /// Reports the first error found, in key order.
     pub fn from_toml(t: ConfigToml) -> Result<Self, ConfigError> {
-        let mut errors = Vec::new();
-        let mut c = Check { errors: &mut errors };
+        let mut c = Check { errors: Vec::new() };
         if !READABLE_SCHEMA_VERSIONS.contains(&t.schema_version) {
-            c.errors.push(invalid(
+            c.push(invalid(
                 "schema_version",
                 t.schema_version,
                 format!("this build reads versions {READABLE_SCHEMA_VERSIONS:?}"),
             ));
         }
         let g = &t.gears;
-        for (i, z) in g.teeth.iter().enumerate() {
-            if *z < 5 {
-                c.errors.push(invalid(format!("gears.teeth[{i}]"), z, "must be an integer ≥ 5"));
-            }
-        }
-        c.positive_all("gears.module_m", &g.module_m);
-        for (i, a) in g.pressure_angle_deg.iter().enumerate() {
-            if !(a.is_finite() && *a > 0.0 && *a < 45.0) {
-                c.errors.push(invalid(
-                    format!("gears.pressure_angle_deg[{i}]"),
-                    a,
-                    "must be in (0, 45) degrees",
-                ));
-            }
-        }
-        c.positive_all("gears.mass_kg", &g.mass_kg);
-        c.positive_all("gears.inertia_kg_m2", &g.inertia_kg_m2);
+        c.ints("gears.teeth", &g.teeth);
+        c.reals("gears.module_m", &g.module_m);
+        c.reals("gears.pressure_angle_deg", &g.pressure_angle_deg);
+        c.reals("gears.mass_kg", &g.mass_kg);
+        c.reals("gears.inertia_kg_m2", &g.inertia_kg_m2);
         let m = &t.mesh;
-        c.positive_all("mesh.mean_stiffness_n_m", &m.mean_stiffness_n_m);
+        c.reals("mesh.mean_stiffness_n_m", &m.mean_stiffness_n_m);
         for s in 0..2 {
             let pairs = [
                 (
@@ -619,12 +774,17 @@ impl RunConfig {
                 ("ste_harmonics_m", &m.ste_harmonics_m[s], "ste_phases_rad", &m.ste_phases_rad[s]),
             ];
             for (ka, a, kp, p) in pairs {
-                c.non_negative_all(&format!("mesh.{ka}[{s}]"), a);
-                for (j, x) in p.iter().enumerate() {
-                    c.finite(&format!("mesh.{kp}[{s}][{j}]"), *x);
+                if a.len() > MAX_HARMONICS {
+                    c.push(invalid(
+                        format!("mesh.{ka}[{s}]"),
+                        format!("{} harmonics", a.len()),
+                        format!("at most {MAX_HARMONICS} harmonics per stage"),
+                    ));
                 }
+                c.reals(&format!("mesh.{ka}[{s}]"), a);
+                c.reals(&format!("mesh.{kp}[{s}]"), p);
                 if a.len() != p.len() {
-                    c.errors.push(invalid(
+                    c.push(invalid(
                         format!("mesh.{kp}[{s}]"),
                         format!("{} phases", p.len()),
                         format!("must have one phase per amplitude of mesh.{ka}[{s}] ({})", a.len()),
@@ -633,158 +793,167 @@ impl RunConfig {
             }
             let sum: f64 = m.stiffness_harmonics_n_m[s].iter().sum();
             if sum >= m.mean_stiffness_n_m[s] {
-                c.errors.push(invalid(
+                c.push(invalid(
                     format!("mesh.stiffness_harmonics_n_m[{s}]"),
-                    format!("{:?} (sum {sum:e})", m.stiffness_harmonics_n_m[s]),
+                    format!("{:?} (sum {})", m.stiffness_harmonics_n_m[s], fmt_value(sum)),
                     format!(
-                        "the amplitudes must sum to less than mesh.mean_stiffness_n_m[{s}] = {:e}, or the stiffness turns negative",
-                        m.mean_stiffness_n_m[s]
+                        "the amplitudes must sum to less than mesh.mean_stiffness_n_m[{s}] = {}, or the stiffness \
+                         turns negative",
+                        fmt_value(m.mean_stiffness_n_m[s])
                     ),
                 ));
             }
         }
-        c.positive_all("mesh.half_backlash_m", &m.half_backlash_m);
-        c.non_negative_all("mesh.damping_n_s_m", &m.damping_n_s_m);
+        c.reals("mesh.half_backlash_m", &m.half_backlash_m);
+        c.reals("mesh.damping_n_s_m", &m.damping_n_s_m);
         let s = &t.supports;
-        c.positive_all("supports.cage_stiffness_n_m", &s.cage_stiffness_n_m);
-        c.non_negative_all("supports.cage_damping_n_s_m", &s.cage_damping_n_s_m);
-        c.positive("supports.gear4_stiffness_n_m", s.gear4_stiffness_n_m);
-        c.non_negative("supports.gear4_damping_n_s_m", s.gear4_damping_n_s_m);
-        c.non_negative_all("supports.linear_damping_n_s_m", &s.linear_damping_n_s_m);
-        c.positive("sfd.density_kg_m3", t.sfd.density_kg_m3);
-        let sfd = t.sfd.params();
-        if let Err(SfdError::InvalidParameter { field, value, allowed }) = sfd.validate() {
-            c.errors.push(invalid(format!("sfd.{field}"), value, format!("must be {allowed}")));
+        c.reals("supports.cage_stiffness_n_m", &s.cage_stiffness_n_m);
+        c.reals("supports.cage_damping_n_s_m", &s.cage_damping_n_s_m);
+        c.real("supports.gear4_stiffness_n_m", s.gear4_stiffness_n_m);
+        c.real("supports.gear4_damping_n_s_m", s.gear4_damping_n_s_m);
+        c.reals("supports.linear_damping_n_s_m", &s.linear_damping_n_s_m);
+        let f = &t.sfd;
+        c.real("sfd.radius_m", f.radius_m);
+        c.real("sfd.length_m", f.length_m);
+        c.real("sfd.clearance_m", f.clearance_m);
+        c.real("sfd.viscosity_pa_s", f.viscosity_pa_s);
+        c.real("sfd.density_kg_m3", f.density_kg_m3);
+        c.real("sfd.cavitation_pressure_pa", f.cavitation_pressure_pa);
+        c.real("sfd.supply_pressure_pa", f.supply_pressure_pa);
+        c.int("sfd.n_theta", f.n_theta as u64);
+        c.int("sfd.n_z", f.n_z as u64);
+        c.real("sfd.eps_max", f.eps_max);
+        let sfd = f.params();
+        if c.errors.is_empty() {
+            // the SFD's own checks and costs assume the ranges above
+            check_sfd(&mut c, f, &sfd);
         }
-        c.positive("load.input_torque_n_m", t.load.input_torque_n_m);
-        c.positive("load.output_torque_n_m", t.load.output_torque_n_m);
+        c.real("load.input_torque_n_m", t.load.input_torque_n_m);
+        c.real("load.output_torque_n_m", t.load.output_torque_n_m);
         let i = &t.integrator;
-        if let Some(n) = i.steps_per_period.value()
-            && n == 0
-        {
-            c.errors.push(invalid("integrator.steps_per_period", 0, "must be an integer ≥ 1 or \"auto\""));
+        if let Some(n) = i.steps_per_period.value() {
+            c.int("integrator.steps_per_period", u64::from(n));
         }
-        if i.steps_per_mode_period < 4 {
-            c.errors.push(invalid(
-                "integrator.steps_per_mode_period",
-                i.steps_per_mode_period,
-                "must be an integer ≥ 4",
-            ));
-        }
-        c.positive("integrator.abstol", i.abstol);
-        c.positive("integrator.reltol", i.reltol);
+        c.int("integrator.steps_per_mode_period", u64::from(i.steps_per_mode_period));
+        c.real("integrator.abstol", i.abstol);
+        c.real("integrator.reltol", i.reltol);
         if let Some(x) = i.transient_s.value() {
-            c.non_negative("integrator.transient_s", x);
+            c.real("integrator.transient_s", x);
         }
-        c.positive("integrator.settle_tolerance", i.settle_tolerance);
-        if i.max_steps == 0 {
-            c.errors.push(invalid("integrator.max_steps", 0, "must be ≥ 1"));
-        }
+        c.real("integrator.settle_tolerance", i.settle_tolerance);
+        c.int("integrator.max_steps", i.max_steps);
         let o = &t.output;
         let output = match (t.schema_version, o.periods, o.window_periods, o.recorded_periods) {
-            (1, Some(p), None, None) => Some((p, p)),
+            (1, Some(p), None, None) => {
+                c.int("output.periods", u64::from(p));
+                Some((p, p))
+            }
             (1, None, _, _) => {
-                c.errors.push(invalid(
-                    "output.periods",
-                    "(missing)",
-                    "a version 1 file needs output.periods",
-                ));
+                c.push(invalid("output.periods", "(missing)", "a version 1 file needs output.periods"));
                 None
             }
             (1, Some(_), _, _) => {
-                c.errors.push(invalid(
+                c.push(invalid(
                     "output.window_periods",
                     "(present)",
-                    "a version 1 file has output.periods only; write schema_version = 2 to use window_periods and recorded_periods",
+                    "a version 1 file has output.periods only; write schema_version = 2 to use window_periods \
+                     and recorded_periods",
                 ));
                 None
             }
             (_, Some(p), _, _) => {
-                c.errors.push(invalid(
+                c.push(invalid(
                     "output.periods",
                     p,
-                    "version 2 splits it: use output.window_periods (statistics) and output.recorded_periods (history)",
+                    "version 2 splits it: use output.window_periods (statistics) and output.recorded_periods \
+                     (history)",
                 ));
                 None
             }
-            (_, None, Some(w), Some(r)) => Some((w, r)),
+            (_, None, Some(w), Some(r)) => {
+                c.int("output.window_periods", u64::from(w));
+                c.int("output.recorded_periods", u64::from(r));
+                Some((w, r))
+            }
             (_, None, w, _) => {
                 let key = if w.is_none() { "output.window_periods" } else { "output.recorded_periods" };
-                c.errors.push(invalid(key, "(missing)", "required in a version 2 file"));
+                c.push(invalid(key, "(missing)", "required in a version 2 file"));
                 None
             }
         };
-        if let Some((w, _)) = output
-            && w == 0
-        {
-            let key = if o.periods.is_some() { "output.periods" } else { "output.window_periods" };
-            c.errors.push(invalid(key, 0, "must be ≥ 1"));
-        }
-        if t.output.samples_per_period == 0 {
-            c.errors.push(invalid("output.samples_per_period", 0, "must be ≥ 1"));
-        }
-        let w = &t.sweep;
-        c.positive("sweep.speed_min_rpm", w.speed_min_rpm);
-        c.positive("sweep.speed_max_rpm", w.speed_max_rpm);
-        c.positive("sweep.speed_step_rpm", w.speed_step_rpm);
-        if w.speed_max_rpm < w.speed_min_rpm {
-            c.errors.push(invalid(
-                "sweep.speed_max_rpm",
-                w.speed_max_rpm,
-                format!("must be ≥ sweep.speed_min_rpm = {}", w.speed_min_rpm),
-            ));
-        }
-        let st = &t.study;
-        if st.dampers.is_empty() {
-            c.errors.push(invalid(
-                "study.dampers",
-                "[]",
-                "must list at least one of \"sfd\", \"none\", \"linear\"",
-            ));
-        }
-        if st.directions.is_empty() {
-            c.errors.push(invalid("study.directions", "[]", "must list \"forward\", \"backward\" or both"));
-        }
-        for (key, v) in
-            [("study.window_periods", st.window_periods), ("study.poincare_points", st.poincare_points)]
-        {
-            if v < 2 {
-                c.errors.push(invalid(key, v, "must be an integer ≥ 2"));
+        c.int("output.samples_per_period", u64::from(o.samples_per_period));
+        if let Some((_, r)) = output {
+            let samples = u64::from(r) * u64::from(o.samples_per_period);
+            if samples > MAX_RECORDED_SAMPLES {
+                let key = if o.periods.is_some() { "output.periods" } else { "output.recorded_periods" };
+                c.push(invalid(
+                    key,
+                    r,
+                    format!(
+                        "{r} periods × output.samples_per_period = {} is {} samples; at most {} are recorded: \
+                         record fewer periods or fewer samples per period",
+                        o.samples_per_period,
+                        keys::fmt_int(samples),
+                        keys::fmt_int(MAX_RECORDED_SAMPLES)
+                    ),
+                ));
             }
         }
-        if st.transient_extension == 0 {
-            c.errors.push(invalid(
-                "study.transient_extension",
-                0,
-                "must be an integer ≥ 1 (1 = no extension)",
+        let w = &t.sweep;
+        c.real("sweep.speed_min_rpm", w.speed_min_rpm);
+        c.real("sweep.speed_max_rpm", w.speed_max_rpm);
+        c.real("sweep.speed_step_rpm", w.speed_step_rpm);
+        if w.speed_max_rpm < w.speed_min_rpm {
+            c.push(invalid(
+                "sweep.speed_max_rpm",
+                fmt_value(w.speed_max_rpm),
+                format!("must be ≥ sweep.speed_min_rpm = {}", fmt_value(w.speed_min_rpm)),
             ));
+        } else {
+            let speeds = ((w.speed_max_rpm - w.speed_min_rpm) / w.speed_step_rpm).floor() + 1.0;
+            if speeds.is_nan() || speeds > keys::MAX_SWEEP_SPEEDS {
+                c.push(invalid(
+                    "sweep.speed_step_rpm",
+                    fmt_value(w.speed_step_rpm),
+                    format!(
+                        "gives {} speeds from {} to {} rpm; at most {} speeds: use a larger step",
+                        fmt_value(speeds),
+                        fmt_value(w.speed_min_rpm),
+                        fmt_value(w.speed_max_rpm),
+                        keys::MAX_SWEEP_SPEEDS
+                    ),
+                ));
+            }
         }
+        let st = &t.study;
+        c.distinct("study.dampers", &st.dampers);
+        c.distinct("study.directions", &st.directions);
+        c.int("study.window_periods", u64::from(st.window_periods));
+        c.int("study.recorded_periods", u64::from(st.recorded_periods));
+        c.int("study.poincare_points", u64::from(st.poincare_points));
         if let Some(x) = st.transient_cap_s.value() {
-            c.positive("study.transient_cap_s", x);
+            c.real("study.transient_cap_s", x);
         }
-        if !(1..=16).contains(&st.lyapunov_exponents) {
-            c.errors.push(invalid("study.lyapunov_exponents", st.lyapunov_exponents, "must be in 1…16"));
-        }
-        if st.lyapunov_periods == 0 {
-            c.errors.push(invalid("study.lyapunov_periods", 0, "must be ≥ 1"));
-        }
+        c.int("study.transient_extension", u64::from(st.transient_extension));
+        c.int("study.lyapunov_exponents", u64::from(st.lyapunov_exponents));
+        c.int("study.lyapunov_settle_periods", u64::from(st.lyapunov_settle_periods));
+        c.int("study.lyapunov_periods", u64::from(st.lyapunov_periods));
+        c.int("study.lyapunov_max_periods", u64::from(st.lyapunov_max_periods));
         if st.lyapunov_max_periods < st.lyapunov_periods {
-            c.errors.push(invalid(
+            c.push(invalid(
                 "study.lyapunov_max_periods",
                 st.lyapunov_max_periods,
                 format!("must be ≥ study.lyapunov_periods = {}", st.lyapunov_periods),
             ));
         }
-        c.positive("study.lyapunov_agreement", st.lyapunov_agreement);
-        c.non_negative("study.chaos_floor_1_s", st.chaos_floor_1_s);
-        c.non_negative("study.chaos_min_correlation_dimension", st.chaos_min_correlation_dimension);
-        if !(1..=16).contains(&st.max_period) {
-            c.errors.push(invalid("study.max_period", st.max_period, "must be in 1…16"));
-        }
-        c.positive("study.bistable_tolerance", st.bistable_tolerance);
-        c.positive("study.bistable_ppv_tolerance", st.bistable_ppv_tolerance);
-        c.positive("study.refine_tolerance_rpm", st.refine_tolerance_rpm);
-        if let Some(e) = errors.into_iter().next() {
+        c.real("study.lyapunov_agreement", st.lyapunov_agreement);
+        c.real("study.chaos_floor_1_s", st.chaos_floor_1_s);
+        c.real("study.chaos_min_correlation_dimension", st.chaos_min_correlation_dimension);
+        c.int("study.max_period", u64::from(st.max_period));
+        c.real("study.bistable_tolerance", st.bistable_tolerance);
+        c.real("study.bistable_ppv_tolerance", st.bistable_ppv_tolerance);
+        c.real("study.refine_tolerance_rpm", st.refine_tolerance_rpm);
+        if let Some(e) = c.errors.into_iter().next() {
             return Err(e);
         }
 
@@ -819,29 +988,15 @@ impl RunConfig {
         if (gears.output_torque_n_m - t2).abs() > 1e-9 * t2 {
             return Err(invalid(
                 "load.output_torque_n_m",
-                gears.output_torque_n_m,
-                format!("must equal T1 (Rb2/Rb1)(Rb4/Rb3) = {t2} N m for the given input torque and teeth"),
+                fmt_value(gears.output_torque_n_m),
+                format!(
+                    "must equal T1 (Rb2/Rb1)(Rb4/Rb3) = {} N m for load.input_torque_n_m = {} N m and gears.teeth = \
+                     {:?}",
+                    fmt_value(t2),
+                    fmt_value(gears.input_torque_n_m),
+                    gears.teeth
+                ),
             ));
-        }
-        // Cross-field: with the film, the static load through the squirrel cage must leave the film open.
-        if s.damper == DamperKind::Sfd {
-            for (k, load) in gears.static_support_loads_n().iter().enumerate() {
-                let f = load[0].hypot(load[1]);
-                let eps = f / gears.cage_stiffness_n_m[k] / sfd.clearance_m;
-                if eps >= 0.9 {
-                    return Err(invalid(
-                        "sfd.clearance_m",
-                        sfd.clearance_m,
-                        format!(
-                            "the static load would close the film at damper {}: static eccentricity ratio {eps:.3} \
-                             (load {f:.1} N / cage stiffness {:e} N/m) must be < 0.9, i.e. clearance_m > {:.4e} m",
-                            k + 1,
-                            gears.cage_stiffness_n_m[k],
-                            f / gears.cage_stiffness_n_m[k] / 0.9
-                        ),
-                    ));
-                }
-            }
         }
         let integrator = IntegratorSettings {
             method: i.method,
@@ -854,7 +1009,7 @@ impl RunConfig {
             initial_state: i.initial_state,
             max_steps: i.max_steps,
         };
-        Ok(Self {
+        let cfg = Self {
             damper: s.damper,
             linear_damping_n_s_m: s.linear_damping_n_s_m,
             sfd,
@@ -868,7 +1023,10 @@ impl RunConfig {
             integrator,
             gears,
             toml: current_version(t),
-        })
+        };
+        // Cross-field: with the film, the static load through the squirrel cage must leave the film open.
+        cfg.check_damper(cfg.damper)?;
+        Ok(cfg)
     }
 }
 
@@ -888,8 +1046,10 @@ fn to_toml_string(t: &ConfigToml) -> String {
         Err(e) => unreachable!("a ConfigToml always serialises: {e}"),
     };
     format!(
-        "# gearsfd run configuration (SI units; the unit is in every key).\n\
-         # Default set: the documented proposal of PARAMETERS.md, not the seed paper's missing tables.\n{body}"
+        "# gearsfd run configuration (SI units; the unit is in every key). Each key's comment gives its\n\
+         # allowed range; a value outside it is refused with the key, the value and the range.\n\
+         # Default set: the project's documented proposal, not the seed paper's missing tables.\n{}",
+        keys::annotate(&body)
     )
 }
 
@@ -898,7 +1058,7 @@ pub fn check_speed_rpm(key: &str, v: f64) -> Result<f64, ConfigError> {
     if v.is_finite() && v > 0.0 && v <= 1.0e6 {
         Ok(v)
     } else {
-        Err(invalid(key, v, "must be finite, > 0 and ≤ 1e6 rpm"))
+        Err(invalid(key, fmt_value(v), "must be finite, > 0 and ≤ 1e6 rpm"))
     }
 }
 

@@ -31,7 +31,7 @@ impl SupportError {
             Self::Film(E::EccentricityLimit { .. }) => EvalKind::DomainLimit,
             Self::Film(E::NonFiniteInput { .. }) => EvalKind::NonFinite,
             Self::Film(E::LcpNoConvergence { .. } | E::NotPositiveDefinite { .. }) => EvalKind::Solver,
-            Self::Film(E::InvalidParameter { .. }) => EvalKind::Other,
+            Self::Film(E::InvalidParameter { .. } | E::MeshTooLarge { .. }) => EvalKind::Other,
         }
     }
 }

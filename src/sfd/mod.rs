@@ -58,7 +58,38 @@ pub enum SfdError {
     /// The band Cholesky met a non-positive pivot (film thickness ≤ 0 or a singular system).
     #[error("SFD-005 band Cholesky: non-positive pivot {pivot} at row {row}")]
     NotPositiveDefinite { row: usize, pivot: f64 },
+    /// The FEM mesh would not fit the memory or time limits of [`MESH_LIMIT`].
+    #[error(
+        "SFD-006 the {n_theta} × {n_z} FEM mesh needs ≈ {} MiB and ≈ {:.1} s to build the fast table; the limit is {} MiB and {:.0} s",
+        cost.memory_bytes >> 20, cost.table_build_s, limit.memory_bytes >> 20, limit.table_build_s
+    )]
+    MeshTooLarge { n_theta: usize, n_z: usize, cost: MeshCost, limit: MeshCost },
 }
+
+/// The estimated cost of a FEM mesh: the three band matrices of [`FilmSolver`] (stiffness, its
+/// ε-derivative, the factor: `n (bw + 1)` doubles each, `n = n_θ (n_z + 1)` nodes, half-bandwidth
+/// `bw = 2 (n_z + 1) + 1`) and the band Cholesky work `∝ n bw²` per solve, timed on the 2-core reference
+/// machine with one core (`tests/sfd_invariants.rs` checks the estimate against a measured solve).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshCost {
+    /// Memory of the band matrices (bytes).
+    pub memory_bytes: u64,
+    /// One film solve with derivatives (s).
+    pub solve_s: f64,
+    /// The fast table's `2 n_eps` solves (s; `n_eps` of [`fast::n_eps_for`]).
+    pub table_build_s: f64,
+}
+
+/// The largest mesh accepted: it fits in 1 GiB and builds its fast table in an estimated 20 s (the
+/// default 72 × 12 mesh: ≈ 0.6 MB, 0.07 s; 144 × 48: ≈ 13 s estimated, 4.5 s measured; 512 × 64, which
+/// would take about a minute, is refused).
+pub const MESH_LIMIT: MeshCost =
+    MeshCost { memory_bytes: 1 << 30, solve_s: f64::INFINITY, table_build_s: 20.0 };
+
+/// Seconds per unit of `n (bw + 1)²` of one solve with derivatives: 5–7e-10 measured from the fast-table
+/// build of 72 × 12 … 288 × 24 meshes (optimised build, one core of the reference machine); the upper
+/// value is used, so large meshes are over- rather than under-estimated.
+const SOLVE_S_PER_BAND_WORK: f64 = 7.0e-10;
 
 /// Axial boundary condition at `z = ±L/2`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -202,7 +233,28 @@ impl SfdParams {
                 allowed: "in (0, 1)",
             });
         }
+        let cost = self.mesh_cost();
+        if cost.memory_bytes > MESH_LIMIT.memory_bytes || cost.table_build_s > MESH_LIMIT.table_build_s {
+            return Err(SfdError::MeshTooLarge {
+                n_theta: self.n_theta,
+                n_z: self.n_z,
+                cost,
+                limit: MESH_LIMIT,
+            });
+        }
         Ok(())
+    }
+
+    /// The estimated memory and time of this mesh ([`MeshCost`]).
+    pub fn mesh_cost(&self) -> MeshCost {
+        let n = (self.n_theta * (self.n_z + 1)) as f64;
+        let bw = (2 * (self.n_z + 1) + 1) as f64;
+        let solve_s = SOLVE_S_PER_BAND_WORK * n * (bw + 1.0) * (bw + 1.0);
+        MeshCost {
+            memory_bytes: (3.0 * n * (bw + 1.0) * 8.0) as u64,
+            solve_s,
+            table_build_s: solve_s * 2.0 * fast::n_eps_for(self.ends) as f64,
+        }
     }
 }
 
