@@ -111,19 +111,31 @@ pub enum FailureKind {
     Other,
 }
 
-/// Errors of a case run.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+/// The part of a case an integration failure happened in (the clock restarts at the window).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CasePart {
+    /// The discarded transient.
+    Transient,
+    /// The analysed span after the transient.
+    Window,
+}
+
+/// Errors of a case run. Each message is one line that already holds its cause (so `source()` is empty
+/// and a printed chain never repeats it), with times in seconds.
+#[derive(Debug, Clone, PartialEq)]
 pub enum CaseError {
     /// The integration failed.
-    #[error("integration failed at {speed_rpm} rpm: {source}")]
     Integrate {
         /// Speed of the case.
         speed_rpm: f64,
+        /// Where in the case.
+        part: CasePart,
+        /// The time scale ωn (rad/s): the integrator's dimensionless time is τ = ωn t.
+        omega_n_rad_s: f64,
         /// The integrator's error.
         source: IntegrateError,
     },
     /// A transient or section analysis failed.
-    #[error("at {speed_rpm} rpm: {source}")]
     Analysis {
         /// Speed of the case.
         speed_rpm: f64,
@@ -131,7 +143,6 @@ pub enum CaseError {
         source: AnalysisError,
     },
     /// The output sink stopped.
-    #[error("at {speed_rpm} rpm: {source}")]
     Sink {
         /// Speed of the case.
         speed_rpm: f64,
@@ -139,20 +150,110 @@ pub enum CaseError {
         source: SinkError,
     },
     /// The squeeze-film damper could not be built.
-    #[error("building the squeeze-film damper: {0}")]
-    Damper(#[from] SfdError),
+    Damper(SfdError),
     /// The linearised model could not be analysed.
-    #[error("linearised model: {0}")]
     Modes(crate::integrate::EvalError),
     /// A case asked for a damper the setup was not prepared for.
-    #[error("damper {damper:?} was not prepared by this setup (prepared: {prepared:?})")]
     DamperNotPrepared {
         /// The damper asked for.
         damper: DamperKind,
         /// The dampers prepared.
         prepared: Vec<DamperKind>,
     },
+    /// The automatic RK4 step cannot resolve this speed within [`MAX_STEPS_PER_PERIOD`].
+    Unresolved {
+        /// Speed of the case.
+        speed_rpm: f64,
+        /// Steps per system period the automatic rule asks for.
+        steps_per_period: f64,
+        /// Highest linearised natural frequency (Hz).
+        f_max_hz: f64,
+        /// System period (s).
+        period_s: f64,
+    },
 }
+
+impl From<SfdError> for CaseError {
+    fn from(e: SfdError) -> Self {
+        Self::Damper(e)
+    }
+}
+
+/// A speed as written in messages.
+fn rpm(v: f64) -> String {
+    crate::config::fmt_value(v)
+}
+
+/// A time in seconds as written in messages.
+fn secs(tau: f64, omega_n_rad_s: f64) -> String {
+    format!("{:.6} s", tau / omega_n_rad_s)
+}
+
+fn describe_integrate(f: &mut std::fmt::Formatter<'_>, e: &IntegrateError, wn: f64) -> std::fmt::Result {
+    match e {
+        IntegrateError::StepLimit { t, max_steps, .. } => write!(
+            f,
+            "the step budget integrator.max_steps = {max_steps} ran out {} into it: raise integrator.max_steps \
+             (at most 1e10) or shorten the transient or window",
+            secs(*t, wn)
+        ),
+        IntegrateError::NonFiniteState { t, index, value } => write!(
+            f,
+            "state {} became {value} {} into it: the integration diverged (more RK4 steps with \
+             integrator.steps_per_period, or method = \"dopri5\", may help)",
+            crate::model::STATE_NAMES.get(*index).copied().unwrap_or("?"),
+            secs(*t, wn)
+        ),
+        IntegrateError::StepSizeUnderflow { t, h, h_min } => write!(
+            f,
+            "the dopri5 step fell to {} (below {}) {} into it: loosen integrator.abstol and reltol, or use \
+             method = \"rk4\"",
+            secs(*h, wn),
+            secs(*h_min, wn),
+            secs(*t, wn)
+        ),
+        // the model's message already gives the time in seconds
+        IntegrateError::Eval(ev) => write!(f, "{}", ev.message),
+        other => write!(f, "{other}"),
+    }
+}
+
+impl std::fmt::Display for CaseError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Integrate { speed_rpm, part, omega_n_rad_s, source } => {
+                let part = match part {
+                    CasePart::Transient => "transient",
+                    CasePart::Window => "analysis window",
+                };
+                write!(f, "integration failed at {} rpm, in the {part}: ", rpm(*speed_rpm))?;
+                describe_integrate(f, source, *omega_n_rad_s)
+            }
+            Self::Analysis { speed_rpm, source } => write!(f, "at {} rpm: {source}", rpm(*speed_rpm)),
+            Self::Sink { speed_rpm, source } => write!(f, "at {} rpm: {source}", rpm(*speed_rpm)),
+            Self::Damper(e) => write!(f, "building the squeeze-film damper: {e}"),
+            Self::Modes(e) => write!(f, "linearised model: {e}"),
+            Self::DamperNotPrepared { damper, prepared } => {
+                write!(f, "damper {damper:?} was not prepared by this setup (prepared: {prepared:?})")
+            }
+            Self::Unresolved { speed_rpm, steps_per_period, f_max_hz, period_s } => {
+                let steps = format!("{:.3e}", steps_per_period.ceil());
+                write!(
+                    f,
+                    "--rpm {}: the automatic RK4 step needs {steps} steps per system period (the {:.0} Hz mode \
+                     over a {} s period), more than the {} allowed: choose a higher speed or give \
+                     integrator.steps_per_period",
+                    rpm(*speed_rpm),
+                    f_max_hz,
+                    crate::config::fmt_value(*period_s),
+                    crate::config::fmt_value(f64::from(MAX_STEPS_PER_PERIOD)),
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for CaseError {}
 
 impl CaseError {
     /// The failure kind recorded for a failed sweep point.
@@ -163,6 +264,7 @@ impl CaseError {
             Self::Analysis { source: AnalysisError::Eval(e), .. } => eval_kind(e.kind),
             Self::Analysis { .. } | Self::Modes(_) => FailureKind::Solver,
             Self::Sink { .. } => FailureKind::Recording,
+            Self::Unresolved { .. } => FailureKind::StepLimit,
             Self::Damper(_) | Self::DamperNotPrepared { .. } => FailureKind::Other,
         }
     }
@@ -259,22 +361,88 @@ impl Setup {
         Ok(GearRotor::new(&cfg.gears, speed_rpm, self.dampers(cfg, damper)?))
     }
 
-    /// RK4 steps per system period: the configured number, or at least `steps_per_mode_period` steps per
-    /// period of the highest linearised natural frequency, rounded up to an integer per system period.
+    /// RK4 steps per system period: the configured number, or the automatic choice — at least
+    /// `steps_per_mode_period` steps per period of the highest linearised natural frequency (20 by
+    /// default) and at least [`MIN_STEPS_PER_MESH_HARMONIC`] steps per period of
+    /// the highest mesh harmonic of either stage, rounded up to an integer per system period. Capped at
+    /// [`MAX_STEPS_PER_PERIOD`]; [`Self::check_speed`] refuses the speeds where the cap binds.
     pub fn rk4_steps_per_period(&self, cfg: &RunConfig, speed_rpm: f64) -> u32 {
         if let Some(n) = cfg.integrator.steps_per_period {
             return n;
         }
-        let t = cfg.gears.system_period_s(speed_rpm);
-        ((f64::from(cfg.integrator.steps_per_mode_period) * self.f_max_hz * t).ceil() as u32).max(1)
+        self.auto_steps_per_period(cfg, speed_rpm).min(f64::from(MAX_STEPS_PER_PERIOD)) as u32
+    }
+
+    /// The automatic step count before the cap (see [`Self::rk4_steps_per_period`]).
+    fn auto_steps_per_period(&self, cfg: &RunConfig, speed_rpm: f64) -> f64 {
+        let g = &cfg.gears;
+        let t = g.system_period_s(speed_rpm);
+        let modes = (f64::from(cfg.integrator.steps_per_mode_period) * self.f_max_hz * t).ceil();
+        // Mesh periods of each stage per system period: z2/gcd(z2, z3) of stage 1, z3/gcd(z2, z3) of stage 2.
+        let n1 = f64::from(g.mesh_periods_per_system_period());
+        let n2 = n1 * f64::from(g.teeth[2]) / f64::from(g.teeth[1]);
+        let harmonics = |s: usize| {
+            g.stiffness_harmonics[s].amplitudes.len().max(g.ste_harmonics[s].amplitudes.len()).max(1) as f64
+        };
+        let mesh = f64::from(MIN_STEPS_PER_MESH_HARMONIC) * (n1 * harmonics(0)).max(n2 * harmonics(1));
+        modes.max(mesh.round()).max(1.0)
+    }
+
+    /// Refuse a speed the automatic RK4 step cannot resolve within [`MAX_STEPS_PER_PERIOD`] (very low
+    /// speeds, whose long system period holds too many periods of the highest mode). Explicit
+    /// `integrator.steps_per_period` and dopri5 are the caller's choice and always accepted.
+    pub fn check_speed(&self, cfg: &RunConfig, speed_rpm: f64) -> Result<(), CaseError> {
+        if cfg.integrator.method != Method::Rk4 || cfg.integrator.steps_per_period.is_some() {
+            return Ok(());
+        }
+        let n = self.auto_steps_per_period(cfg, speed_rpm);
+        if n > f64::from(MAX_STEPS_PER_PERIOD) {
+            return Err(CaseError::Unresolved {
+                speed_rpm,
+                steps_per_period: n,
+                f_max_hz: self.f_max_hz,
+                period_s: cfg.gears.system_period_s(speed_rpm),
+            });
+        }
+        Ok(())
     }
 
     /// The automatic transient: 5 time constants of the slowest linearised mode without film (a
-    /// conservative bound: film damping only adds to it), or `integrator.transient_s`.
+    /// conservative bound: film damping only adds to it), at most [`MAX_AUTO_TRANSIENT_S`] — an undamped
+    /// mode (decay rate 0, e.g. `supports.gear4_damping_n_s_m = 0`) gets that maximum, and the settle test
+    /// ends it earlier when the stroboscopic points repeat; or `integrator.transient_s`.
     pub fn transient_s(&self, cfg: &RunConfig) -> f64 {
-        cfg.integrator.transient_s.unwrap_or(5.0 / self.slowest_decay_rate_1_s)
+        cfg.integrator.transient_s.unwrap_or_else(|| self.auto_transient_s())
+    }
+
+    fn auto_transient_s(&self) -> f64 {
+        let rate = self.slowest_decay_rate_1_s;
+        // NaN and rates ≤ 0 (an undamped mode) take the maximum as well
+        if rate > 5.0 / MAX_AUTO_TRANSIENT_S { 5.0 / rate } else { MAX_AUTO_TRANSIENT_S }
+    }
+
+    /// Whether the automatic transient is the maximum duration rather than 5 time constants (an undamped
+    /// or nearly undamped mode): such a transient that does not settle is reported `ended_by: cap`.
+    pub fn transient_is_capped(&self, cfg: &RunConfig) -> bool {
+        cfg.integrator.transient_s.is_none() && self.auto_transient_s() >= MAX_AUTO_TRANSIENT_S
     }
 }
+
+/// The fewest RK4 steps per period of the highest mesh harmonic the automatic step takes (16 per mesh
+/// period for the default single harmonic). Measured on the default set at 200 000 rpm: the
+/// natural-frequency rule alone takes 4 steps per system period and gives a stage-1 dynamic factor of 2.70
+/// against the converged 3.564 (−24 %); 16 per mesh period (32 per system period) give 3.563.
+pub const MIN_STEPS_PER_MESH_HARMONIC: u32 = 16;
+
+/// The most RK4 steps per system period (the upper bound of `integrator.steps_per_period`).
+pub const MAX_STEPS_PER_PERIOD: u32 = 1_000_000;
+
+/// The longest automatic transient (s): 20 times the default set's 5 time constants (0.094 s).
+pub const MAX_AUTO_TRANSIENT_S: f64 = 2.0;
+
+/// The shortest transient (system periods), automatic or explicit: the settle test compares at least
+/// two stroboscopic points.
+pub const MIN_TRANSIENT_PERIODS: u64 = 2;
 
 /// Where a case starts (always at τ = 0, excitation phase 0).
 #[derive(Debug, Clone, PartialEq)]
@@ -298,22 +466,24 @@ pub struct TransientSpec {
     pub settle_tolerance: f64,
     /// Largest period multiple n of the settle test (points repeat after n periods).
     pub max_settle_n: usize,
-    /// How a cap is reported (`time_constants` for a fresh start, `cap` under continuation).
+    /// How a transient that ends unsettled is reported: `time_constants` for a fresh start of 5 time
+    /// constants, `cap` under continuation and for the maximum duration of an undamped mode.
     pub fresh: bool,
 }
 
 impl TransientSpec {
     /// The full automatic transient from the configured start: `integrator.transient_s` (or 5 time
-    /// constants), ended early once successive stroboscopic points repeat with period n ≤ 8; no extension.
+    /// constants, at most [`MAX_AUTO_TRANSIENT_S`]), ended early once successive stroboscopic points repeat
+    /// with period n ≤ 8; no extension; never shorter than [`MIN_TRANSIENT_PERIODS`].
     pub fn fresh(cfg: &RunConfig, setup: &Setup, speed_rpm: f64) -> Self {
         let t = cfg.gears.system_period_s(speed_rpm);
         Self {
-            cap_periods: (setup.transient_s(cfg) / t).ceil() as u64,
-            min_periods: 2,
+            cap_periods: ((setup.transient_s(cfg) / t).ceil() as u64).max(MIN_TRANSIENT_PERIODS),
+            min_periods: MIN_TRANSIENT_PERIODS,
             extension: 1,
             settle_tolerance: cfg.integrator.settle_tolerance,
             max_settle_n: 8,
-            fresh: true,
+            fresh: !setup.transient_is_capped(cfg),
         }
     }
 
@@ -322,8 +492,8 @@ impl TransientSpec {
         let t = cfg.gears.system_period_s(speed_rpm);
         let cap_s = cfg.study.transient_cap_s.value().unwrap_or_else(|| setup.transient_s(cfg));
         Self {
-            cap_periods: (cap_s / t).ceil() as u64,
-            min_periods: 2,
+            cap_periods: ((cap_s / t).ceil() as u64).max(MIN_TRANSIENT_PERIODS),
+            min_periods: MIN_TRANSIENT_PERIODS,
             extension: cfg.study.transient_extension.max(1),
             settle_tolerance: cfg.integrator.settle_tolerance,
             max_settle_n: 8,
@@ -459,7 +629,8 @@ pub enum TransientEnd {
     PoincareSettled,
     /// The full automatic transient (or `integrator.transient_s`) elapsed.
     TimeConstants,
-    /// The continuation cap (possibly extended) elapsed.
+    /// The transient's maximum duration elapsed unsettled: the continuation cap (possibly extended), or
+    /// [`MAX_AUTO_TRANSIENT_S`] for a fresh start whose slowest mode is undamped.
     Cap,
 }
 
@@ -617,6 +788,40 @@ impl<S: OdeSystem + ?Sized> Stepper<S> for AnyStepper {
     }
 }
 
+/// A stepper with a step budget for the whole case (`integrator.max_steps`), over every integration call
+/// of the transient and the window.
+struct Budgeted {
+    inner: AnyStepper,
+    used: u64,
+    max_steps: u64,
+}
+
+impl DenseOutput for Budgeted {
+    fn interpolate(&self, t: f64, out: &mut [f64]) {
+        self.inner.interpolate(t, out);
+    }
+}
+
+impl<S: OdeSystem + ?Sized> Stepper<S> for Budgeted {
+    fn name(&self) -> &'static str {
+        Stepper::<S>::name(&self.inner)
+    }
+    fn init(&mut self, sys: &mut S, state: &State) -> Result<u32, IntegrateError> {
+        self.inner.init(sys, state)
+    }
+    fn step(&mut self, sys: &mut S, state: &mut State, t_end: f64) -> Result<StepInfo, IntegrateError> {
+        if self.used >= self.max_steps {
+            return Err(IntegrateError::StepLimit {
+                t: state.t,
+                steps: self.used,
+                max_steps: self.max_steps,
+            });
+        }
+        self.used += 1;
+        self.inner.step(sys, state, t_end)
+    }
+}
+
 /// Simulate one case and stream its history and stroboscopic points to `sink`.
 pub fn run_case(
     cfg: &RunConfig,
@@ -626,7 +831,10 @@ pub fn run_case(
     interrupt: &Interrupt,
 ) -> Result<Completion<CaseResult>, CaseError> {
     let speed_rpm = spec.speed_rpm;
-    let fail = |source| CaseError::Integrate { speed_rpm, source };
+    setup.check_speed(cfg, speed_rpm)?;
+    let omega_n_rad_s = cfg.gears.omega_n_rad_s();
+    let fail_in = |part| move |source| CaseError::Integrate { speed_rpm, part, omega_n_rad_s, source };
+    let fail = fail_in(CasePart::Window);
     let ds = setup.dampers(cfg, spec.damper)?;
     let damper = ds[0].as_ref().map_or_else(|| "none".to_string(), |d| d.describe());
     let observer_dampers = ds.clone();
@@ -643,7 +851,7 @@ pub fn run_case(
     };
     let ig = &cfg.integrator;
     let mut n_steps = 0;
-    let mut stepper = match ig.method {
+    let inner = match ig.method {
         Method::Rk4 => {
             n_steps = setup.rk4_steps_per_period(cfg, speed_rpm);
             AnyStepper::Rk4(Rk4::with_steps_per_period(DIM, period, n_steps).map_err(fail)?)
@@ -654,6 +862,8 @@ pub fn run_case(
                 .with_max_step(period / 8.0),
         ),
     };
+    // integrator.max_steps is the budget of the whole case, not of one integration call
+    let mut stepper = Budgeted { inner, used: 0, max_steps: ig.max_steps };
     let method = Stepper::<GearRotor>::name(&stepper);
     let limits = Limits { max_steps: ig.max_steps };
     let mut steps = StepSummary::default();
@@ -667,7 +877,11 @@ pub fn run_case(
     settings.rel_tol = tr.settle_tolerance;
     settings.abs_tol = tr.settle_tolerance;
     settings.max_n = tr.max_settle_n;
-    let analysis_fail = |source| CaseError::Analysis { speed_rpm, source };
+    let analysis_fail = |source| match source {
+        // an integration error of the transient is reported with the case's time scale
+        AnalysisError::Integrate(e) => fail_in(CasePart::Transient)(e),
+        source => CaseError::Analysis { speed_rpm, source },
+    };
     let mut transient_periods = 0u64;
     let mut extended_periods = 0u64;
     let mut settle_n = None;
