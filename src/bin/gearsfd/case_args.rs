@@ -1,8 +1,9 @@
 //! The arguments that select a configuration and a case, shared by the commands.
 use crate::Usage;
 use anyhow::Context;
-use gearsfd::config::{ConfigToml, DamperKind, RunConfig, check_speed_rpm, presets};
-use std::path::PathBuf;
+use gearsfd::config::{ConfigToml, DamperKind, MAX_CONFIG_BYTES, RunConfig, check_speed_rpm, presets};
+use std::io::Read;
+use std::path::{Path, PathBuf};
 
 /// Configuration: a file or an embedded preset.
 #[derive(Debug, Clone, clap::Args)]
@@ -15,14 +16,38 @@ pub struct ConfigArgs {
     pub preset: Option<String>,
 }
 
+/// Read a configuration file, refusing one larger than any configuration (e.g. `/dev/zero`).
+fn read_config(p: &Path) -> anyhow::Result<String> {
+    let file = std::fs::File::open(p).with_context(|| format!("reading {}", p.display()))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_CONFIG_BYTES as u64 + 1)
+        .read_to_end(&mut bytes)
+        .with_context(|| format!("reading {}", p.display()))?;
+    if bytes.len() > MAX_CONFIG_BYTES {
+        anyhow::bail!(
+            "--config {}: more than {MAX_CONFIG_BYTES} bytes; a configuration is about 6 kB (`gearsfd params` \
+             prints one)",
+            p.display()
+        );
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        anyhow::anyhow!(
+            "--config {}: not UTF-8 text (invalid byte at offset {}); a configuration is TOML text",
+            p.display(),
+            e.utf8_error().valid_up_to()
+        )
+    })
+}
+
 impl ConfigArgs {
-    /// The configuration as text, and the preset name it came from.
+    /// The configuration as written (read, not yet range-checked: edits from flags come first, then
+    /// [`Self::validate`]), and the preset name it came from.
     pub fn load(&self, default_preset: &str) -> anyhow::Result<(ConfigToml, Option<String>)> {
         match (&self.config, &self.preset) {
             (Some(p), _) => {
-                let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-                let cfg = RunConfig::from_toml_str(&text).with_context(|| format!("in {}", p.display()))?;
-                Ok((cfg.toml, None))
+                let text = read_config(p)?;
+                let t = ConfigToml::from_toml_str(&text).with_context(|| format!("in {}", p.display()))?;
+                Ok((t, None))
             }
             (None, preset) => {
                 let name = preset.as_deref().unwrap_or(default_preset);
@@ -31,13 +56,21 @@ impl ConfigArgs {
             }
         }
     }
+
+    /// Validate the configuration that will run (after the flags' edits); errors name the file.
+    pub fn validate(&self, t: ConfigToml) -> anyhow::Result<RunConfig> {
+        match &self.config {
+            Some(p) => RunConfig::from_toml(t).with_context(|| format!("in {}", p.display())),
+            None => Ok(RunConfig::from_toml(t)?),
+        }
+    }
 }
 
 /// Speed, configuration and damper choice of one case.
 #[derive(Debug, clap::Args)]
 pub struct CaseArgs {
-    /// Input shaft speed (rpm).
-    #[arg(long, allow_negative_numbers = true)]
+    /// Input shaft speed (rpm), in (0, 1e6].
+    #[arg(long, allow_hyphen_values = true)]
     pub rpm: f64,
     #[command(flatten)]
     pub config: ConfigArgs,
@@ -59,7 +92,7 @@ impl CaseArgs {
         if self.no_sfd {
             t.supports.damper = DamperKind::None;
         }
-        Ok((speed, RunConfig::from_toml(t)?, preset))
+        Ok((speed, self.config.validate(t)?, preset))
     }
 }
 

@@ -3,7 +3,6 @@
 use crate::Outcome;
 use crate::case_args::ConfigArgs;
 use crate::output::{print_json, print_text};
-use gearsfd::config::RunConfig;
 use gearsfd::model::modes::{critical_speeds, damped_modes, natural_frequencies_hz};
 use std::fmt::Write as _;
 
@@ -21,7 +20,7 @@ pub struct Args {
 }
 
 pub fn main(a: Args) -> anyhow::Result<Outcome> {
-    let cfg = RunConfig::from_toml(a.config.load("default")?.0)?;
+    let cfg = a.config.validate(a.config.load("default")?.0)?;
     let g = &cfg.gears;
     let undamped = natural_frequencies_hz(g)?;
     let modes = damped_modes(g)?;

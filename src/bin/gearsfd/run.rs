@@ -5,7 +5,7 @@ use crate::{Outcome, Usage};
 use anyhow::Context;
 use gearsfd::case::stability::{StabilityOptions, StabilityReport};
 use gearsfd::case::{CaseSpec, CaseSummary, Completion, Interrupt, NoSink, Setup, run_case};
-use gearsfd::config::InitialState;
+use gearsfd::config::{InitialState, MAX_PERIODS};
 use gearsfd::produce::{
     CaseOutcome, CasePlace, Grouping, RecordedCase, Recording, RecordingReport, run_recorded_case,
 };
@@ -18,8 +18,8 @@ use std::path::{Path, PathBuf};
 pub struct Args {
     #[command(flatten)]
     pub case: CaseArgs,
-    /// System periods analysed and recorded after the transient (sets output.window_periods and
-    /// output.recorded_periods).
+    /// System periods analysed and recorded after the transient, 1 … 100000 (sets output.window_periods
+    /// and output.recorded_periods).
     #[arg(long)]
     pub periods: Option<u32>,
     /// Start from the seed's initial state (0.1 in every dimensionless component) instead of the static one.
@@ -54,8 +54,10 @@ const MAX_PERIOD: u32 = 8;
 pub fn main(a: Args) -> anyhow::Result<Outcome> {
     let (speed, cfg, preset) = a.case.resolve(|t| {
         if let Some(p) = a.periods {
-            if p == 0 {
-                return Err(Usage(format!("--periods = {p}: must be ≥ 1")).into());
+            if p == 0 || u64::from(p) > MAX_PERIODS {
+                return Err(
+                    Usage(format!("--periods = {p}: must be an integer in [1, {MAX_PERIODS}]")).into()
+                );
             }
             t.output.periods = None;
             t.output.window_periods = Some(p);
@@ -67,6 +69,8 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
         Ok(())
     })?;
     let setup = Setup::new(&cfg)?;
+    // a speed the automatic step cannot resolve is a bad --rpm (exit 2)
+    setup.check_speed(&cfg, speed).map_err(|e| Usage(e.to_string()))?;
     let mut spec = CaseSpec::single(&cfg, &setup, speed);
     let opts = StabilityOptions::single(STABILITY_PERIODS, None, MAX_PERIOD);
     if a.stability {

@@ -1,42 +1,44 @@
 //! `gearsfd sfd`: the damper-design helper — film force, peak pressure and cavitated fraction at one journal
 //! state, from the exact FEM and the configured evaluator.
-use crate::Outcome;
 use crate::case_args::ConfigArgs;
 use crate::output::print_json;
+use crate::{Outcome, Usage};
 use anyhow::Context;
+use gearsfd::config::fmt_value;
 use gearsfd::sfd::{SfdForceModel, closed_form, film_state_from_polar};
 use std::io::Write;
 use std::path::PathBuf;
 
-/// Arguments of `gearsfd sfd`. Give the state either in polar form (`--eps`, `--attitude-deg`, `--eps-dot`,
-/// `--phi-dot`) or in the fixed frame (`--x-m`, `--y-m`, `--vx-m-s`, `--vy-m-s`).
+/// Arguments of `gearsfd sfd`. Give the complete state either in polar form (all of `--eps`,
+/// `--attitude-deg`, `--eps-dot`, `--phi-dot`) or in the fixed frame (all of `--x-m`, `--y-m`, `--vx-m-s`,
+/// `--vy-m-s`).
 #[derive(Debug, clap::Args)]
 #[command(group(clap::ArgGroup::new("polar").multiple(true).args(["eps", "attitude_deg", "eps_dot", "phi_dot"]).conflicts_with("cartesian")))]
 #[command(group(clap::ArgGroup::new("cartesian").multiple(true).args(["x_m", "y_m", "vx_m_s", "vy_m_s"])))]
 pub struct Args {
     /// Eccentricity ratio ε = e/c.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub eps: Option<f64>,
     /// Attitude angle φ of the journal centre (degrees from the x axis).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub attitude_deg: Option<f64>,
     /// Radial squeeze rate ε̇ (1/s).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub eps_dot: Option<f64>,
     /// Whirl rate φ̇ (rad/s).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub phi_dot: Option<f64>,
     /// Journal x position (m).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub x_m: Option<f64>,
     /// Journal y position (m).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub y_m: Option<f64>,
     /// Journal x velocity (m/s).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub vx_m_s: Option<f64>,
     /// Journal y velocity (m/s).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub vy_m_s: Option<f64>,
     #[command(flatten)]
     pub config: ConfigArgs,
@@ -45,24 +47,76 @@ pub struct Args {
     pub csv: Option<PathBuf>,
 }
 
-pub fn main(a: Args) -> anyhow::Result<Outcome> {
-    let cfg = gearsfd::config::RunConfig::from_toml(a.config.load("default")?.0)?;
-    let c = cfg.sfd.clearance_m;
-    let (x, y, vx, vy) = if a.x_m.is_some() || a.y_m.is_some() || a.vx_m_s.is_some() || a.vy_m_s.is_some() {
-        (a.x_m.unwrap_or(0.0), a.y_m.unwrap_or(0.0), a.vx_m_s.unwrap_or(0.0), a.vy_m_s.unwrap_or(0.0))
-    } else {
-        let eps = a.eps.unwrap_or(0.0);
-        if !(eps.is_finite() && (0.0..1.0).contains(&eps)) {
-            return Err(crate::Usage(format!("--eps = {eps}: must be in [0, 1)")).into());
+/// The largest journal speed accepted (m/s): squeeze velocities are about c ω, a few m/s.
+const MAX_JOURNAL_SPEED_M_S: f64 = 1000.0;
+
+/// The polar state flags and the fixed-frame ones, by name.
+fn groups(a: &Args) -> [[(&'static str, Option<f64>); 4]; 2] {
+    [
+        [
+            ("--eps", a.eps),
+            ("--attitude-deg", a.attitude_deg),
+            ("--eps-dot", a.eps_dot),
+            ("--phi-dot", a.phi_dot),
+        ],
+        [("--x-m", a.x_m), ("--y-m", a.y_m), ("--vx-m-s", a.vx_m_s), ("--vy-m-s", a.vy_m_s)],
+    ]
+}
+
+/// The complete journal state of one group of flags, each finite (clap refuses mixing the groups).
+fn journal_state(a: &Args) -> Result<(bool, [f64; 4]), Usage> {
+    let [polar, cartesian] = groups(a);
+    let is_polar = !cartesian.iter().any(|(_, v)| v.is_some());
+    let group = if is_polar { polar } else { cartesian };
+    let missing: Vec<&str> = group.iter().filter(|(_, v)| v.is_none()).map(|(n, _)| *n).collect();
+    if !missing.is_empty() {
+        return Err(Usage(format!(
+            "the journal state is incomplete (missing {}): give all of --eps, --attitude-deg, --eps-dot, \
+             --phi-dot (polar) or all of --x-m, --y-m, --vx-m-s, --vy-m-s (fixed frame)",
+            missing.join(", ")
+        )));
+    }
+    let mut v = [0.0; 4];
+    for (k, (name, value)) in group.iter().enumerate() {
+        let x = value.unwrap_or(0.0);
+        if !x.is_finite() {
+            return Err(Usage(format!("{name} = {x}: must be a finite number")));
         }
-        film_state_from_polar(
-            eps,
-            a.attitude_deg.unwrap_or(0.0).to_radians(),
-            a.eps_dot.unwrap_or(0.0),
-            a.phi_dot.unwrap_or(0.0),
-            c,
-        )
+        v[k] = x;
+    }
+    if is_polar && !(0.0..1.0).contains(&v[0]) {
+        return Err(Usage(format!("--eps = {}: must be in [0, 1)", fmt_value(v[0]))));
+    }
+    Ok((is_polar, v))
+}
+
+pub fn main(a: Args) -> anyhow::Result<Outcome> {
+    let (is_polar, v) = journal_state(&a)?;
+    let cfg = a.config.validate(a.config.load("default")?.0)?;
+    let c = cfg.sfd.clearance_m;
+    let (x, y, vx, vy) = if is_polar {
+        if v[0] >= cfg.sfd.eps_max {
+            return Err(Usage(format!(
+                "--eps = {}: must be below sfd.eps_max = {} of the configuration",
+                fmt_value(v[0]),
+                fmt_value(cfg.sfd.eps_max)
+            ))
+            .into());
+        }
+        film_state_from_polar(v[0], v[1].to_radians(), v[2], v[3], c)
+    } else {
+        (v[0], v[1], v[2], v[3])
     };
+    let speed = vx.hypot(vy);
+    if speed.is_nan() || speed > MAX_JOURNAL_SPEED_M_S {
+        let flags = if is_polar { "--eps-dot, --phi-dot" } else { "--vx-m-s, --vy-m-s" };
+        return Err(Usage(format!(
+            "journal speed |v| = {} m/s (from {flags}): must be ≤ {MAX_JOURNAL_SPEED_M_S} m/s (film velocities \
+             are about c ω, a few m/s)",
+            fmt_value(speed)
+        ))
+        .into());
+    }
     let mut m = SfdForceModel::new(&cfg.sfd)?;
     let field = m.pressure_field(x, y, vx, vy)?;
     let fast = m.force(x, y, vx, vy)?;

@@ -6,12 +6,15 @@ use gearsfd::case::stability::{StabilityOptions, StabilityReport, analyse_case};
 use gearsfd::case::{CaseSpec, Completion, Interrupt, NoSink, Setup, run_case};
 use gearsfd::record::install_ctrl_c;
 
+/// The longest Lyapunov accumulation `--lyapunov-periods` may ask for (as `study.lyapunov_periods`).
+const MAX_LYAPUNOV_PERIODS: u32 = 1_000_000;
+
 /// Arguments of `gearsfd stability`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     #[command(flatten)]
     pub case: CaseArgs,
-    /// System periods accumulated for the Lyapunov spectrum (after as many settling periods).
+    /// System periods accumulated for the Lyapunov spectrum (after as many settling periods), 1 … 1000000.
     #[arg(long, default_value_t = 1000)]
     pub lyapunov_periods: u32,
     /// Compute only the first k Lyapunov exponents (default: all 16).
@@ -23,8 +26,12 @@ pub struct Args {
 }
 
 pub fn main(a: Args) -> anyhow::Result<Outcome> {
-    if a.lyapunov_periods == 0 {
-        return Err(Usage("--lyapunov-periods = 0: must be ≥ 1".into()).into());
+    if a.lyapunov_periods == 0 || a.lyapunov_periods > MAX_LYAPUNOV_PERIODS {
+        return Err(Usage(format!(
+            "--lyapunov-periods = {}: must be an integer in [1, {MAX_LYAPUNOV_PERIODS}]",
+            a.lyapunov_periods
+        ))
+        .into());
     }
     if let Some(k) = a.exponents
         && !(1..=16).contains(&k)
@@ -36,6 +43,8 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
     }
     let (speed, cfg, _) = a.case.resolve(|_| Ok(()))?;
     let setup = Setup::new(&cfg)?;
+    // a speed the automatic step cannot resolve is a bad --rpm (exit 2)
+    setup.check_speed(&cfg, speed).map_err(|e| Usage(e.to_string()))?;
     let mut spec = CaseSpec::single(&cfg, &setup, speed);
     spec.window.poincare_points = spec.window.poincare_points.max(200);
     let interrupt = Interrupt::from_flag(install_ctrl_c()?);

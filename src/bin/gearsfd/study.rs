@@ -5,7 +5,7 @@ use crate::output::{print_json, print_text};
 use crate::progress::Progress;
 use crate::{Outcome, Usage};
 use gearsfd::case::Interrupt;
-use gearsfd::config::{DamperKind, RunConfig, SweepDirectionToml, presets};
+use gearsfd::config::{DamperKind, MAX_SWEEP_SPEEDS, RunConfig, SweepDirectionToml, fmt_value, presets};
 use gearsfd::record::{BifurcationKind, Direction, MotionClass, SweepResult, install_ctrl_c};
 use gearsfd::sweep::plan::{Plan, PlanKind, PointOptions};
 use gearsfd::sweep::study::{StudyRequest, run_study};
@@ -146,6 +146,13 @@ fn parse_grid(text: &str) -> Result<(f64, f64, f64), Usage> {
                 && hi <= 1e6
                 && step > 0.0 =>
         {
+            let speeds = ((hi - lo) / step).floor() + 1.0;
+            if speeds > MAX_SWEEP_SPEEDS {
+                return Err(Usage(format!(
+                    "--rpm {text}: {} speeds; at most {MAX_SWEEP_SPEEDS}: use a larger STEP",
+                    fmt_value(speeds)
+                )));
+            }
             Ok((lo, hi, step))
         }
         _ => Err(bad()),
@@ -206,7 +213,14 @@ fn run(mode: PlanKind, s: &SweepArgs, dampers: Vec<DamperKind>) -> anyhow::Resul
     if !dampers.contains(&DamperKind::Sfd) {
         t.supports.damper = dampers.first().copied().unwrap_or(DamperKind::None);
     }
-    let cfg = RunConfig::from_toml(t)?;
+    let cfg = s.config.validate(t)?;
+    // every damper variant that will run gets its own cross-field check (the film's static load)
+    for d in &dampers {
+        cfg.check_damper(*d).map_err(anyhow::Error::new).map_err(|e| match &s.config.config {
+            Some(p) => e.context(format!("in {}", p.display())),
+            None => e,
+        })?;
+    }
     if s.history_periods == 0 || s.history_periods > MAX_HISTORY_PERIODS {
         return Err(Usage(format!(
             "--history-periods = {}: must be in 1…{MAX_HISTORY_PERIODS}",
