@@ -119,7 +119,19 @@ fn sfd_helper_prints_forces_that_match_the_centred_damping_and_writes_the_field(
     let dir = std::env::temp_dir().join(format!("gearsfd-sfd-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let csv = dir.join("field.csv");
-    let out = gearsfd(&["sfd", "--x-m", "1e-9", "--vx-m-s", "0.01", "--csv", csv.to_str().unwrap()]);
+    let out = gearsfd(&[
+        "sfd",
+        "--x-m",
+        "1e-9",
+        "--y-m",
+        "0",
+        "--vx-m-s",
+        "0.01",
+        "--vy-m-s",
+        "0",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let (mu, r, l, c) = (0.020f64, 0.040f64, 0.020f64, 1.5e-4f64);
@@ -136,7 +148,7 @@ fn sfd_helper_prints_forces_that_match_the_centred_damping_and_writes_the_field(
     std::fs::remove_dir_all(&dir).ok();
     // polar and Cartesian inputs exclude each other
     assert_eq!(gearsfd(&["sfd", "--eps", "0.3", "--x-m", "1e-6"]).status.code(), Some(2));
-    let bad = gearsfd(&["sfd", "--eps", "1.2"]);
+    let bad = gearsfd(&["sfd", "--eps", "1.2", "--attitude-deg", "0", "--eps-dot", "0", "--phi-dot", "0"]);
     assert_eq!(bad.status.code(), Some(2));
     assert_eq!(String::from_utf8_lossy(&bad.stderr).trim(), "gearsfd: error: --eps = 1.2: must be in [0, 1)");
 }

@@ -119,7 +119,7 @@ fn stability_results_are_recorded_with_the_summary() {
 
 fn start_long_run(path: &std::path::Path) -> std::process::Child {
     Command::new(env!("CARGO_BIN_EXE_gearsfd"))
-        .args(["run", "--rpm", "8000", "--periods", "2000000", "--out", path.to_str().unwrap()])
+        .args(["run", "--rpm", "8000", "--periods", "100000", "--out", path.to_str().unwrap()])
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()

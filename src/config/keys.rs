@@ -97,9 +97,9 @@ impl Allowed {
 /// Upper bound of every period count (statistics window, history, stroboscopic points).
 pub const MAX_PERIODS: u64 = 100_000;
 
-/// Largest recorded history, `output.recorded_periods × output.samples_per_period` (samples of 16 states;
-/// ≈ 256 MB in memory).
-pub const MAX_RECORDED_SAMPLES: u64 = 2_000_000;
+/// Largest recorded history, `output.recorded_periods × output.samples_per_period`: the longest window at
+/// the default 32 samples per period (samples of 16 states, ≈ 410 MB as f64).
+pub const MAX_RECORDED_SAMPLES: u64 = 3_200_000;
 
 /// Largest number of speeds of a sweep grid.
 pub const MAX_SWEEP_SPEEDS: f64 = 10_000.0;
@@ -296,7 +296,7 @@ pub(crate) const KEYS: &[KeyDoc] = &[
         "output.recorded_periods",
         "system periods of state history recorded (the last ones of the case)",
         int(0, MAX_PERIODS),
-        "recorded_periods × samples_per_period ≤ 2e6",
+        "recorded_periods × samples_per_period ≤ 3.2e6",
     ),
     doc("output.samples_per_period", "recorded samples per system period", int(1, 4096), ""),
     // [sweep]

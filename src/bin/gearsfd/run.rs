@@ -5,7 +5,7 @@ use crate::{Outcome, Usage};
 use anyhow::Context;
 use gearsfd::case::stability::{StabilityOptions, StabilityReport};
 use gearsfd::case::{CaseSpec, CaseSummary, Completion, Interrupt, NoSink, Setup, run_case};
-use gearsfd::config::{InitialState, MAX_PERIODS};
+use gearsfd::config::{InitialState, MAX_PERIODS, MAX_RECORDED_SAMPLES};
 use gearsfd::produce::{
     CaseOutcome, CasePlace, Grouping, RecordedCase, Recording, RecordingReport, run_recorded_case,
 };
@@ -27,8 +27,8 @@ pub struct Args {
     pub seed_initial: bool,
     /// Record the run into an MCAP file; without a value: recordings/run-<rpm>rpm.mcap (a numeric suffix
     /// is added when that name is taken).
-    #[arg(long, num_args = 0..=1, default_missing_value = "")]
-    pub out: Option<PathBuf>,
+    #[arg(long, num_args = 0..=1)]
+    pub out: Option<Option<PathBuf>>,
     /// Replace an existing output file (or an unfinished FILE.partial).
     #[arg(long)]
     pub force: bool,
@@ -58,6 +58,15 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
                 return Err(
                     Usage(format!("--periods = {p}: must be an integer in [1, {MAX_PERIODS}]")).into()
                 );
+            }
+            let samples = u64::from(p) * u64::from(t.output.samples_per_period);
+            if samples > MAX_RECORDED_SAMPLES {
+                return Err(Usage(format!(
+                    "--periods = {p}: with output.samples_per_period = {} that records {samples} samples; at \
+                     most {MAX_RECORDED_SAMPLES}",
+                    t.output.samples_per_period
+                ))
+                .into());
             }
             t.output.periods = None;
             t.output.window_periods = Some(p);
@@ -102,7 +111,7 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
         print_json(&Output { summary: &r.summary, stability: st.as_ref(), recording: None })?;
         return Ok(Outcome::Complete);
     };
-    let explicit = (!out.as_os_str().is_empty()).then_some(out.as_path());
+    let explicit = out.as_deref();
     let default = PathBuf::from(format!("recordings/run-{speed}rpm.mcap"));
     let path = gearsfd::produce::Recording::choose_path(explicit, &default);
     if let Some(config) = &a.case.config.config {
