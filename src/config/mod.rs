@@ -130,19 +130,19 @@ pub enum InitialState {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GearsToml {
-    /// z1, z2, z3, z4.
+    /// z1, z2, z3, z4: each an integer in [5, 1000]; exactly 4.
     #[serde(deserialize_with = "de::fixed")]
     pub teeth: [u32; 4],
-    /// Module of stage 1 and 2 (m).
+    /// Module of stage 1 and 2 (m), each in [1e-4, 0.1].
     #[serde(deserialize_with = "de::fixed")]
     pub module_m: [f64; 2],
-    /// Pressure angle of stage 1 and 2 (degrees).
+    /// Pressure angle of stage 1 and 2 (degrees), each in (0, 45).
     #[serde(deserialize_with = "de::fixed")]
     pub pressure_angle_deg: [f64; 2],
-    /// m1, m2, m3, m4 (kg).
+    /// m1, m2, m3, m4 (kg), each in [1e-3, 1e4].
     #[serde(deserialize_with = "de::fixed")]
     pub mass_kg: [f64; 4],
-    /// I1, I2, I3, I4 (kg m²).
+    /// I1, I2, I3, I4 (kg m²), each in [1e-7, 1e3].
     #[serde(deserialize_with = "de::fixed")]
     pub inertia_kg_m2: [f64; 4],
 }
@@ -151,25 +151,26 @@ pub struct GearsToml {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MeshToml {
-    /// Mean mesh stiffness k_o of each stage (N/m).
+    /// Mean mesh stiffness k_o of each stage (N/m), each in [1e5, 1e11].
     #[serde(deserialize_with = "de::fixed")]
     pub mean_stiffness_n_m: [f64; 2],
-    /// TVMS harmonic amplitudes per stage, j = 1, 2, … (N/m).
+    /// TVMS harmonic amplitudes per stage, j = 1, 2, … (N/m): at most 32 per stage, each in [0, 1e11],
+    /// summing to less than the stage's mean stiffness.
     #[serde(deserialize_with = "de::fixed")]
     pub stiffness_harmonics_n_m: [Vec<f64>; 2],
-    /// TVMS harmonic phases (rad).
+    /// TVMS harmonic phases (rad), one per amplitude, each in [−10, 10].
     #[serde(deserialize_with = "de::fixed")]
     pub stiffness_phases_rad: [Vec<f64>; 2],
-    /// STE harmonic amplitudes per stage (m).
+    /// STE harmonic amplitudes per stage (m): at most 32 per stage, each in [0, 1e-3].
     #[serde(deserialize_with = "de::fixed")]
     pub ste_harmonics_m: [Vec<f64>; 2],
-    /// STE harmonic phases (rad).
+    /// STE harmonic phases (rad), one per amplitude, each in [−10, 10].
     #[serde(deserialize_with = "de::fixed")]
     pub ste_phases_rad: [Vec<f64>; 2],
-    /// Half backlash b of each stage (m).
+    /// Half backlash b of each stage (m), each in [1e-7, 1e-3].
     #[serde(deserialize_with = "de::fixed")]
     pub half_backlash_m: [f64; 2],
-    /// Mesh damping of each stage (N s/m).
+    /// Mesh damping of each stage (N s/m), each in [0, 1e6].
     #[serde(deserialize_with = "de::fixed")]
     pub damping_n_s_m: [f64; 2],
     /// Keep mesh damping while the teeth are separated (seed Eq. (12)).
@@ -182,19 +183,19 @@ pub struct MeshToml {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SupportsToml {
-    /// Squirrel-cage stiffness at gear 1 and the intermediate shaft (N/m).
+    /// Squirrel-cage stiffness at gear 1 and the intermediate shaft (N/m), each in [1e4, 1e11].
     #[serde(deserialize_with = "de::fixed")]
     pub cage_stiffness_n_m: [f64; 2],
-    /// Squirrel-cage damping (N s/m).
+    /// Squirrel-cage damping (N s/m), each in [0, 1e6].
     #[serde(deserialize_with = "de::fixed")]
     pub cage_damping_n_s_m: [f64; 2],
-    /// Gear-4 bearing stiffness (N/m).
+    /// Gear-4 bearing stiffness (N/m), in [1e4, 1e11].
     pub gear4_stiffness_n_m: f64,
-    /// Gear-4 bearing damping (N s/m).
+    /// Gear-4 bearing damping (N s/m), in [0, 1e6].
     pub gear4_damping_n_s_m: f64,
     /// Damper model: `"sfd"` (default), `"linear"` or `"none"`.
     pub damper: DamperKind,
-    /// Linear damper coefficient at each location (N s/m), used when `damper = "linear"`.
+    /// Linear damper coefficient at each location (N s/m), used when `damper = "linear"`; each in [0, 1e7].
     #[serde(deserialize_with = "de::fixed")]
     pub linear_damping_n_s_m: [f64; 2],
 }
@@ -203,31 +204,36 @@ pub struct SupportsToml {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SfdToml {
-    /// Journal radius R (m).
+    /// Journal radius R (m), in [1e-3, 1].
     pub radius_m: f64,
-    /// Land length L (m).
+    /// Land length L (m), in [1e-4, 1].
     pub length_m: f64,
-    /// Radial clearance c (m).
+    /// Radial clearance c (m), in [1e-6, 1e-2] and below `radius_m`; with the film, the static load must
+    /// leave it open (static e/c < 0.9).
     pub clearance_m: f64,
-    /// Oil viscosity μ (Pa s).
+    /// Oil viscosity μ (Pa s), in [1e-4, 10].
     pub viscosity_pa_s: f64,
-    /// Oil density ρ (kg/m³), for the squeeze-film Reynolds number ρωc²/μ only (inertia is neglected).
+    /// Oil density ρ (kg/m³) in [100, 2e4], for the squeeze-film Reynolds number ρωc²/μ only (inertia is
+    /// neglected).
     pub density_kg_m3: f64,
     /// `"open"` (p = 0 at z = ±L/2) or `"zero_flux"`.
     pub ends: EndCondition,
-    /// `"gumbel"` (π film), `"full_film"` (2π) or `"reynolds"` (LCP).
+    /// `"gumbel"` (π film), `"full_film"` (2π) or `"reynolds"` (LCP; needs `mode = "exact"`).
     pub cavitation: Cavitation,
-    /// Cavitation pressure (Pa gauge, ≤ 0).
+    /// Cavitation pressure (Pa gauge) in [−1e5, 0]; ≠ 0 with `"gumbel"` needs `mode = "exact"`.
     pub cavitation_pressure_pa: f64,
-    /// Supply pressure at a central groove (Pa gauge; 0 = no groove).
+    /// Supply pressure at a central groove (Pa gauge; 0 = no groove) in [0, 1e7]; ≠ 0 needs
+    /// `mode = "exact"` and an even `n_z`.
     pub supply_pressure_pa: f64,
-    /// FEM cells around the circumference.
+    /// FEM cells around the circumference, in [8, 4096]; with `n_z`, the mesh must fit in 1 GiB and build
+    /// its fast table in an estimated 20 s ([`crate::sfd::MESH_LIMIT`]).
     pub n_theta: usize,
-    /// FEM cells along the land.
+    /// FEM cells along the land, in [2, 1024] (see `n_theta`).
     pub n_z: usize,
-    /// Largest eccentricity ratio the model accepts; beyond it a run stops with an error.
+    /// Largest eccentricity ratio the model accepts, in (0, 1); beyond it a run stops with an error.
     pub eps_max: f64,
-    /// `"fast"` (tables built from the FEM at start-up) or `"exact"` (one FEM solve per call).
+    /// `"fast"` (tables built from the FEM at start-up: Gümbel or full film with zero cavitation and supply
+    /// pressure) or `"exact"` (one FEM solve per call).
     pub mode: EvaluatorMode,
 }
 
@@ -254,9 +260,9 @@ impl SfdToml {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LoadToml {
-    /// Input torque T1 (N m).
+    /// Input torque T1 (N m), in (0, 1e5].
     pub input_torque_n_m: f64,
-    /// Output torque T2 (N m); must balance T1: T2 = T1 z2 z4/(z1 z3).
+    /// Output torque T2 (N m) in (0, 1e7]; must balance T1: T2 = T1 z2 z4/(z1 z3).
     pub output_torque_n_m: f64,
 }
 
@@ -266,22 +272,25 @@ pub struct LoadToml {
 pub struct IntegratorToml {
     /// `"rk4"` or `"dopri5"`.
     pub method: Method,
-    /// RK4 steps per system period, or `"auto"`: at least `steps_per_mode_period` steps per period of the
-    /// highest linearised natural frequency (DESIGN §9).
+    /// RK4 steps per system period, an integer in [1, 1e6], or `"auto"`: at least `steps_per_mode_period`
+    /// steps per period of the highest linearised natural frequency and
+    /// [`crate::case::MIN_STEPS_PER_MESH_HARMONIC`] per period of the highest mesh harmonic.
     pub steps_per_period: Auto<u32>,
-    /// Minimum RK4 steps per period of the highest natural frequency, for `"auto"`.
+    /// Minimum RK4 steps per period of the highest natural frequency, for `"auto"`; in [4, 1000].
     pub steps_per_mode_period: u32,
-    /// Dopri5 absolute tolerance on the dimensionless state (seed: 1e-8).
+    /// Dopri5 absolute tolerance on the dimensionless state (seed: 1e-8), in [1e-14, 1e-2].
     pub abstol: f64,
-    /// Dopri5 relative tolerance (seed: 1e-8).
+    /// Dopri5 relative tolerance (seed: 1e-8), in [1e-14, 1e-2].
     pub reltol: f64,
-    /// Transient to discard (s), or `"auto"` = 5 time constants of the slowest linearised mode.
+    /// Transient to discard (s) in [0, 100], or `"auto"` = 5 time constants of the slowest linearised mode,
+    /// at most 2 s (an undamped mode gets 2 s, ended early by the settle test); at least 2 system periods.
     pub transient_s: Auto<f64>,
-    /// The transient also ends when two successive stroboscopic points agree to this relative tolerance.
+    /// The transient also ends when two successive stroboscopic points agree to this relative tolerance, in
+    /// [1e-15, 0.1].
     pub settle_tolerance: f64,
     /// `"static"` (equilibrium) or `"seed"` (0.1 in every component).
     pub initial_state: InitialState,
-    /// Step limit of one integration.
+    /// Step budget of one case, transient and window together (an integer in [1, 1e10]).
     pub max_steps: u64,
 }
 
@@ -293,13 +302,15 @@ pub struct OutputToml {
     /// into `window_periods` and `recorded_periods`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub periods: Option<u32>,
-    /// System periods after the transient over which peak-to-peak values and statistics are taken.
+    /// System periods after the transient over which peak-to-peak values and statistics are taken, in
+    /// [1, 1e5].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub window_periods: Option<u32>,
-    /// System periods of state history recorded (the last ones before the end of the case).
+    /// System periods of state history recorded (the last ones before the end of the case), in [0, 1e5];
+    /// with `samples_per_period` at most [`MAX_RECORDED_SAMPLES`] samples.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub recorded_periods: Option<u32>,
-    /// Samples per system period of the recorded history.
+    /// Samples per system period of the recorded history, in [1, 4096].
     pub samples_per_period: u32,
 }
 
@@ -329,50 +340,52 @@ pub enum SweepDirectionToml {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct StudyToml {
-    /// Damper variants run side by side (`"sfd"`, `"none"`, `"linear"`).
+    /// Damper variants run side by side (distinct `"sfd"`, `"none"`, `"linear"`; at least one).
     pub dampers: Vec<DamperKind>,
-    /// Sweep directions (`"forward"`, `"backward"`).
+    /// Sweep directions (distinct `"forward"`, `"backward"`; at least one).
     pub directions: Vec<SweepDirectionToml>,
-    /// Statistics window per speed (system periods).
+    /// Statistics window per speed (system periods), in [2, 1e5].
     pub window_periods: u32,
-    /// State history recorded per speed (system periods).
+    /// State history recorded per speed (system periods), in [0, 1e5].
     pub recorded_periods: u32,
-    /// Stroboscopic points per speed, all recorded; the motion classification uses exactly this set.
+    /// Stroboscopic points per speed, all recorded; the motion classification uses exactly this set. In
+    /// [2, 1e5].
     pub poincare_points: u32,
-    /// Transient cap under continuation (s), or `"auto"` = the automatic transient of
-    /// `integrator.transient_s` (5 time constants of the slowest linearised mode).
+    /// Transient cap under continuation (s) in (0, 100], or `"auto"` = the automatic transient of
+    /// `integrator.transient_s` (5 time constants of the slowest linearised mode, at most 2 s).
     pub transient_cap_s: Auto<f64>,
     /// A continuation transient that reaches its cap unsettled is extended up to this multiple of the cap
-    /// and recorded `settled = false` if it still has not settled.
+    /// and recorded `settled = false` if it still has not settled. In [1, 100].
     pub transient_extension: u32,
     /// Compute Lyapunov exponents at every speed.
     pub lyapunov: bool,
     /// Number of Lyapunov exponents (1 … 16).
     pub lyapunov_exponents: u32,
-    /// Settling periods of the tangent frame before accumulation.
+    /// Settling periods of the tangent frame before accumulation, in [0, 1e6].
     pub lyapunov_settle_periods: u32,
-    /// Accumulated periods of the first estimate.
+    /// Accumulated periods of the first estimate, in [1, 1e6].
     pub lyapunov_periods: u32,
     /// Whenever the first estimate gives λ1 > 0, the accumulation doubles until two successive estimates
-    /// agree within `lyapunov_agreement` (relative) or this many accumulated periods are reached.
+    /// agree within `lyapunov_agreement` (relative) or this many accumulated periods are reached; in
+    /// [lyapunov_periods, 1e6].
     pub lyapunov_max_periods: u32,
-    /// Relative agreement of two successive λ1 estimates that ends the extension.
+    /// Relative agreement of two successive λ1 estimates that ends the extension, in (0, 1].
     pub lyapunov_agreement: f64,
-    /// A point is chaotic only if λ1 exceeds max(2 × spread, this floor) (1/s) …
+    /// A point is chaotic only if λ1 exceeds max(2 × spread, this floor) (1/s, in [0, 1e6]) …
     pub chaos_floor_1_s: f64,
-    /// … and the Poincaré set has a correlation dimension above this (and diverging neighbours).
+    /// … and the Poincaré set has a correlation dimension above this (in [0, 16]; and diverging neighbours).
     pub chaos_min_correlation_dimension: f64,
-    /// Largest period multiple n tried by shooting.
+    /// Largest period multiple n tried by shooting (1 … 16).
     pub max_period: u32,
     /// Two period-n attractors differ when the Hausdorff distance between their n-point sets exceeds
-    /// this fraction of the attractor size (dimensionless state).
+    /// this fraction of the attractor size (dimensionless state), in (0, 1].
     pub bistable_tolerance: f64,
     /// Two non-periodic attractors differ when the PPV of some lateral coordinate differs by more than
-    /// this fraction.
+    /// this fraction, in (0, 10].
     pub bistable_ppv_tolerance: f64,
     /// Bisect along the continued periodic orbit to locate each bifurcation event.
     pub refine: bool,
-    /// Speed resolution of the refinement (rpm).
+    /// Speed resolution of the refinement (rpm), in [1e-6, 1e4].
     pub refine_tolerance_rpm: f64,
 }
 
@@ -407,11 +420,11 @@ impl Default for StudyToml {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepToml {
-    /// Lowest input speed (rpm).
+    /// Lowest input speed (rpm), in (0, 1e6].
     pub speed_min_rpm: f64,
-    /// Highest input speed (rpm).
+    /// Highest input speed (rpm), in [speed_min_rpm, 1e6].
     pub speed_max_rpm: f64,
-    /// Speed step (rpm).
+    /// Speed step (rpm), in (0, 1e6]; at most [`MAX_SWEEP_SPEEDS`] speeds.
     pub speed_step_rpm: f64,
 }
 
@@ -419,7 +432,7 @@ pub struct SweepToml {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ConfigToml {
-    /// Format version; must be [`SCHEMA_VERSION`].
+    /// Format version: [`SCHEMA_VERSION`] is written, [`READABLE_SCHEMA_VERSIONS`] are read.
     pub schema_version: u32,
     #[allow(missing_docs)]
     pub gears: GearsToml,
