@@ -182,3 +182,73 @@ fn random_damage_anywhere_never_panics() {
         }
     }
 }
+
+/// Every accessor of a reader, for each case it names (a damaged file may refuse, never panic).
+fn read_everything(r: &Reader) {
+    let _ = (r.metadata(), r.config_toml(), r.end_status(), r.warnings(), r.topic_counts());
+    let _ = r.sweeps();
+    let ids: Vec<u32> = r.cases().map(|c| c.iter().map(|c| c.case_id).collect()).unwrap_or_default();
+    for id in ids.into_iter().chain([0, 1, u32::MAX]) {
+        let _ = (r.case(id), r.states(id), r.state_history(id), r.poincare(id), r.sfd_pressure(id));
+        let _ = (r.floquet(id), r.lyapunov(id), r.summary(id));
+    }
+}
+
+#[test]
+fn random_cuts_flips_insertions_and_deletions_of_a_producer_recording_never_panic() {
+    // The committed producer recording (a run with stability analyses, several chunks and every message
+    // type of a run): cut at a random offset, then 0–4 random flips, inserted or deleted bytes; the reader
+    // and every accessor must return (a value or an error), never panic.
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/recordings/reference/run-8000rpm.mcap");
+    let bytes = std::fs::read(path).unwrap();
+    let full = Reader::from_bytes(&bytes, "full.mcap").unwrap();
+    let n_full = full.message_count();
+    read_everything(&full);
+    let mut rng = 0x2545_F491_4F6C_DD1Du64;
+    let mut next = move |n: usize| {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng % n.max(1) as u64) as usize
+    };
+    let (mut opened, mut refused) = (0, 0);
+    for trial in 0..300 {
+        let mut damaged = bytes.clone();
+        if trial % 2 == 0 {
+            damaged.truncate(next(bytes.len() + 1));
+        }
+        for _ in 0..next(5) {
+            if damaged.is_empty() {
+                break;
+            }
+            let at = next(damaged.len());
+            match next(3) {
+                0 => damaged[at] ^= (1 + next(255)) as u8,
+                1 => damaged.insert(at, next(256) as u8),
+                _ => {
+                    damaged.remove(at);
+                }
+            }
+        }
+        let outcome = std::panic::catch_unwind(|| match Reader::from_bytes(&damaged, "damaged.mcap") {
+            Ok(r) => {
+                assert!(r.message_count() <= n_full + 1, "trial {trial}: more messages than written");
+                read_everything(&r);
+                true
+            }
+            Err(e) => {
+                assert!(!e.to_string().is_empty());
+                false
+            }
+        });
+        match outcome {
+            Ok(true) => opened += 1,
+            Ok(false) => refused += 1,
+            Err(_) => {
+                panic!("trial {trial}: the reader panicked on a damaged file of {} bytes", damaged.len())
+            }
+        }
+    }
+    println!("300 damaged copies: {opened} opened, {refused} refused");
+    assert!(opened > 100, "most damaged copies still open with their complete chunks: {opened}");
+}
