@@ -598,16 +598,22 @@ impl Check {
         self.errors.push(e);
     }
 
-    /// The documented range of `key` (the table in `keys.rs`; a test checks that every key has one).
-    fn allowed(key: &str) -> keys::Allowed {
+    /// The documented range of `key` (the table in `keys.rs`). A key checked without one is an error, so
+    /// a check and its documentation cannot part (the default configuration would not validate).
+    fn allowed(&mut self, key: &str) -> Option<keys::Allowed> {
         let base = key.split('[').next().unwrap_or(key);
-        keys::key_doc(base).map_or(keys::Allowed::Words("documented"), |d| d.allowed)
+        let a = keys::key_doc(base).map(|d| d.allowed);
+        if a.is_none() {
+            self.push(invalid(key, "(any)", "has no documented range: a bug of this build"));
+        }
+        a
     }
 
     /// `key` = `v` must lie in the documented range.
     fn real(&mut self, key: &str, v: f64) {
-        let a = Self::allowed(key);
-        if !a.contains(v) {
+        if let Some(a) = self.allowed(key)
+            && !a.contains(v)
+        {
             self.push(invalid(key, fmt_value(v), format!("must be {}", a.describe())));
         }
     }
@@ -620,8 +626,9 @@ impl Check {
     }
 
     fn int(&mut self, key: &str, v: u64) {
-        let a = Self::allowed(key);
-        if !a.contains(v as f64) {
+        if let Some(a) = self.allowed(key)
+            && !a.contains(v as f64)
+        {
             self.push(invalid(key, v, format!("must be {}", a.describe())));
         }
     }
@@ -639,8 +646,10 @@ impl Check {
             format!("[{}]", w.join(", "))
         };
         let repeated = v.iter().enumerate().any(|(i, x)| v[..i].contains(x));
-        if v.is_empty() || repeated {
-            self.push(invalid(key, words(), format!("must be {}", Self::allowed(key).describe())));
+        if let Some(a) = self.allowed(key)
+            && (v.is_empty() || repeated)
+        {
+            self.push(invalid(key, words(), format!("must be {}", a.describe())));
         }
     }
 }
