@@ -433,6 +433,13 @@ fn item_7_messages_name_the_flag_or_key_the_value_and_the_range() {
         assert_eq!(o.status.code(), Some(2), "--rpm {v}");
         assert_eq!(stderr(&o), format!("gearsfd: error: --rpm = {shown}: must be finite, > 0 and ≤ 1e6 rpm"));
     }
+    // speed lists take negative and infinite values as values too
+    let o = gearsfd(&["study", "--rpm", "2000:2000:100", "--pressure-at", "-inf"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(
+        stderr(&o),
+        "gearsfd: error: --pressure-at -inf rpm is not a speed of the grid 2000…2000 rpm in steps of 100 rpm"
+    );
     // the sfd helper names the flag that is wrong
     let o = gearsfd(&["sfd", "--eps", "0.3", "--attitude-deg", "0", "--eps-dot", "0", "--phi-dot", "inf"]);
     assert_eq!(o.status.code(), Some(2));

@@ -80,19 +80,19 @@ pub struct SweepArgs {
     #[arg(long)]
     pub no_lyapunov: bool,
     /// Speeds (rpm, comma-separated) with all 16 Lyapunov exponents (λmin as well as λ1).
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub full_spectrum_at: Vec<f64>,
     /// Speeds (rpm) with film pressure fields recorded.
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub pressure_at: Vec<f64>,
     /// Speeds (rpm) whose recorded history is long (`--history-periods`), e.g. for the data-driven λ1.
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub history_at: Vec<f64>,
     /// Periods of the long histories of `--history-at`.
     #[arg(long, default_value_t = 2000)]
     pub history_periods: u32,
     /// Speeds (rpm) re-run with twice the RK4 steps; the change of PPV, class and λ1 is reported.
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub check_convergence: Vec<f64>,
     /// Locate each bifurcation event by bisection along the continued orbit family.
     #[arg(long)]
