@@ -348,7 +348,10 @@ fn random_mutations_of_the_default_configuration_never_panic_and_every_rejection
             }
             Ok(Completion::Interrupted) => unreachable!("never interrupted"),
             // a run may fail — with a typed error whose message names what happened, never a panic
-            Err(e) => *failures.entry(format!("{:?}", e.kind())).or_default() += 1,
+            Err(e) => {
+                println!("run of mutation {i} ({what:?}) failed: {e}");
+                *failures.entry(format!("{:?}", e.kind())).or_default() += 1
+            }
         }
     }
     let total = start.elapsed().as_secs_f64();
@@ -360,7 +363,7 @@ fn random_mutations_of_the_default_configuration_never_panic_and_every_rejection
     assert!(rejected + accepted >= 2000, "at least 2000 mutations checked");
     assert!(accepted >= 2 * MAX_RUNS, "enough accepted mutations to run: {accepted}");
     assert_eq!(ran, MAX_RUNS);
-    assert!(done * 10 >= ran * 8, "most short runs finish: {done} of {ran} ({failures:?})");
+    assert_eq!(done, ran, "every short run finishes: {failures:?}");
     assert!(keys_named.len() >= 60, "the rejections name many different keys: {}", keys_named.len());
     assert!(total <= 60.0, "the property test took {total:.1} s");
 }

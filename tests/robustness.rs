@@ -400,6 +400,12 @@ fn item_6_no_sfd_validates_the_configuration_that_runs() {
     assert!(
         stderr(&o).starts_with(&format!("gearsfd: error: in {cfg}: sfd.clearance_m = 6e-5: the static load"))
     );
+    // a static eccentricity beyond sfd.eps_max (below the 0.9 rule) names eps_max
+    assert_eq!(
+        err(&with("sfd", "eps_max", "0.3")),
+        "sfd.eps_max = 0.3: the static load puts journal 1 at eccentricity ratio 0.378 (load 2837.8 N / cage \
+         stiffness 5e7 N/m / clearance 0.00015 m): eps_max must exceed it, or enlarge sfd.clearance_m"
+    );
     let o = gearsfd(&["run", "--rpm", "4000", "--periods", "2", "--no-sfd", "--config", cfg]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -485,6 +491,23 @@ fn item_8_the_automatic_step_resolves_the_mesh_frequency() {
     c3.gears.stiffness_harmonics[0].amplitudes = vec![8e7, 1e7, 1e6];
     c3.gears.stiffness_harmonics[0].phases_rad = vec![0.0; 3];
     assert_eq!(Setup::new(&c3).unwrap().rk4_steps_per_period(&c3, 200_000.0), 96);
+    // a heavily damped mode is resolved by its decay rate: mesh damping 1e6 N s/m (the top of its range) made
+    // the explicit step unstable and closed the film within microseconds
+    let mut heavy = cfg.clone();
+    heavy.gears.mesh_damping_n_s_m = [1e6, 1e6];
+    let hs = Setup::new(&heavy).unwrap();
+    assert!(hs.step_frequency_hz() > 10.0 * hs.f_max_hz, "{} vs {}", hs.step_frequency_hz(), hs.f_max_hz);
+    let n = hs.rk4_steps_per_period(&heavy, 6000.0);
+    assert!(n > 1000, "{n} steps per period");
+    let mut short = heavy.clone();
+    short.integrator.transient_s = Some(0.01);
+    short.output.window_periods = 2;
+    short.output.recorded_periods = 2;
+    let spec = CaseSpec::single(&short, &hs, 6000.0);
+    let Completion::Done(r) = run_case(&short, &hs, &spec, &mut NoSink, &Interrupt::never()).unwrap() else {
+        panic!()
+    };
+    assert!(r.summary.stages[0].dynamic_factor.is_finite());
     // a speed the automatic step cannot resolve within 1e6 steps per period is refused, by the flag
     let o = gearsfd(&["run", "--rpm", "0.5", "--no-sfd"]);
     assert_eq!(o.status.code(), Some(2));

@@ -166,7 +166,7 @@ pub enum CaseError {
         speed_rpm: f64,
         /// Steps per system period the automatic rule asks for.
         steps_per_period: f64,
-        /// Highest linearised natural frequency (Hz).
+        /// The frequency the step resolves (Hz, [`Setup::step_frequency_hz`]).
         f_max_hz: f64,
         /// System period (s).
         period_s: f64,
@@ -304,6 +304,9 @@ pub struct Setup {
     pub f_max_hz: f64,
     /// Slowest linearised decay rate without film (1/s), for the automatic transient.
     pub slowest_decay_rate_1_s: f64,
+    /// Fastest linearised decay rate (1/s) with the prepared dampers as linear ones (the film at its
+    /// centred damping), for the automatic RK4 step.
+    pub fastest_decay_rate_1_s: f64,
     /// Time spent building the dampers (s).
     pub damper_build_s: f64,
 }
@@ -322,6 +325,17 @@ impl Setup {
         let damper_build_s = start.elapsed().as_secs_f64();
         let f = modes::natural_frequencies_hz(&cfg.gears).map_err(CaseError::Modes)?;
         let rate = modes::slowest_decay_rate_1_s(&cfg.gears).map_err(CaseError::Modes)?;
+        // the stiffest damping any prepared damper adds at each location
+        let mut support = [0.0f64; 2];
+        for d in dampers {
+            let c = match d {
+                DamperKind::None => [0.0; 2],
+                DamperKind::Linear => cfg.linear_damping_n_s_m,
+                DamperKind::Sfd => [sfd.as_ref().map_or(0.0, SfdForceModel::centred_damping_n_s_m); 2],
+            };
+            support = [support[0].max(c[0]), support[1].max(c[1])];
+        }
+        let fastest = modes::fastest_decay_rate_1_s(&cfg.gears, support).map_err(CaseError::Modes)?;
         let mut prepared = dampers.to_vec();
         prepared.sort_by_key(|d| *d as u8);
         prepared.dedup();
@@ -330,6 +344,7 @@ impl Setup {
             prepared,
             f_max_hz: f.last().copied().unwrap_or(0.0),
             slowest_decay_rate_1_s: rate,
+            fastest_decay_rate_1_s: fastest,
             damper_build_s,
         })
     }
@@ -363,7 +378,7 @@ impl Setup {
 
     /// RK4 steps per system period: the configured number, or the automatic choice — at least
     /// `steps_per_mode_period` steps per period of the highest linearised natural frequency (20 by
-    /// default) and at least [`MIN_STEPS_PER_MESH_HARMONIC`] steps per period of
+    /// default; a heavily damped mode counts with its decay rate over 2π) and at least [`MIN_STEPS_PER_MESH_HARMONIC`] steps per period of
     /// the highest mesh harmonic of either stage, rounded up to an integer per system period. Capped at
     /// [`MAX_STEPS_PER_PERIOD`]; [`Self::check_speed`] refuses the speeds where the cap binds.
     pub fn rk4_steps_per_period(&self, cfg: &RunConfig, speed_rpm: f64) -> u32 {
@@ -377,7 +392,7 @@ impl Setup {
     fn auto_steps_per_period(&self, cfg: &RunConfig, speed_rpm: f64) -> f64 {
         let g = &cfg.gears;
         let t = g.system_period_s(speed_rpm);
-        let modes = (f64::from(cfg.integrator.steps_per_mode_period) * self.f_max_hz * t).ceil();
+        let modes = (f64::from(cfg.integrator.steps_per_mode_period) * self.step_frequency_hz() * t).ceil();
         // Mesh periods of each stage per system period: z2/gcd(z2, z3) of stage 1, z3/gcd(z2, z3) of stage 2.
         let n1 = f64::from(g.mesh_periods_per_system_period());
         let n2 = n1 * f64::from(g.teeth[2]) / f64::from(g.teeth[1]);
@@ -386,6 +401,12 @@ impl Setup {
         };
         let mesh = f64::from(MIN_STEPS_PER_MESH_HARMONIC) * (n1 * harmonics(0)).max(n2 * harmonics(1));
         modes.max(mesh.round()).max(1.0)
+    }
+
+    /// The frequency the automatic step resolves with `steps_per_mode_period` steps: the highest natural
+    /// frequency, or the fastest decay rate over 2π when a heavily damped mode is faster (Hz).
+    pub fn step_frequency_hz(&self) -> f64 {
+        self.f_max_hz.max(self.fastest_decay_rate_1_s / std::f64::consts::TAU)
     }
 
     /// Refuse a speed the automatic RK4 step cannot resolve within [`MAX_STEPS_PER_PERIOD`] (very low
@@ -400,7 +421,7 @@ impl Setup {
             return Err(CaseError::Unresolved {
                 speed_rpm,
                 steps_per_period: n,
-                f_max_hz: self.f_max_hz,
+                f_max_hz: self.step_frequency_hz(),
                 period_s: cfg.gears.system_period_s(speed_rpm),
             });
         }

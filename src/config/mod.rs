@@ -748,6 +748,19 @@ impl RunConfig {
         for (k, load) in g.static_support_loads_n().iter().enumerate() {
             let f = load[0].hypot(load[1]);
             let eps = f / g.cage_stiffness_n_m[k] / self.sfd.clearance_m;
+            if eps >= self.sfd.eps_max && self.sfd.eps_max < 0.9 {
+                return Err(invalid(
+                    "sfd.eps_max",
+                    fmt_value(self.sfd.eps_max),
+                    format!(
+                        "the static load puts journal {} at eccentricity ratio {eps:.3} (load {f:.1} N / cage stiffness \
+                         {} N/m / clearance {} m): eps_max must exceed it, or enlarge sfd.clearance_m",
+                        k + 1,
+                        fmt_value(g.cage_stiffness_n_m[k]),
+                        fmt_value(self.sfd.clearance_m)
+                    ),
+                ));
+            }
             if eps >= 0.9 {
                 return Err(invalid(
                     "sfd.clearance_m",

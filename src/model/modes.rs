@@ -3,6 +3,7 @@
 
 use super::params::{GearParams, Harmonics};
 use super::reduced::{DIM, GearRotor, POSITIONS};
+use super::support::{LinearDamper, SupportForce};
 use crate::integrate::{EvalError, Jacobian};
 use nalgebra::{DMatrix, SMatrix};
 
@@ -46,6 +47,24 @@ pub fn slowest_decay_rate_1_s(p: &GearParams) -> Result<f64, EvalError> {
     m.jacobian(0.0, &y, &mut jac)?;
     let j = DMatrix::from_row_slice(DIM, DIM, &jac);
     let rate = j.complex_eigenvalues().iter().map(|l| -l.re).fold(f64::INFINITY, f64::min);
+    Ok(rate * q.omega_n_rad_s())
+}
+
+/// Fastest decay rate (1/s) of the linearised, damped model with linear viscous dampers of
+/// `support_damping_n_s_m` at gear 1 and the intermediate shaft: max −Re λ over the eigenvalues of the
+/// 16×16 Jacobian at the static state. An explicit step must resolve it as well as the highest natural
+/// frequency: a heavily damped mode is a real eigenvalue far out on the negative axis, which the
+/// undamped frequencies do not show.
+pub fn fastest_decay_rate_1_s(p: &GearParams, support_damping_n_s_m: [f64; 2]) -> Result<f64, EvalError> {
+    let q = time_invariant(p);
+    let dampers = support_damping_n_s_m
+        .map(|c| (c > 0.0).then(|| Box::new(LinearDamper { damping_n_s_m: c }) as Box<dyn SupportForce>));
+    let mut m = GearRotor::new(&q, 1000.0, dampers);
+    let y = m.static_state();
+    let mut jac = vec![0.0; DIM * DIM];
+    m.jacobian(0.0, &y, &mut jac)?;
+    let j = DMatrix::from_row_slice(DIM, DIM, &jac);
+    let rate = j.complex_eigenvalues().iter().map(|l| -l.re).fold(0.0, f64::max);
     Ok(rate * q.omega_n_rad_s())
 }
 
