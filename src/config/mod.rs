@@ -274,7 +274,7 @@ pub struct IntegratorToml {
     pub method: Method,
     /// RK4 steps per system period, an integer in [1, 1e6], or `"auto"`: at least `steps_per_mode_period`
     /// steps per period of the highest linearised natural frequency and
-    /// [`crate::case::MIN_STEPS_PER_MESH_HARMONIC`] per period of the highest mesh harmonic.
+    /// 16 steps per period of the highest mesh harmonic (`case::MIN_STEPS_PER_MESH_HARMONIC`).
     pub steps_per_period: Auto<u32>,
     /// Minimum RK4 steps per period of the highest natural frequency, for `"auto"`; in [4, 1000].
     pub steps_per_mode_period: u32,
