@@ -1,11 +1,11 @@
 //! Property test of the configuration reader: random mutations of the default configuration — values,
 //! types, array lengths and keys — are parsed and validated without a panic, every rejection names a key,
 //! and a sample of the accepted ones runs (2 window periods after a 0.01 s transient) to finite output
-//! within 2 s each. Deterministic (SplitMix64 with a fixed seed): a failure prints the mutated text.
+//! within 2 s each (on two threads). Deterministic (SplitMix64 with a fixed seed): a failure prints the mutated text.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 mod common;
 use common::SplitMix64;
-use gearsfd::case::{CaseSpec, Completion, Interrupt, NoSink, Setup, run_case};
+use gearsfd::case::{CaseError, CaseResult, CaseSpec, Completion, Interrupt, NoSink, Setup, run_case};
 use gearsfd::config::{Auto, ConfigToml, DamperKind, Method, RunConfig};
 use gearsfd::sfd::EvaluatorMode;
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -48,6 +48,18 @@ fn paths(v: &Value, prefix: &mut Vec<Seg>, out: &mut Vec<Vec<Seg>>) {
         }
         _ => {}
     }
+}
+
+fn get<'a>(v: &'a Value, path: &[Seg]) -> Option<&'a Value> {
+    let mut cur = v;
+    for s in path {
+        cur = match (s, cur) {
+            (Seg::Key(k), Value::Table(t)) => t.get(k)?,
+            (Seg::Index(i), Value::Array(a)) => a.get(*i)?,
+            _ => return None,
+        };
+    }
+    Some(cur)
 }
 
 fn get_mut<'a>(v: &'a mut Value, path: &[Seg]) -> Option<&'a mut Value> {
@@ -186,10 +198,8 @@ fn mutate(rng: &mut SplitMix64, root: &mut Value) -> String {
         }
         // array lengths
         6 => {
-            let arrays: Vec<&Vec<Seg>> = all
-                .iter()
-                .filter(|p| matches!(get_mut(&mut root.clone(), p), Some(Value::Array(_))))
-                .collect();
+            let arrays: Vec<&Vec<Seg>> =
+                all.iter().filter(|p| matches!(get(root, p), Some(Value::Array(_)))).collect();
             let path = (*pick(rng, &arrays)).clone();
             let Some(Value::Array(a)) = get_mut(root, &path) else { return "none".into() };
             match rng.next_u64() % 4 {
@@ -208,11 +218,7 @@ fn mutate(rng: &mut SplitMix64, root: &mut Value) -> String {
         // keys: remove one, add an unknown one, rename one, drop a section
         _ => {
             let tables: Vec<Vec<Seg>> = std::iter::once(Vec::new())
-                .chain(
-                    all.iter()
-                        .filter(|p| matches!(get_mut(&mut root.clone(), p), Some(Value::Table(_))))
-                        .cloned(),
-                )
+                .chain(all.iter().filter(|p| matches!(get(root, p), Some(Value::Table(_)))).cloned())
                 .collect();
             let tpath = pick(rng, &tables).clone();
             let Some(Value::Table(t)) = get_mut(root, &tpath) else { return "none".into() };
@@ -295,8 +301,8 @@ fn random_mutations_of_the_default_configuration_never_panic_and_every_rejection
     let start = Instant::now();
     let base: Value = Value::Table(RunConfig::default().to_toml().parse::<toml::Table>().unwrap());
     let mut rng = SplitMix64(SEED);
-    let (mut rejected, mut accepted, mut ran, mut done, mut slowest) =
-        (0usize, 0usize, 0usize, 0usize, 0.0f64);
+    let (mut rejected, mut accepted, mut done, mut slowest) = (0usize, 0usize, 0usize, 0.0f64);
+    let mut to_run: Vec<(usize, Vec<String>, RunConfig)> = Vec::new();
     let mut failures: std::collections::BTreeMap<String, usize> = Default::default();
     let mut keys_named: std::collections::BTreeSet<String> = Default::default();
     for i in 0..MUTATIONS {
@@ -323,21 +329,45 @@ fn random_mutations_of_the_default_configuration_never_panic_and_every_rejection
             Ok(c) => c,
         };
         accepted += 1;
-        if ran >= MAX_RUNS {
-            continue;
+        if to_run.len() < MAX_RUNS
+            && let Some(cfg) = short_run(&cfg)
+        {
+            to_run.push((i, what, cfg));
         }
-        let Some(cfg) = short_run(&cfg) else { continue };
-        ran += 1;
-        let t0 = Instant::now();
-        let outcome = catch_unwind(AssertUnwindSafe(|| {
-            let setup = Setup::new(&cfg)?;
-            let spec = CaseSpec::single(&cfg, &setup, 6000.0);
-            run_case(&cfg, &setup, &spec, &mut NoSink, &Interrupt::never())
-        }))
-        .unwrap_or_else(|_| {
-            panic!("run of mutation {i} ({what:?}) panicked\n--- config ---\n{}", cfg.to_toml())
-        });
-        let elapsed = t0.elapsed().as_secs_f64();
+    }
+    // the short runs, on two worker threads (the machine's cores); each is timed on its own
+    let parse_s = start.elapsed().as_secs_f64();
+    let ran = to_run.len();
+    let results: Vec<(usize, f64, Result<Completion<CaseResult>, CaseError>)> = std::thread::scope(|scope| {
+        let workers: Vec<_> = to_run
+            .chunks(MAX_RUNS.div_ceil(2))
+            .map(|chunk| {
+                scope.spawn(move || {
+                    chunk
+                        .iter()
+                        .map(|(i, what, cfg)| {
+                            let t0 = Instant::now();
+                            let outcome = catch_unwind(AssertUnwindSafe(|| {
+                                let setup = Setup::new(cfg)?;
+                                let spec = CaseSpec::single(cfg, &setup, 6000.0);
+                                run_case(cfg, &setup, &spec, &mut NoSink, &Interrupt::never())
+                            }))
+                            .unwrap_or_else(|_| {
+                                panic!(
+                                    "run of mutation {i} ({what:?}) panicked\n--- config ---\n{}",
+                                    cfg.to_toml()
+                                )
+                            });
+                            (*i, t0.elapsed().as_secs_f64(), outcome)
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        workers.into_iter().flat_map(|w| w.join().unwrap()).collect()
+    });
+    for ((i, what, cfg), (j, elapsed, outcome)) in to_run.iter().zip(results) {
+        assert_eq!(*i, j);
         slowest = slowest.max(elapsed);
         assert!(elapsed <= 2.0, "run of mutation {i} ({what:?}) took {elapsed:.2} s\n{}", cfg.to_toml());
         match outcome {
@@ -357,7 +387,7 @@ fn random_mutations_of_the_default_configuration_never_panic_and_every_rejection
     let total = start.elapsed().as_secs_f64();
     println!(
         "{MUTATIONS} mutations: {rejected} rejected, {accepted} accepted; {ran} run ({done} finished, failures \
-         {failures:?}), slowest run {slowest:.2} s; {} distinct keys named; {total:.1} s in all",
+         {failures:?}), slowest run {slowest:.2} s; {} distinct keys named; {total:.1} s in all ({parse_s:.1} s parsing)",
         keys_named.len()
     );
     assert!(rejected + accepted >= 2000, "at least 2000 mutations checked");
