@@ -323,15 +323,23 @@ impl Setup {
         // Same design at both locations: build once, share the tables.
         let sfd = if dampers.contains(&DamperKind::Sfd) { Some(SfdForceModel::new(&cfg.sfd)?) } else { None };
         let damper_build_s = start.elapsed().as_secs_f64();
+        let mut setup = Self::modal(cfg, dampers)?;
+        setup.sfd = sfd;
+        setup.damper_build_s = damper_build_s;
+        Ok(setup)
+    }
+
+    /// The linearised data alone (no film tables: nothing can run with it, but it knows the steps).
+    fn modal(cfg: &RunConfig, dampers: &[DamperKind]) -> Result<Self, CaseError> {
         let f = modes::natural_frequencies_hz(&cfg.gears).map_err(CaseError::Modes)?;
         let rate = modes::slowest_decay_rate_1_s(&cfg.gears).map_err(CaseError::Modes)?;
-        // the stiffest damping any prepared damper adds at each location
+        // the stiffest damping any prepared damper adds at each location (the film at its centred value)
         let mut support = [0.0f64; 2];
         for d in dampers {
             let c = match d {
                 DamperKind::None => [0.0; 2],
                 DamperKind::Linear => cfg.linear_damping_n_s_m,
-                DamperKind::Sfd => [sfd.as_ref().map_or(0.0, SfdForceModel::centred_damping_n_s_m); 2],
+                DamperKind::Sfd => [crate::sfd::closed_form::centred_damping_n_s_m(&cfg.sfd); 2],
             };
             support = [support[0].max(c[0]), support[1].max(c[1])];
         }
@@ -340,13 +348,19 @@ impl Setup {
         prepared.sort_by_key(|d| *d as u8);
         prepared.dedup();
         Ok(Self {
-            sfd,
+            sfd: None,
             prepared,
             f_max_hz: f.last().copied().unwrap_or(0.0),
             slowest_decay_rate_1_s: rate,
             fastest_decay_rate_1_s: fastest,
-            damper_build_s,
+            damper_build_s: 0.0,
         })
+    }
+
+    /// [`Self::check_speed`] for `cfg`'s own damper, before anything is built (the linearised model only:
+    /// milliseconds, no film tables), so a command can refuse a speed before it creates a file.
+    pub fn check_speed_of(cfg: &RunConfig, speed_rpm: f64) -> Result<(), CaseError> {
+        Self::modal(cfg, &[cfg.damper])?.check_speed(cfg, speed_rpm)
     }
 
     /// Film-force providers at gear 1 and the intermediate shaft for `damper` (`None` = no film).
@@ -890,7 +904,7 @@ pub fn run_case(
     let mut steps = StepSummary::default();
     let mut st = State::new(0.0, y0.to_vec());
 
-    // Transient (DESIGN: whichever comes first of the cap and repeating stroboscopic points; report which).
+    // Transient: whichever comes first of the cap and repeating stroboscopic points; report which.
     let tr = &spec.transient;
     let stop = || interrupt.is_set();
     let mut settings = TransientSettings::new(period, tr.cap_periods.max(tr.min_periods));

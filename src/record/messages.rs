@@ -130,7 +130,7 @@ pub struct CaseInfo {
     pub mesh_frequency_stage1_hz: f64,
     /// Stage-2 mesh frequency in Hz.
     pub mesh_frequency_stage2_hz: f64,
-    /// System period T in s (DESIGN §3 erratum 5).
+    /// System period T in s (docs/model.md, correction 5).
     pub system_period_s: f64,
     /// Length scale b1 (half backlash of stage 1) in m.
     pub length_scale_b1_m: f64,
@@ -149,7 +149,7 @@ pub struct CaseInfo {
     pub damper: Option<Damper>,
     /// v2: index of the continuation chain in the plan (absent for a single run).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub chain: Option<u32>,
+    pub chain_index: Option<u32>,
     /// v2: index of the point along its chain (0 = first speed of the chain).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub point_index: Option<u32>,
@@ -259,7 +259,7 @@ impl<'de> Deserialize<'de> for DamperId {
     }
 }
 
-/// Cavitation model of an SFD solve (DESIGN §4).
+/// Cavitation model of an SFD solve (docs/sfd.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CavitationModel {
@@ -457,7 +457,7 @@ pub struct LyapunovResult {
     pub from_orbit: Option<bool>,
 }
 
-/// Motion class of a case (DESIGN §5).
+/// Motion class of a case (docs/outputs.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MotionClass {

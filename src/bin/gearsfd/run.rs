@@ -2,7 +2,6 @@
 use crate::case_args::{CaseArgs, command_line};
 use crate::output::print_json;
 use crate::{Outcome, Usage};
-use anyhow::Context;
 use gearsfd::case::stability::{StabilityOptions, StabilityReport};
 use gearsfd::case::{CaseSpec, CaseSummary, Completion, Interrupt, NoSink, Setup, run_case};
 use gearsfd::config::{InitialState, MAX_PERIODS, MAX_RECORDED_SAMPLES};
@@ -77,16 +76,20 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
         }
         Ok(())
     })?;
-    let setup = Setup::new(&cfg)?;
-    // a speed the automatic step cannot resolve is a bad --rpm (exit 2)
-    setup.check_speed(&cfg, speed).map_err(|e| Usage(e.to_string()))?;
-    let mut spec = CaseSpec::single(&cfg, &setup, speed);
+    // a speed the automatic step cannot resolve is a bad --rpm (exit 2), before any file or table exists
+    Setup::check_speed_of(&cfg, speed).map_err(|e| Usage(e.to_string()))?;
     let opts = StabilityOptions::single(STABILITY_PERIODS, None, MAX_PERIOD);
-    if a.stability {
-        // the motion classification uses 200 stroboscopic points
-        spec.window.poincare_points = spec.window.poincare_points.max(200);
-    }
+    let spec_of = |setup: &Setup| {
+        let mut spec = CaseSpec::single(&cfg, setup, speed);
+        if a.stability {
+            // the motion classification uses 200 stroboscopic points
+            spec.window.poincare_points = spec.window.poincare_points.max(200);
+        }
+        spec
+    };
     let Some(out) = a.out.as_ref() else {
+        let setup = Setup::new(&cfg)?;
+        let spec = spec_of(&setup);
         let interrupt = Interrupt::from_flag(install_ctrl_c()?);
         let r = match run_case(&cfg, &setup, &spec, &mut NoSink, &interrupt)? {
             Completion::Done(r) => r,
@@ -129,7 +132,16 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
         plan_json: Some(plan.to_string()),
         case_slots: 1,
     };
+    // the file, its header and metadata exist before anything is computed (the SFD tables included)
     let rec = Recording::start(&path, &run, a.force, &interrupt)?;
+    let setup = match Setup::new(&cfg) {
+        Ok(s) => s,
+        Err(e) => {
+            drop(rec.finish());
+            return Err(e.into());
+        }
+    };
+    let spec = spec_of(&setup);
     let req = RecordedCase {
         cfg: &cfg,
         setup: &setup,
@@ -139,15 +151,37 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
         family_seed: None,
         pressure_fields: true,
     };
-    let outcome = run_recorded_case(&req, Grouping::PerAnalysis, &mut |g| rec.emit(g), &interrupt);
+    // A failing recording (e.g. a full disk) does not stop the computation: the results are printed, and
+    // the error, with what the file kept, is reported at the end.
+    let mut recording_ok = true;
+    let outcome = run_recorded_case(
+        &req,
+        Grouping::PerAnalysis,
+        &mut |g| {
+            if recording_ok && rec.emit(g).is_err() {
+                recording_ok = false;
+            }
+            Ok(())
+        },
+        &interrupt,
+    );
     // Whatever happened, finish the file (complete, or interrupted with what was written).
-    let written = rec.finish().with_context(|| format!("writing {}", path.display()));
+    let partial = gearsfd::record::partial_path(&path);
+    let written = rec.finish().map_err(|e| {
+        anyhow::anyhow!(
+            "recording {} failed: {}; {} complete groups of messages are kept in {}, readable by the recovering reader",
+            path.display(),
+            e.error,
+            e.groups,
+            partial.display()
+        )
+    });
     let outcome = match outcome {
         Ok(o) => o,
         Err(e) => {
             let note = match &written {
                 Ok(w) => format!("{} messages kept in {}", w.messages, w.path),
-                Err(w) => format!("and the recording failed: {w:#}"),
+                Err(w) => format!("{w:#}"),
             };
             return Err(anyhow::Error::new(e).context(note));
         }

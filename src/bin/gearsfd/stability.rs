@@ -42,9 +42,9 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
         return Err(Usage(format!("--max-period = {}: must be in 1…16", a.max_period)).into());
     }
     let (speed, cfg, _) = a.case.resolve(|_| Ok(()))?;
+    // a speed the automatic step cannot resolve is a bad --rpm (exit 2), before the film tables are built
+    Setup::check_speed_of(&cfg, speed).map_err(|e| Usage(e.to_string()))?;
     let setup = Setup::new(&cfg)?;
-    // a speed the automatic step cannot resolve is a bad --rpm (exit 2)
-    setup.check_speed(&cfg, speed).map_err(|e| Usage(e.to_string()))?;
     let mut spec = CaseSpec::single(&cfg, &setup, speed);
     spec.window.poincare_points = spec.window.poincare_points.max(200);
     let interrupt = Interrupt::from_flag(install_ctrl_c()?);
