@@ -262,7 +262,19 @@ fn a_full_disk_keeps_the_results_and_says_what_the_file_kept() {
     // the SFD helper's CSV on a full disk: an error, and no empty file left behind
     let csv = fs.0.join("big.csv");
     std::fs::write(fs.0.join("filler"), vec![0u8; 64 * 1024]).ok();
-    let o = gearsfd(&["sfd", "--x-m", "1e-5", "--vx-m-s", "0.01", "--csv", csv.to_str().unwrap()]);
+    let o = gearsfd(&[
+        "sfd",
+        "--x-m",
+        "1e-5",
+        "--y-m",
+        "0",
+        "--vx-m-s",
+        "0.01",
+        "--vy-m-s",
+        "0",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(1), "{}", err(&o));
     assert!(err(&o).contains("No space left on device"), "{}", err(&o));
     assert!(!csv.exists(), "no partial CSV is left");

@@ -1,9 +1,18 @@
 //! The run configuration: the only TOML-aware code of the crate.
 //!
 //! A configuration is TOML in SI units with the unit in every key. [`RunConfig::from_toml_str`] parses and
-//! validates in one pass: unknown keys are rejected (`deny_unknown_fields`), and every bad value yields a
-//! [`ConfigError`] naming the key, the value and what is allowed. The default set (docs/parameters.md) is embedded;
-//! `RunConfig::default().to_toml()` is what `gearsfd params` prints, and parsing it back gives the same run.
+//! validates in one pass: unknown keys, wrong types and wrong array lengths are refused while reading
+//! ([`ConfigToml::from_toml_str`]), and every value is checked against the documented range of its key
+//! (the table of `keys.rs`, which `gearsfd params` prints as a comment above each key). Every error is one
+//! [`ConfigError`] line naming the key, the value and what is allowed. The default set (docs/parameters.md)
+//! is embedded; `RunConfig::default().to_toml()` is what `gearsfd params` prints, and parsing it back gives
+//! the same run.
+
+mod de;
+mod keys;
+
+pub use de::MAX_CONFIG_BYTES;
+pub use keys::{MAX_HARMONICS, MAX_PERIODS, MAX_RECORDED_SAMPLES, MAX_SWEEP_SPEEDS, fmt_value};
 
 use crate::model::{Equations, GearParams, Harmonics};
 use crate::sfd::{Cavitation, EndCondition, EvaluatorMode, SfdError, SfdParams};
@@ -16,30 +25,50 @@ pub const SCHEMA_VERSION: u32 = 2;
 /// Configuration versions this build reads.
 pub const READABLE_SCHEMA_VERSIONS: [u32; 2] = [1, 2];
 
-/// A configuration error. The text always names the key, the value and the allowed range.
+/// A configuration error. The text always names the key (or, for text that is not TOML, the line and
+/// column), the value and the allowed range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ConfigError {
-    /// The text is not valid TOML, has an unknown key or a value of the wrong type.
-    #[error("configuration is not valid: {0}")]
+    /// The text is not TOML at all (no key can be named): line, column and what the parser expected.
+    #[error("configuration is not valid TOML: {0}")]
     Syntax(String),
-    /// A value outside its allowed range.
+    /// The text is longer than any configuration.
+    #[error("configuration of {bytes} bytes: at most {max} bytes (`gearsfd params` prints about 6 kB)")]
+    TooLarge {
+        /// Bytes given (read).
+        bytes: u64,
+        /// The limit, [`MAX_CONFIG_BYTES`].
+        max: u64,
+    },
+    /// A key that is unknown or missing, or a value of the wrong type, length or range.
     #[error("{key} = {value}: {allowed}")]
     Invalid {
         /// Dotted key, e.g. `gears.mass_kg[1]`.
         key: String,
-        /// The offending value as written.
+        /// The offending value as written (`(missing)`, `(unknown key)` for key errors).
         value: String,
         /// What is allowed.
         allowed: String,
     },
 }
 
+impl ConfigError {
+    /// The key the error names (`None` for text that is not TOML or too large).
+    pub fn key(&self) -> Option<&str> {
+        match self {
+            Self::Invalid { key, .. } => Some(key),
+            Self::Syntax(_) | Self::TooLarge { .. } => None,
+        }
+    }
+}
+
 fn invalid(key: impl Into<String>, value: impl std::fmt::Display, allowed: impl Into<String>) -> ConfigError {
     ConfigError::Invalid { key: key.into(), value: value.to_string(), allowed: allowed.into() }
 }
 
-/// Either the word `"auto"` or an explicit value.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// Either the word `"auto"` or an explicit value (read by a visitor whose error says which values the key
+/// takes).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum Auto<T> {
     /// An explicit value.
@@ -102,15 +131,20 @@ pub enum InitialState {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GearsToml {
-    /// z1, z2, z3, z4.
+    /// z1, z2, z3, z4: each an integer in [5, 1000]; exactly 4.
+    #[serde(deserialize_with = "de::fixed")]
     pub teeth: [u32; 4],
-    /// Module of stage 1 and 2 (m).
+    /// Module of stage 1 and 2 (m), each in [1e-4, 0.1].
+    #[serde(deserialize_with = "de::fixed")]
     pub module_m: [f64; 2],
-    /// Pressure angle of stage 1 and 2 (degrees).
+    /// Pressure angle of stage 1 and 2 (degrees), each in (0, 45).
+    #[serde(deserialize_with = "de::fixed")]
     pub pressure_angle_deg: [f64; 2],
-    /// m1, m2, m3, m4 (kg).
+    /// m1, m2, m3, m4 (kg), each in [1e-3, 1e4].
+    #[serde(deserialize_with = "de::fixed")]
     pub mass_kg: [f64; 4],
-    /// I1, I2, I3, I4 (kg m²).
+    /// I1, I2, I3, I4 (kg m²), each in [1e-7, 1e3].
+    #[serde(deserialize_with = "de::fixed")]
     pub inertia_kg_m2: [f64; 4],
 }
 
@@ -118,19 +152,27 @@ pub struct GearsToml {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MeshToml {
-    /// Mean mesh stiffness k_o of each stage (N/m).
+    /// Mean mesh stiffness k_o of each stage (N/m), each in [1e5, 1e11].
+    #[serde(deserialize_with = "de::fixed")]
     pub mean_stiffness_n_m: [f64; 2],
-    /// TVMS harmonic amplitudes per stage, j = 1, 2, … (N/m).
+    /// TVMS harmonic amplitudes per stage, j = 1, 2, … (N/m): at most 32 per stage, each in [0, 1e11],
+    /// summing to less than the stage's mean stiffness.
+    #[serde(deserialize_with = "de::fixed")]
     pub stiffness_harmonics_n_m: [Vec<f64>; 2],
-    /// TVMS harmonic phases (rad).
+    /// TVMS harmonic phases (rad), one per amplitude, each in [−10, 10].
+    #[serde(deserialize_with = "de::fixed")]
     pub stiffness_phases_rad: [Vec<f64>; 2],
-    /// STE harmonic amplitudes per stage (m).
+    /// STE harmonic amplitudes per stage (m): at most 32 per stage, each in [0, 1e-3].
+    #[serde(deserialize_with = "de::fixed")]
     pub ste_harmonics_m: [Vec<f64>; 2],
-    /// STE harmonic phases (rad).
+    /// STE harmonic phases (rad), one per amplitude, each in [−10, 10].
+    #[serde(deserialize_with = "de::fixed")]
     pub ste_phases_rad: [Vec<f64>; 2],
-    /// Half backlash b of each stage (m).
+    /// Half backlash b of each stage (m), each in [1e-7, 1e-3].
+    #[serde(deserialize_with = "de::fixed")]
     pub half_backlash_m: [f64; 2],
-    /// Mesh damping of each stage (N s/m).
+    /// Mesh damping of each stage (N s/m), each in [0, 1e6].
+    #[serde(deserialize_with = "de::fixed")]
     pub damping_n_s_m: [f64; 2],
     /// Keep mesh damping while the teeth are separated (seed Eq. (12)).
     pub damping_in_backlash: bool,
@@ -142,17 +184,20 @@ pub struct MeshToml {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SupportsToml {
-    /// Squirrel-cage stiffness at gear 1 and the intermediate shaft (N/m).
+    /// Squirrel-cage stiffness at gear 1 and the intermediate shaft (N/m), each in [1e4, 1e11].
+    #[serde(deserialize_with = "de::fixed")]
     pub cage_stiffness_n_m: [f64; 2],
-    /// Squirrel-cage damping (N s/m).
+    /// Squirrel-cage damping (N s/m), each in [0, 1e6].
+    #[serde(deserialize_with = "de::fixed")]
     pub cage_damping_n_s_m: [f64; 2],
-    /// Gear-4 bearing stiffness (N/m).
+    /// Gear-4 bearing stiffness (N/m), in [1e4, 1e11].
     pub gear4_stiffness_n_m: f64,
-    /// Gear-4 bearing damping (N s/m).
+    /// Gear-4 bearing damping (N s/m), in [0, 1e6].
     pub gear4_damping_n_s_m: f64,
     /// Damper model: `"sfd"` (default), `"linear"` or `"none"`.
     pub damper: DamperKind,
-    /// Linear damper coefficient at each location (N s/m), used when `damper = "linear"`.
+    /// Linear damper coefficient at each location (N s/m), used when `damper = "linear"`; each in [0, 1e7].
+    #[serde(deserialize_with = "de::fixed")]
     pub linear_damping_n_s_m: [f64; 2],
 }
 
@@ -160,31 +205,36 @@ pub struct SupportsToml {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SfdToml {
-    /// Journal radius R (m).
+    /// Journal radius R (m), in [1e-3, 1].
     pub radius_m: f64,
-    /// Land length L (m).
+    /// Land length L (m), in [1e-4, 1].
     pub length_m: f64,
-    /// Radial clearance c (m).
+    /// Radial clearance c (m), in [1e-6, 1e-2] and below `radius_m`; with the film, the static load must
+    /// leave it open (static e/c < 0.9).
     pub clearance_m: f64,
-    /// Oil viscosity μ (Pa s).
+    /// Oil viscosity μ (Pa s), in [1e-4, 10].
     pub viscosity_pa_s: f64,
-    /// Oil density ρ (kg/m³), for the squeeze-film Reynolds number ρωc²/μ only (inertia is neglected).
+    /// Oil density ρ (kg/m³) in [100, 2e4], for the squeeze-film Reynolds number ρωc²/μ only (inertia is
+    /// neglected).
     pub density_kg_m3: f64,
     /// `"open"` (p = 0 at z = ±L/2) or `"zero_flux"`.
     pub ends: EndCondition,
-    /// `"gumbel"` (π film), `"full_film"` (2π) or `"reynolds"` (LCP).
+    /// `"gumbel"` (π film), `"full_film"` (2π) or `"reynolds"` (LCP; needs `mode = "exact"`).
     pub cavitation: Cavitation,
-    /// Cavitation pressure (Pa gauge, ≤ 0).
+    /// Cavitation pressure (Pa gauge) in [−1e5, 0]; ≠ 0 with `"gumbel"` needs `mode = "exact"`.
     pub cavitation_pressure_pa: f64,
-    /// Supply pressure at a central groove (Pa gauge; 0 = no groove).
+    /// Supply pressure at a central groove (Pa gauge; 0 = no groove) in [0, 1e7]; ≠ 0 needs
+    /// `mode = "exact"` and an even `n_z`.
     pub supply_pressure_pa: f64,
-    /// FEM cells around the circumference.
+    /// FEM cells around the circumference, in [8, 4096]; with `n_z`, the mesh must fit in 1 GiB and build
+    /// its fast table in an estimated 20 s ([`crate::sfd::MESH_LIMIT`]).
     pub n_theta: usize,
-    /// FEM cells along the land.
+    /// FEM cells along the land, in [2, 1024] (see `n_theta`).
     pub n_z: usize,
-    /// Largest eccentricity ratio the model accepts; beyond it a run stops with an error.
+    /// Largest eccentricity ratio the model accepts, in (0, 1); beyond it a run stops with an error.
     pub eps_max: f64,
-    /// `"fast"` (tables built from the FEM at start-up) or `"exact"` (one FEM solve per call).
+    /// `"fast"` (tables built from the FEM at start-up: Gümbel or full film with zero cavitation and supply
+    /// pressure) or `"exact"` (one FEM solve per call).
     pub mode: EvaluatorMode,
 }
 
@@ -211,9 +261,9 @@ impl SfdToml {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LoadToml {
-    /// Input torque T1 (N m).
+    /// Input torque T1 (N m), in (0, 1e5].
     pub input_torque_n_m: f64,
-    /// Output torque T2 (N m); must balance T1: T2 = T1 z2 z4/(z1 z3).
+    /// Output torque T2 (N m) in (0, 1e7]; must balance T1: T2 = T1 z2 z4/(z1 z3).
     pub output_torque_n_m: f64,
 }
 
@@ -223,22 +273,25 @@ pub struct LoadToml {
 pub struct IntegratorToml {
     /// `"rk4"` or `"dopri5"`.
     pub method: Method,
-    /// RK4 steps per system period, or `"auto"`: at least `steps_per_mode_period` steps per period of the
-    /// highest linearised natural frequency (docs/outputs.md).
+    /// RK4 steps per system period, an integer in [1, 1e6], or `"auto"`: at least `steps_per_mode_period`
+    /// steps per period of the highest linearised natural frequency and
+    /// 16 steps per period of the highest mesh harmonic (`case::MIN_STEPS_PER_MESH_HARMONIC`).
     pub steps_per_period: Auto<u32>,
-    /// Minimum RK4 steps per period of the highest natural frequency, for `"auto"`.
+    /// Minimum RK4 steps per period of the highest natural frequency, for `"auto"`; in [4, 1000].
     pub steps_per_mode_period: u32,
-    /// Dopri5 absolute tolerance on the dimensionless state (seed: 1e-8).
+    /// Dopri5 absolute tolerance on the dimensionless state (seed: 1e-8), in [1e-14, 1e-2].
     pub abstol: f64,
-    /// Dopri5 relative tolerance (seed: 1e-8).
+    /// Dopri5 relative tolerance (seed: 1e-8), in [1e-14, 1e-2].
     pub reltol: f64,
-    /// Transient to discard (s), or `"auto"` = 5 time constants of the slowest linearised mode.
+    /// Transient to discard (s) in [0, 100], or `"auto"` = 5 time constants of the slowest linearised mode,
+    /// at most 2 s (an undamped mode gets 2 s, ended early by the settle test); at least 2 system periods.
     pub transient_s: Auto<f64>,
-    /// The transient also ends when two successive stroboscopic points agree to this relative tolerance.
+    /// The transient also ends when two successive stroboscopic points agree to this relative tolerance, in
+    /// [1e-15, 0.1].
     pub settle_tolerance: f64,
     /// `"static"` (equilibrium) or `"seed"` (0.1 in every component).
     pub initial_state: InitialState,
-    /// Step limit of one integration.
+    /// Step budget of one case, transient and window together (an integer in [1, 1e10]).
     pub max_steps: u64,
 }
 
@@ -250,13 +303,15 @@ pub struct OutputToml {
     /// into `window_periods` and `recorded_periods`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub periods: Option<u32>,
-    /// System periods after the transient over which peak-to-peak values and statistics are taken.
+    /// System periods after the transient over which peak-to-peak values and statistics are taken, in
+    /// [1, 1e5].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub window_periods: Option<u32>,
-    /// System periods of state history recorded (the last ones before the end of the case).
+    /// System periods of state history recorded (the last ones before the end of the case), in [0, 1e5];
+    /// with `samples_per_period` at most [`MAX_RECORDED_SAMPLES`] samples.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub recorded_periods: Option<u32>,
-    /// Samples per system period of the recorded history.
+    /// Samples per system period of the recorded history, in [1, 4096].
     pub samples_per_period: u32,
 }
 
@@ -286,50 +341,52 @@ pub enum SweepDirectionToml {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct StudyToml {
-    /// Damper variants run side by side (`"sfd"`, `"none"`, `"linear"`).
+    /// Damper variants run side by side (distinct `"sfd"`, `"none"`, `"linear"`; at least one).
     pub dampers: Vec<DamperKind>,
-    /// Sweep directions (`"forward"`, `"backward"`).
+    /// Sweep directions (distinct `"forward"`, `"backward"`; at least one).
     pub directions: Vec<SweepDirectionToml>,
-    /// Statistics window per speed (system periods).
+    /// Statistics window per speed (system periods), in [2, 1e5].
     pub window_periods: u32,
-    /// State history recorded per speed (system periods).
+    /// State history recorded per speed (system periods), in [0, 1e5].
     pub recorded_periods: u32,
-    /// Stroboscopic points per speed, all recorded; the motion classification uses exactly this set.
+    /// Stroboscopic points per speed, all recorded; the motion classification uses exactly this set. In
+    /// [2, 1e5].
     pub poincare_points: u32,
-    /// Transient cap under continuation (s), or `"auto"` = the automatic transient of
-    /// `integrator.transient_s` (5 time constants of the slowest linearised mode).
+    /// Transient cap under continuation (s) in (0, 100], or `"auto"` = the automatic transient of
+    /// `integrator.transient_s` (5 time constants of the slowest linearised mode, at most 2 s).
     pub transient_cap_s: Auto<f64>,
     /// A continuation transient that reaches its cap unsettled is extended up to this multiple of the cap
-    /// and recorded `settled = false` if it still has not settled.
+    /// and recorded `settled = false` if it still has not settled. In [1, 100].
     pub transient_extension: u32,
     /// Compute Lyapunov exponents at every speed.
     pub lyapunov: bool,
     /// Number of Lyapunov exponents (1 … 16).
     pub lyapunov_exponents: u32,
-    /// Settling periods of the tangent frame before accumulation.
+    /// Settling periods of the tangent frame before accumulation, in [0, 1e6].
     pub lyapunov_settle_periods: u32,
-    /// Accumulated periods of the first estimate.
+    /// Accumulated periods of the first estimate, in [1, 1e6].
     pub lyapunov_periods: u32,
     /// Whenever the first estimate gives λ1 > 0, the accumulation doubles until two successive estimates
-    /// agree within `lyapunov_agreement` (relative) or this many accumulated periods are reached.
+    /// agree within `lyapunov_agreement` (relative) or this many accumulated periods are reached; in
+    /// [lyapunov_periods, 1e6].
     pub lyapunov_max_periods: u32,
-    /// Relative agreement of two successive λ1 estimates that ends the extension.
+    /// Relative agreement of two successive λ1 estimates that ends the extension, in (0, 1].
     pub lyapunov_agreement: f64,
-    /// A point is chaotic only if λ1 exceeds max(2 × spread, this floor) (1/s) …
+    /// A point is chaotic only if λ1 exceeds max(2 × spread, this floor) (1/s, in [0, 1e6]) …
     pub chaos_floor_1_s: f64,
-    /// … and the Poincaré set has a correlation dimension above this (and diverging neighbours).
+    /// … and the Poincaré set has a correlation dimension above this (in [0, 16]; and diverging neighbours).
     pub chaos_min_correlation_dimension: f64,
-    /// Largest period multiple n tried by shooting.
+    /// Largest period multiple n tried by shooting (1 … 16).
     pub max_period: u32,
     /// Two period-n attractors differ when the Hausdorff distance between their n-point sets exceeds
-    /// this fraction of the attractor size (dimensionless state).
+    /// this fraction of the attractor size (dimensionless state), in (0, 1].
     pub bistable_tolerance: f64,
     /// Two non-periodic attractors differ when the PPV of some lateral coordinate differs by more than
-    /// this fraction.
+    /// this fraction, in (0, 10].
     pub bistable_ppv_tolerance: f64,
     /// Bisect along the continued periodic orbit to locate each bifurcation event.
     pub refine: bool,
-    /// Speed resolution of the refinement (rpm).
+    /// Speed resolution of the refinement (rpm), in [1e-6, 1e4].
     pub refine_tolerance_rpm: f64,
 }
 
@@ -364,11 +421,11 @@ impl Default for StudyToml {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepToml {
-    /// Lowest input speed (rpm).
+    /// Lowest input speed (rpm), in (0, 1e6].
     pub speed_min_rpm: f64,
-    /// Highest input speed (rpm).
+    /// Highest input speed (rpm), in [speed_min_rpm, 1e6].
     pub speed_max_rpm: f64,
-    /// Speed step (rpm).
+    /// Speed step (rpm), in (0, 1e6]; at most [`MAX_SWEEP_SPEEDS`] speeds.
     pub speed_step_rpm: f64,
 }
 
@@ -376,7 +433,7 @@ pub struct SweepToml {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ConfigToml {
-    /// Format version; must be [`SCHEMA_VERSION`].
+    /// Format version: [`SCHEMA_VERSION`] is written, [`READABLE_SCHEMA_VERSIONS`] are read.
     pub schema_version: u32,
     #[allow(missing_docs)]
     pub gears: GearsToml,
@@ -532,82 +589,216 @@ impl Default for RunConfig {
     }
 }
 
-struct Check<'a> {
-    errors: &'a mut Vec<ConfigError>,
+/// Collects range errors in key order; the first is reported.
+struct Check {
+    errors: Vec<ConfigError>,
 }
 
-impl Check<'_> {
-    fn positive(&mut self, key: &str, v: f64) {
-        if !(v.is_finite() && v > 0.0) {
-            self.errors.push(invalid(key, v, "must be finite and > 0"));
+impl Check {
+    fn push(&mut self, e: ConfigError) {
+        self.errors.push(e);
+    }
+
+    /// The documented range of `key` (the table in `keys.rs`). A key checked without one is an error, so
+    /// a check and its documentation cannot part (the default configuration would not validate).
+    fn allowed(&mut self, key: &str) -> Option<keys::Allowed> {
+        let base = key.split('[').next().unwrap_or(key);
+        let a = keys::key_doc(base).map(|d| d.allowed);
+        if a.is_none() {
+            self.push(invalid(key, "(any)", "has no documented range: a bug of this build"));
+        }
+        a
+    }
+
+    /// `key` = `v` must lie in the documented range.
+    fn real(&mut self, key: &str, v: f64) {
+        if let Some(a) = self.allowed(key)
+            && !a.contains(v)
+        {
+            self.push(invalid(key, fmt_value(v), format!("must be {}", a.describe())));
         }
     }
-    fn non_negative(&mut self, key: &str, v: f64) {
-        if !(v.is_finite() && v >= 0.0) {
-            self.errors.push(invalid(key, v, "must be finite and ≥ 0"));
-        }
-    }
-    fn finite(&mut self, key: &str, v: f64) {
-        if !v.is_finite() {
-            self.errors.push(invalid(key, v, "must be finite"));
-        }
-    }
-    fn positive_all(&mut self, key: &str, v: &[f64]) {
+
+    /// Every element, named `key[i]`.
+    fn reals(&mut self, key: &str, v: &[f64]) {
         for (i, x) in v.iter().enumerate() {
-            self.positive(&format!("{key}[{i}]"), *x);
+            self.real(&format!("{key}[{i}]"), *x);
         }
     }
-    fn non_negative_all(&mut self, key: &str, v: &[f64]) {
-        for (i, x) in v.iter().enumerate() {
-            self.non_negative(&format!("{key}[{i}]"), *x);
+
+    fn int(&mut self, key: &str, v: u64) {
+        if let Some(a) = self.allowed(key)
+            && !a.contains(v as f64)
+        {
+            self.push(invalid(key, v, format!("must be {}", a.describe())));
         }
+    }
+
+    fn ints(&mut self, key: &str, v: &[u32]) {
+        for (i, x) in v.iter().enumerate() {
+            self.int(&format!("{key}[{i}]"), u64::from(*x));
+        }
+    }
+
+    /// A list of distinct words with at least one entry.
+    fn distinct<T: PartialEq + Serialize>(&mut self, key: &str, v: &[T]) {
+        let words = || {
+            let w: Vec<String> = v.iter().map(|x| serde_json::to_string(x).unwrap_or_default()).collect();
+            format!("[{}]", w.join(", "))
+        };
+        let repeated = v.iter().enumerate().any(|(i, x)| v[..i].contains(x));
+        if let Some(a) = self.allowed(key)
+            && (v.is_empty() || repeated)
+        {
+            self.push(invalid(key, words(), format!("must be {}", a.describe())));
+        }
+    }
+}
+
+/// The squeeze-film data at `sfd.*` keys: the SFD's own structural checks, then what the configured
+/// evaluator can do.
+fn check_sfd(c: &mut Check, t: &SfdToml, sfd: &SfdParams) {
+    match sfd.validate() {
+        Ok(()) => {}
+        Err(SfdError::InvalidParameter { field, value, allowed }) => {
+            c.push(invalid(format!("sfd.{field}"), fmt_value(value), format!("must be {allowed}")));
+        }
+        Err(SfdError::MeshTooLarge { n_theta, n_z, cost, limit }) => {
+            // Name the dimension that is far from the default aspect (72 × 12) — both are in the text.
+            let (key, value, other) = if n_z * 6 > n_theta {
+                ("sfd.n_z", n_z, format!("n_theta = {n_theta}"))
+            } else {
+                ("sfd.n_theta", n_theta, format!("n_z = {n_z}"))
+            };
+            c.push(invalid(
+                key,
+                format!("{value} (with {other})"),
+                format!(
+                    "the {n_theta} × {n_z} FEM mesh needs ≈ {} MiB and ≈ {:.1} s to build the fast table \
+                     (≈ {:.2} ms per film solve) on one core; the limit is {} MiB and {:.0} s: use fewer cells \
+                     (the default is 72 × 12)",
+                    cost.memory_bytes >> 20,
+                    cost.table_build_s,
+                    cost.solve_s * 1e3,
+                    limit.memory_bytes >> 20,
+                    limit.table_build_s,
+                ),
+            ));
+        }
+        Err(e) => c.push(invalid("sfd", "(section)", e.to_string())),
+    }
+    if t.mode == EvaluatorMode::Fast {
+        let exact = || {
+            format!(
+                "set sfd.mode = \"exact\" to solve the film by FEM at every force call (≈ {:.2} ms per call, 8 \
+                 calls per RK4 step: ≈ {:.1} s per system period at 8000 rpm with the default step)",
+                sfd.mesh_cost().solve_s * 1e3,
+                sfd.mesh_cost().solve_s * 8.0 * 80.0,
+            )
+        };
+        if t.cavitation == Cavitation::Reynolds {
+            c.push(invalid(
+                "sfd.cavitation",
+                "\"reynolds\"",
+                format!("the fast tables cover \"gumbel\" and \"full_film\" only: {}", exact()),
+            ));
+        } else if t.supply_pressure_pa != 0.0 {
+            c.push(invalid(
+                "sfd.supply_pressure_pa",
+                fmt_value(t.supply_pressure_pa),
+                format!("the fast tables need supply_pressure_pa = 0 (no groove): {}", exact()),
+            ));
+        } else if t.cavitation == Cavitation::Gumbel && t.cavitation_pressure_pa != 0.0 {
+            c.push(invalid(
+                "sfd.cavitation_pressure_pa",
+                fmt_value(t.cavitation_pressure_pa),
+                format!("the fast tables need cavitation_pressure_pa = 0 with \"gumbel\": {}", exact()),
+            ));
+        }
+    }
+}
+
+impl ConfigToml {
+    /// Read configuration text as written: TOML syntax, the type of every value, the length of every
+    /// fixed-length array and the set of keys (unknown and missing keys are errors naming them). The
+    /// ranges are checked by [`RunConfig::from_toml`], after any edits (e.g. command-line flags).
+    pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
+        de::parse(text)
     }
 }
 
 impl RunConfig {
     /// Parse and validate a TOML configuration.
     pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
-        let t: ConfigToml =
-            toml::from_str(text).map_err(|e| ConfigError::Syntax(e.to_string().trim().to_string()))?;
-        Self::from_toml(t)
+        Self::from_toml(ConfigToml::from_toml_str(text)?)
     }
 
-    /// The configuration as TOML text (complete: every key present).
+    /// The configuration as TOML text (complete: every key present, each documented by a comment with its
+    /// unit and allowed range).
     pub fn to_toml(&self) -> String {
         to_toml_string(&self.toml)
     }
 
-    /// Validate the text form. Reports the first error found, in key order.
+    /// With `damper` at the two damper locations, the static load through each squirrel cage must leave
+    /// the film open (static eccentricity ratio < 0.9); other dampers need nothing.
+    pub fn check_damper(&self, damper: DamperKind) -> Result<(), ConfigError> {
+        if damper != DamperKind::Sfd {
+            return Ok(());
+        }
+        let g = &self.gears;
+        for (k, load) in g.static_support_loads_n().iter().enumerate() {
+            let f = load[0].hypot(load[1]);
+            let eps = f / g.cage_stiffness_n_m[k] / self.sfd.clearance_m;
+            if eps >= self.sfd.eps_max && self.sfd.eps_max < 0.9 {
+                return Err(invalid(
+                    "sfd.eps_max",
+                    fmt_value(self.sfd.eps_max),
+                    format!(
+                        "the static load puts journal {} at eccentricity ratio {eps:.3} (load {f:.1} N / cage stiffness \
+                         {} N/m / clearance {} m): eps_max must exceed it, or enlarge sfd.clearance_m",
+                        k + 1,
+                        fmt_value(g.cage_stiffness_n_m[k]),
+                        fmt_value(self.sfd.clearance_m)
+                    ),
+                ));
+            }
+            if eps >= 0.9 {
+                return Err(invalid(
+                    "sfd.clearance_m",
+                    fmt_value(self.sfd.clearance_m),
+                    format!(
+                        "the static load would close the film at damper {}: static eccentricity ratio {eps:.3} \
+                         (load {f:.1} N / cage stiffness {} N/m) must be < 0.9, i.e. clearance_m > {:.4e} m \
+                         (or stiffer cages, supports.cage_stiffness_n_m)",
+                        k + 1,
+                        fmt_value(g.cage_stiffness_n_m[k]),
+                        f / g.cage_stiffness_n_m[k] / 0.9
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Validate the text form: every key against its documented range, then the cross-field rules.
+    /// Reports the first error found, in key order.
     pub fn from_toml(t: ConfigToml) -> Result<Self, ConfigError> {
-        let mut errors = Vec::new();
-        let mut c = Check { errors: &mut errors };
+        let mut c = Check { errors: Vec::new() };
         if !READABLE_SCHEMA_VERSIONS.contains(&t.schema_version) {
-            c.errors.push(invalid(
+            c.push(invalid(
                 "schema_version",
                 t.schema_version,
                 format!("this build reads versions {READABLE_SCHEMA_VERSIONS:?}"),
             ));
         }
         let g = &t.gears;
-        for (i, z) in g.teeth.iter().enumerate() {
-            if *z < 5 {
-                c.errors.push(invalid(format!("gears.teeth[{i}]"), z, "must be an integer ≥ 5"));
-            }
-        }
-        c.positive_all("gears.module_m", &g.module_m);
-        for (i, a) in g.pressure_angle_deg.iter().enumerate() {
-            if !(a.is_finite() && *a > 0.0 && *a < 45.0) {
-                c.errors.push(invalid(
-                    format!("gears.pressure_angle_deg[{i}]"),
-                    a,
-                    "must be in (0, 45) degrees",
-                ));
-            }
-        }
-        c.positive_all("gears.mass_kg", &g.mass_kg);
-        c.positive_all("gears.inertia_kg_m2", &g.inertia_kg_m2);
+        c.ints("gears.teeth", &g.teeth);
+        c.reals("gears.module_m", &g.module_m);
+        c.reals("gears.pressure_angle_deg", &g.pressure_angle_deg);
+        c.reals("gears.mass_kg", &g.mass_kg);
+        c.reals("gears.inertia_kg_m2", &g.inertia_kg_m2);
         let m = &t.mesh;
-        c.positive_all("mesh.mean_stiffness_n_m", &m.mean_stiffness_n_m);
+        c.reals("mesh.mean_stiffness_n_m", &m.mean_stiffness_n_m);
         for s in 0..2 {
             let pairs = [
                 (
@@ -619,12 +810,17 @@ impl RunConfig {
                 ("ste_harmonics_m", &m.ste_harmonics_m[s], "ste_phases_rad", &m.ste_phases_rad[s]),
             ];
             for (ka, a, kp, p) in pairs {
-                c.non_negative_all(&format!("mesh.{ka}[{s}]"), a);
-                for (j, x) in p.iter().enumerate() {
-                    c.finite(&format!("mesh.{kp}[{s}][{j}]"), *x);
+                if a.len() > MAX_HARMONICS {
+                    c.push(invalid(
+                        format!("mesh.{ka}[{s}]"),
+                        format!("{} harmonics", a.len()),
+                        format!("at most {MAX_HARMONICS} harmonics per stage"),
+                    ));
                 }
+                c.reals(&format!("mesh.{ka}[{s}]"), a);
+                c.reals(&format!("mesh.{kp}[{s}]"), p);
                 if a.len() != p.len() {
-                    c.errors.push(invalid(
+                    c.push(invalid(
                         format!("mesh.{kp}[{s}]"),
                         format!("{} phases", p.len()),
                         format!("must have one phase per amplitude of mesh.{ka}[{s}] ({})", a.len()),
@@ -633,158 +829,167 @@ impl RunConfig {
             }
             let sum: f64 = m.stiffness_harmonics_n_m[s].iter().sum();
             if sum >= m.mean_stiffness_n_m[s] {
-                c.errors.push(invalid(
+                c.push(invalid(
                     format!("mesh.stiffness_harmonics_n_m[{s}]"),
-                    format!("{:?} (sum {sum:e})", m.stiffness_harmonics_n_m[s]),
+                    format!("{:?} (sum {})", m.stiffness_harmonics_n_m[s], fmt_value(sum)),
                     format!(
-                        "the amplitudes must sum to less than mesh.mean_stiffness_n_m[{s}] = {:e}, or the stiffness turns negative",
-                        m.mean_stiffness_n_m[s]
+                        "the amplitudes must sum to less than mesh.mean_stiffness_n_m[{s}] = {}, or the stiffness \
+                         turns negative",
+                        fmt_value(m.mean_stiffness_n_m[s])
                     ),
                 ));
             }
         }
-        c.positive_all("mesh.half_backlash_m", &m.half_backlash_m);
-        c.non_negative_all("mesh.damping_n_s_m", &m.damping_n_s_m);
+        c.reals("mesh.half_backlash_m", &m.half_backlash_m);
+        c.reals("mesh.damping_n_s_m", &m.damping_n_s_m);
         let s = &t.supports;
-        c.positive_all("supports.cage_stiffness_n_m", &s.cage_stiffness_n_m);
-        c.non_negative_all("supports.cage_damping_n_s_m", &s.cage_damping_n_s_m);
-        c.positive("supports.gear4_stiffness_n_m", s.gear4_stiffness_n_m);
-        c.non_negative("supports.gear4_damping_n_s_m", s.gear4_damping_n_s_m);
-        c.non_negative_all("supports.linear_damping_n_s_m", &s.linear_damping_n_s_m);
-        c.positive("sfd.density_kg_m3", t.sfd.density_kg_m3);
-        let sfd = t.sfd.params();
-        if let Err(SfdError::InvalidParameter { field, value, allowed }) = sfd.validate() {
-            c.errors.push(invalid(format!("sfd.{field}"), value, format!("must be {allowed}")));
+        c.reals("supports.cage_stiffness_n_m", &s.cage_stiffness_n_m);
+        c.reals("supports.cage_damping_n_s_m", &s.cage_damping_n_s_m);
+        c.real("supports.gear4_stiffness_n_m", s.gear4_stiffness_n_m);
+        c.real("supports.gear4_damping_n_s_m", s.gear4_damping_n_s_m);
+        c.reals("supports.linear_damping_n_s_m", &s.linear_damping_n_s_m);
+        let f = &t.sfd;
+        c.real("sfd.radius_m", f.radius_m);
+        c.real("sfd.length_m", f.length_m);
+        c.real("sfd.clearance_m", f.clearance_m);
+        c.real("sfd.viscosity_pa_s", f.viscosity_pa_s);
+        c.real("sfd.density_kg_m3", f.density_kg_m3);
+        c.real("sfd.cavitation_pressure_pa", f.cavitation_pressure_pa);
+        c.real("sfd.supply_pressure_pa", f.supply_pressure_pa);
+        c.int("sfd.n_theta", f.n_theta as u64);
+        c.int("sfd.n_z", f.n_z as u64);
+        c.real("sfd.eps_max", f.eps_max);
+        let sfd = f.params();
+        if c.errors.is_empty() {
+            // the SFD's own checks and costs assume the ranges above
+            check_sfd(&mut c, f, &sfd);
         }
-        c.positive("load.input_torque_n_m", t.load.input_torque_n_m);
-        c.positive("load.output_torque_n_m", t.load.output_torque_n_m);
+        c.real("load.input_torque_n_m", t.load.input_torque_n_m);
+        c.real("load.output_torque_n_m", t.load.output_torque_n_m);
         let i = &t.integrator;
-        if let Some(n) = i.steps_per_period.value()
-            && n == 0
-        {
-            c.errors.push(invalid("integrator.steps_per_period", 0, "must be an integer ≥ 1 or \"auto\""));
+        if let Some(n) = i.steps_per_period.value() {
+            c.int("integrator.steps_per_period", u64::from(n));
         }
-        if i.steps_per_mode_period < 4 {
-            c.errors.push(invalid(
-                "integrator.steps_per_mode_period",
-                i.steps_per_mode_period,
-                "must be an integer ≥ 4",
-            ));
-        }
-        c.positive("integrator.abstol", i.abstol);
-        c.positive("integrator.reltol", i.reltol);
+        c.int("integrator.steps_per_mode_period", u64::from(i.steps_per_mode_period));
+        c.real("integrator.abstol", i.abstol);
+        c.real("integrator.reltol", i.reltol);
         if let Some(x) = i.transient_s.value() {
-            c.non_negative("integrator.transient_s", x);
+            c.real("integrator.transient_s", x);
         }
-        c.positive("integrator.settle_tolerance", i.settle_tolerance);
-        if i.max_steps == 0 {
-            c.errors.push(invalid("integrator.max_steps", 0, "must be ≥ 1"));
-        }
+        c.real("integrator.settle_tolerance", i.settle_tolerance);
+        c.int("integrator.max_steps", i.max_steps);
         let o = &t.output;
         let output = match (t.schema_version, o.periods, o.window_periods, o.recorded_periods) {
-            (1, Some(p), None, None) => Some((p, p)),
+            (1, Some(p), None, None) => {
+                c.int("output.periods", u64::from(p));
+                Some((p, p))
+            }
             (1, None, _, _) => {
-                c.errors.push(invalid(
-                    "output.periods",
-                    "(missing)",
-                    "a version 1 file needs output.periods",
-                ));
+                c.push(invalid("output.periods", "(missing)", "a version 1 file needs output.periods"));
                 None
             }
             (1, Some(_), _, _) => {
-                c.errors.push(invalid(
+                c.push(invalid(
                     "output.window_periods",
                     "(present)",
-                    "a version 1 file has output.periods only; write schema_version = 2 to use window_periods and recorded_periods",
+                    "a version 1 file has output.periods only; write schema_version = 2 to use window_periods \
+                     and recorded_periods",
                 ));
                 None
             }
             (_, Some(p), _, _) => {
-                c.errors.push(invalid(
+                c.push(invalid(
                     "output.periods",
                     p,
-                    "version 2 splits it: use output.window_periods (statistics) and output.recorded_periods (history)",
+                    "version 2 splits it: use output.window_periods (statistics) and output.recorded_periods \
+                     (history)",
                 ));
                 None
             }
-            (_, None, Some(w), Some(r)) => Some((w, r)),
+            (_, None, Some(w), Some(r)) => {
+                c.int("output.window_periods", u64::from(w));
+                c.int("output.recorded_periods", u64::from(r));
+                Some((w, r))
+            }
             (_, None, w, _) => {
                 let key = if w.is_none() { "output.window_periods" } else { "output.recorded_periods" };
-                c.errors.push(invalid(key, "(missing)", "required in a version 2 file"));
+                c.push(invalid(key, "(missing)", "required in a version 2 file"));
                 None
             }
         };
-        if let Some((w, _)) = output
-            && w == 0
-        {
-            let key = if o.periods.is_some() { "output.periods" } else { "output.window_periods" };
-            c.errors.push(invalid(key, 0, "must be ≥ 1"));
-        }
-        if t.output.samples_per_period == 0 {
-            c.errors.push(invalid("output.samples_per_period", 0, "must be ≥ 1"));
-        }
-        let w = &t.sweep;
-        c.positive("sweep.speed_min_rpm", w.speed_min_rpm);
-        c.positive("sweep.speed_max_rpm", w.speed_max_rpm);
-        c.positive("sweep.speed_step_rpm", w.speed_step_rpm);
-        if w.speed_max_rpm < w.speed_min_rpm {
-            c.errors.push(invalid(
-                "sweep.speed_max_rpm",
-                w.speed_max_rpm,
-                format!("must be ≥ sweep.speed_min_rpm = {}", w.speed_min_rpm),
-            ));
-        }
-        let st = &t.study;
-        if st.dampers.is_empty() {
-            c.errors.push(invalid(
-                "study.dampers",
-                "[]",
-                "must list at least one of \"sfd\", \"none\", \"linear\"",
-            ));
-        }
-        if st.directions.is_empty() {
-            c.errors.push(invalid("study.directions", "[]", "must list \"forward\", \"backward\" or both"));
-        }
-        for (key, v) in
-            [("study.window_periods", st.window_periods), ("study.poincare_points", st.poincare_points)]
-        {
-            if v < 2 {
-                c.errors.push(invalid(key, v, "must be an integer ≥ 2"));
+        c.int("output.samples_per_period", u64::from(o.samples_per_period));
+        if let Some((_, r)) = output {
+            let samples = u64::from(r) * u64::from(o.samples_per_period);
+            if samples > MAX_RECORDED_SAMPLES {
+                let key = if o.periods.is_some() { "output.periods" } else { "output.recorded_periods" };
+                c.push(invalid(
+                    key,
+                    r,
+                    format!(
+                        "{r} periods × output.samples_per_period = {} is {} samples; at most {} are recorded: \
+                         record fewer periods or fewer samples per period",
+                        o.samples_per_period,
+                        keys::fmt_int(samples),
+                        keys::fmt_int(MAX_RECORDED_SAMPLES)
+                    ),
+                ));
             }
         }
-        if st.transient_extension == 0 {
-            c.errors.push(invalid(
-                "study.transient_extension",
-                0,
-                "must be an integer ≥ 1 (1 = no extension)",
+        let w = &t.sweep;
+        c.real("sweep.speed_min_rpm", w.speed_min_rpm);
+        c.real("sweep.speed_max_rpm", w.speed_max_rpm);
+        c.real("sweep.speed_step_rpm", w.speed_step_rpm);
+        if w.speed_max_rpm < w.speed_min_rpm {
+            c.push(invalid(
+                "sweep.speed_max_rpm",
+                fmt_value(w.speed_max_rpm),
+                format!("must be ≥ sweep.speed_min_rpm = {}", fmt_value(w.speed_min_rpm)),
             ));
+        } else {
+            let speeds = ((w.speed_max_rpm - w.speed_min_rpm) / w.speed_step_rpm).floor() + 1.0;
+            if speeds.is_nan() || speeds > keys::MAX_SWEEP_SPEEDS {
+                c.push(invalid(
+                    "sweep.speed_step_rpm",
+                    fmt_value(w.speed_step_rpm),
+                    format!(
+                        "gives {} speeds from {} to {} rpm; at most {} speeds: use a larger step",
+                        fmt_value(speeds),
+                        fmt_value(w.speed_min_rpm),
+                        fmt_value(w.speed_max_rpm),
+                        keys::MAX_SWEEP_SPEEDS
+                    ),
+                ));
+            }
         }
+        let st = &t.study;
+        c.distinct("study.dampers", &st.dampers);
+        c.distinct("study.directions", &st.directions);
+        c.int("study.window_periods", u64::from(st.window_periods));
+        c.int("study.recorded_periods", u64::from(st.recorded_periods));
+        c.int("study.poincare_points", u64::from(st.poincare_points));
         if let Some(x) = st.transient_cap_s.value() {
-            c.positive("study.transient_cap_s", x);
+            c.real("study.transient_cap_s", x);
         }
-        if !(1..=16).contains(&st.lyapunov_exponents) {
-            c.errors.push(invalid("study.lyapunov_exponents", st.lyapunov_exponents, "must be in 1…16"));
-        }
-        if st.lyapunov_periods == 0 {
-            c.errors.push(invalid("study.lyapunov_periods", 0, "must be ≥ 1"));
-        }
+        c.int("study.transient_extension", u64::from(st.transient_extension));
+        c.int("study.lyapunov_exponents", u64::from(st.lyapunov_exponents));
+        c.int("study.lyapunov_settle_periods", u64::from(st.lyapunov_settle_periods));
+        c.int("study.lyapunov_periods", u64::from(st.lyapunov_periods));
+        c.int("study.lyapunov_max_periods", u64::from(st.lyapunov_max_periods));
         if st.lyapunov_max_periods < st.lyapunov_periods {
-            c.errors.push(invalid(
+            c.push(invalid(
                 "study.lyapunov_max_periods",
                 st.lyapunov_max_periods,
                 format!("must be ≥ study.lyapunov_periods = {}", st.lyapunov_periods),
             ));
         }
-        c.positive("study.lyapunov_agreement", st.lyapunov_agreement);
-        c.non_negative("study.chaos_floor_1_s", st.chaos_floor_1_s);
-        c.non_negative("study.chaos_min_correlation_dimension", st.chaos_min_correlation_dimension);
-        if !(1..=16).contains(&st.max_period) {
-            c.errors.push(invalid("study.max_period", st.max_period, "must be in 1…16"));
-        }
-        c.positive("study.bistable_tolerance", st.bistable_tolerance);
-        c.positive("study.bistable_ppv_tolerance", st.bistable_ppv_tolerance);
-        c.positive("study.refine_tolerance_rpm", st.refine_tolerance_rpm);
-        if let Some(e) = errors.into_iter().next() {
+        c.real("study.lyapunov_agreement", st.lyapunov_agreement);
+        c.real("study.chaos_floor_1_s", st.chaos_floor_1_s);
+        c.real("study.chaos_min_correlation_dimension", st.chaos_min_correlation_dimension);
+        c.int("study.max_period", u64::from(st.max_period));
+        c.real("study.bistable_tolerance", st.bistable_tolerance);
+        c.real("study.bistable_ppv_tolerance", st.bistable_ppv_tolerance);
+        c.real("study.refine_tolerance_rpm", st.refine_tolerance_rpm);
+        if let Some(e) = c.errors.into_iter().next() {
             return Err(e);
         }
 
@@ -819,29 +1024,15 @@ impl RunConfig {
         if (gears.output_torque_n_m - t2).abs() > 1e-9 * t2 {
             return Err(invalid(
                 "load.output_torque_n_m",
-                gears.output_torque_n_m,
-                format!("must equal T1 (Rb2/Rb1)(Rb4/Rb3) = {t2} N m for the given input torque and teeth"),
+                fmt_value(gears.output_torque_n_m),
+                format!(
+                    "must equal T1 (Rb2/Rb1)(Rb4/Rb3) = {} N m for load.input_torque_n_m = {} N m and gears.teeth = \
+                     {:?}",
+                    fmt_value(t2),
+                    fmt_value(gears.input_torque_n_m),
+                    gears.teeth
+                ),
             ));
-        }
-        // Cross-field: with the film, the static load through the squirrel cage must leave the film open.
-        if s.damper == DamperKind::Sfd {
-            for (k, load) in gears.static_support_loads_n().iter().enumerate() {
-                let f = load[0].hypot(load[1]);
-                let eps = f / gears.cage_stiffness_n_m[k] / sfd.clearance_m;
-                if eps >= 0.9 {
-                    return Err(invalid(
-                        "sfd.clearance_m",
-                        sfd.clearance_m,
-                        format!(
-                            "the static load would close the film at damper {}: static eccentricity ratio {eps:.3} \
-                             (load {f:.1} N / cage stiffness {:e} N/m) must be < 0.9, i.e. clearance_m > {:.4e} m",
-                            k + 1,
-                            gears.cage_stiffness_n_m[k],
-                            f / gears.cage_stiffness_n_m[k] / 0.9
-                        ),
-                    ));
-                }
-            }
         }
         let integrator = IntegratorSettings {
             method: i.method,
@@ -854,7 +1045,7 @@ impl RunConfig {
             initial_state: i.initial_state,
             max_steps: i.max_steps,
         };
-        Ok(Self {
+        let cfg = Self {
             damper: s.damper,
             linear_damping_n_s_m: s.linear_damping_n_s_m,
             sfd,
@@ -868,7 +1059,10 @@ impl RunConfig {
             integrator,
             gears,
             toml: current_version(t),
-        })
+        };
+        // Cross-field: with the film, the static load through the squirrel cage must leave the film open.
+        cfg.check_damper(cfg.damper)?;
+        Ok(cfg)
     }
 }
 
@@ -888,8 +1082,10 @@ fn to_toml_string(t: &ConfigToml) -> String {
         Err(e) => unreachable!("a ConfigToml always serialises: {e}"),
     };
     format!(
-        "# gearsfd run configuration (SI units; the unit is in every key).\n\
-         # Default set: the documented proposal of docs/parameters.md, not the seed paper's missing tables.\n{body}"
+        "# gearsfd run configuration (SI units; the unit is in every key). Each key's comment gives its\n\
+         # allowed range; a value outside it is refused with the key, the value and the range.\n\
+         # Default set: the documented proposal of docs/parameters.md, not the seed paper's missing tables.\n{}",
+        keys::annotate(&body)
     )
 }
 
@@ -898,7 +1094,7 @@ pub fn check_speed_rpm(key: &str, v: f64) -> Result<f64, ConfigError> {
     if v.is_finite() && v > 0.0 && v <= 1.0e6 {
         Ok(v)
     } else {
-        Err(invalid(key, v, "must be finite, > 0 and ≤ 1e6 rpm"))
+        Err(invalid(key, fmt_value(v), "must be finite, > 0 and ≤ 1e6 rpm"))
     }
 }
 

@@ -4,7 +4,7 @@ use crate::output::print_json;
 use crate::{Outcome, Usage};
 use gearsfd::case::stability::{StabilityOptions, StabilityReport};
 use gearsfd::case::{CaseSpec, CaseSummary, Completion, Interrupt, NoSink, Setup, run_case};
-use gearsfd::config::InitialState;
+use gearsfd::config::{InitialState, MAX_PERIODS, MAX_RECORDED_SAMPLES};
 use gearsfd::produce::{
     CaseOutcome, CasePlace, Grouping, RecordedCase, Recording, RecordingReport, run_recorded_case,
 };
@@ -17,8 +17,8 @@ use std::path::{Path, PathBuf};
 pub struct Args {
     #[command(flatten)]
     pub case: CaseArgs,
-    /// System periods analysed and recorded after the transient (sets output.window_periods and
-    /// output.recorded_periods).
+    /// System periods analysed and recorded after the transient, 1 … 100000 (sets output.window_periods
+    /// and output.recorded_periods).
     #[arg(long)]
     pub periods: Option<u32>,
     /// Start from the seed's initial state (0.1 in every dimensionless component) instead of the static one.
@@ -53,8 +53,19 @@ const MAX_PERIOD: u32 = 8;
 pub fn main(a: Args) -> anyhow::Result<Outcome> {
     let (speed, cfg, preset) = a.case.resolve(|t| {
         if let Some(p) = a.periods {
-            if p == 0 {
-                return Err(Usage(format!("--periods = {p}: must be ≥ 1")).into());
+            if p == 0 || u64::from(p) > MAX_PERIODS {
+                return Err(
+                    Usage(format!("--periods = {p}: must be an integer in [1, {MAX_PERIODS}]")).into()
+                );
+            }
+            let samples = u64::from(p) * u64::from(t.output.samples_per_period);
+            if samples > MAX_RECORDED_SAMPLES {
+                return Err(Usage(format!(
+                    "--periods = {p}: with output.samples_per_period = {} that records {samples} samples; at \
+                     most {MAX_RECORDED_SAMPLES}",
+                    t.output.samples_per_period
+                ))
+                .into());
             }
             t.output.periods = None;
             t.output.window_periods = Some(p);
@@ -65,6 +76,8 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
         }
         Ok(())
     })?;
+    // a speed the automatic step cannot resolve is a bad --rpm (exit 2), before any file or table exists
+    Setup::check_speed_of(&cfg, speed).map_err(|e| Usage(e.to_string()))?;
     let opts = StabilityOptions::single(STABILITY_PERIODS, None, MAX_PERIOD);
     let spec_of = |setup: &Setup| {
         let mut spec = CaseSpec::single(&cfg, setup, speed);
