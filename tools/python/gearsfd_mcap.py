@@ -201,8 +201,10 @@ class _File:
         return b
 
 
-def scan(path: str, on_message: Callable[[RawMessage], None], check_tail: bool = False) -> ScanResult:
-    """Read the recording at `path`, calling on_message for every recovered message in file order.
+def scan(path: str, on_message: Callable[[RawMessage], None], check_tail: bool = False,
+         on_metadata: Optional[Callable[[dict], None]] = None) -> ScanResult:
+    """Read the recording at `path`, calling on_message for every recovered message in file order
+    (and on_metadata with the `gearsfd` metadata record when it is read, before any message).
 
     Raises OSError if the file cannot be opened, NotMcap, and ForeignProducer (no `gearsfd`
     metadata record before the first message, unless the file is cut or damaged before it and its
@@ -211,12 +213,27 @@ def scan(path: str, on_message: Callable[[RawMessage], None], check_tail: bool =
         raise IsADirectoryError(path)
     f = _File(path)
     try:
-        return _scan(f, path, on_message, check_tail)
+        return _scan(f, path, on_message, check_tail, on_metadata)
     finally:
         f.f.close()
 
 
-def _scan(f: _File, path: str, on_message, check_tail: bool) -> ScanResult:
+def partial_path(path: str) -> str:
+    """The file a gearsfd producer writes while a recording is open: FILE.partial (renamed to FILE
+    when it finishes; a killed or failed producer leaves it)."""
+    return path + ".partial"
+
+
+def partial_note(path: str) -> Optional[str]:
+    """A note for a .partial file (the recording lifecycle), or None."""
+    name = os.path.basename(path)
+    if not name.endswith(".partial"):
+        return None
+    return (f"{path}: a .partial file is an unfinished recording (its producer is still writing it, or was "
+            f"killed or failed before renaming it to {name[:-len('.partial')]}); what it holds is read")
+
+
+def _scan(f: _File, path: str, on_message, check_tail: bool, on_metadata=None) -> ScanResult:
     magic = f.read(8)
     if magic != MAGIC:
         raise NotMcap(path)
@@ -278,6 +295,8 @@ def _scan(f: _File, path: str, on_message, check_tail: bool) -> ScanResult:
         elif isinstance(record, R.Metadata):
             if record.name == "gearsfd":
                 res.metadata = dict(record.metadata)
+                if on_metadata is not None:
+                    on_metadata(res.metadata)
             elif record.name == "gearsfd.end":
                 res.end = dict(record.metadata)
         elif isinstance(record, R.Message):

@@ -36,11 +36,21 @@ closing magic"), and a file cut inside the summary section or footer is truncate
 recovered). This script also checks two things that live inside CRC-checked chunks (so damage
 cannot make it disagree with the Rust verdict): message encoding "json" / schema encoding
 "jsonschema", and publish_time == log_time.
+
+Schemas: every message is validated against the published schema of the file's schema version,
+the same files gearsfd-analyze uses: version 2 = schemas/*.json of this repository, version 1 =
+tools/analyze/schemas/v1/*.json (the last version-1 schemas). A copy of this
+script outside the repository falls back to the schemas embedded in the file, and says so.
+
+Recording lifecycle (schemas/README.md): a producer writes FILE.partial and renames it to FILE when
+it finishes. A .partial file is read like any other (a note says it is unfinished); a missing FILE
+whose FILE.partial exists is unreadable, and the problem names the .partial.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import sys
 from collections import Counter
 
@@ -48,18 +58,25 @@ import jsonschema
 
 import gearsfd_mcap as G
 
-SUPPORTED_SCHEMA_VERSIONS = {"1"}
+CURRENT_SCHEMA_VERSION = "2"
+SUPPORTED_SCHEMA_VERSIONS = {"1", "2"}
 METADATA_KEYS = ("software_version", "schema_version", "command_line", "config_toml")
-# topic -> schema name (schemas/README.md); /failure arrives with schema version 2
-TOPICS = {
-    "/case": "gearsfd.Case",
-    "/state": "gearsfd.StateBlock",
-    "/poincare": "gearsfd.PoincareSet",
-    "/sfd/pressure": "gearsfd.SfdPressure",
-    "/stability/floquet": "gearsfd.FloquetResult",
-    "/stability/lyapunov": "gearsfd.LyapunovResult",
-    "/summary": "gearsfd.CaseSummary",
-    "/sweep": "gearsfd.SweepResult",
+# topic -> (schema name, file) (schemas/README.md); /failure arrives with schema version 2
+TOPICS_V1 = {
+    "/case": ("gearsfd.Case", "case.json"),
+    "/state": ("gearsfd.StateBlock", "state_block.json"),
+    "/poincare": ("gearsfd.PoincareSet", "poincare.json"),
+    "/sfd/pressure": ("gearsfd.SfdPressure", "sfd_pressure.json"),
+    "/stability/floquet": ("gearsfd.FloquetResult", "floquet.json"),
+    "/stability/lyapunov": ("gearsfd.LyapunovResult", "lyapunov.json"),
+    "/summary": ("gearsfd.CaseSummary", "summary.json"),
+    "/sweep": ("gearsfd.SweepResult", "sweep.json"),
+}
+TOPICS = {"1": TOPICS_V1, "2": {**TOPICS_V1, "/failure": ("gearsfd.CaseFailure", "failure.json")}}
+REPOSITORY = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SCHEMA_DIRS = {
+    "1": os.path.join(REPOSITORY, "tools", "analyze", "schemas", "v1"),
+    "2": os.path.join(REPOSITORY, "schemas"),
 }
 FINISHING_TOPICS = ("/summary", "/failure")
 MAX_REPORTED = 20
@@ -94,33 +111,69 @@ def invariant_problem(topic: str, doc: dict) -> str | None:
         for i, row in enumerate(h["exponents_1_s"]):
             if len(row) != k:
                 return f"history.exponents_1_s[{i}] has {len(row)} entries, expected {k}"
+    if topic == "/sweep" and "forward_case_ids" in doc:
+        n = len(doc["speeds_rpm"])
+        for name in ("forward_case_ids", "backward_case_ids"):
+            ids = doc[name]
+            if ids and len(ids) != n:
+                return f"{name} has {len(ids)} entries, speeds_rpm {n}"
     return None
+
+
+_PUBLISHED: dict[tuple[str, str], bytes | None] = {}
+
+
+def published_schema(version: str, file: str) -> bytes | None:
+    """The published schema `file` of schema `version`, or None outside the repository."""
+    key = (version, file)
+    if key not in _PUBLISHED:
+        try:
+            with open(os.path.join(SCHEMA_DIRS[version], file), "rb") as f:
+                _PUBLISHED[key] = f.read()
+        except OSError:
+            _PUBLISHED[key] = None
+    return _PUBLISHED[key]
 
 
 class Checker:
     def __init__(self):
         self.counts: Counter = Counter()
         self.problems: list[str] = []
+        self.notes: list[str] = []
         self.invalid_messages = 0
         self.cases: set[int] = set()
         self.finished: set[int] = set()
         self.last_log_time: dict[int, int] = {}
         self.validators: dict[bytes, object] = {}
+        # the schemas of the file's version; a file cut before its metadata: the current version
+        self.version = CURRENT_SCHEMA_VERSION
 
-    def validator(self, m: G.RawMessage):
-        v = self.validators.get(m.schema_data)
+    def metadata(self, meta: dict) -> None:
+        v = meta.get("schema_version")
+        if v in SUPPORTED_SCHEMA_VERSIONS:
+            self.version = v
+
+    def validator(self, m: G.RawMessage, file: str):
+        text = published_schema(self.version, file)
+        if text is None:
+            if not any("embedded" in n for n in self.notes):
+                self.notes.append(f"the published schemas of version {self.version} are not at "
+                                  f"{SCHEMA_DIRS[self.version]}; validating against the schemas embedded in the file")
+            text = m.schema_data
+        v = self.validators.get(text)
         if v is None:
-            doc = json.loads(m.schema_data)
+            doc = json.loads(text)
             cls = jsonschema.validators.validator_for(doc)
             cls.check_schema(doc)
             v = cls(doc)
-            self.validators[m.schema_data] = v
+            self.validators[text] = v
         return v
 
     def message_problem(self, m: G.RawMessage, doc) -> str | None:
-        expected = TOPICS.get(m.topic)
-        if expected is None:
-            return None if m.topic == "/failure" else f"unknown topic {m.topic}"
+        entry = TOPICS[self.version].get(m.topic)
+        if entry is None:
+            return f"unknown topic {m.topic}"
+        expected, file = entry
         if m.schema_name != expected:
             return f"schema {m.schema_name!r}, expected {expected!r}"
         if m.message_encoding != "json" or m.schema_encoding != "jsonschema":
@@ -128,7 +181,7 @@ class Checker:
         if doc is None:
             return "not valid JSON"
         try:
-            validator = self.validator(m)
+            validator = self.validator(m, file)
         except (ValueError, jsonschema.SchemaError) as e:
             return f"embedded schema {m.schema_name} is not a valid JSON Schema: {e}"
         for err in validator.iter_errors(doc):
@@ -171,30 +224,43 @@ class Checker:
 
 
 def verdict_of(path: str) -> tuple[str, Counter, list[str]]:
-    """(verdict, messages per topic, problems) of the recording at `path`."""
+    """(verdict, messages per topic, problems) of the recording at `path`; remarks that do not
+    change the verdict go to stderr."""
+    verdict, counts, problems, notes = _verdict(path)
+    for n in notes:
+        print(f"note: {n}", file=sys.stderr)
+    return verdict, counts, problems
+
+
+def _verdict(path: str) -> tuple[str, Counter, list[str], list[str]]:
     checker = Checker()
     try:
-        res = G.scan(path, checker, check_tail=True)
+        res = G.scan(path, checker, check_tail=True, on_metadata=checker.metadata)
     except FileNotFoundError:
-        return "unreadable", checker.counts, ["no such file"]
+        partial = G.partial_path(path)
+        if os.path.isfile(partial):
+            return "unreadable", checker.counts, [
+                f"no such file, but {partial} exists: the recording is unfinished (its producer is still "
+                "writing it, or was killed or failed); give that file to read what it holds"], checker.notes
+        return "unreadable", checker.counts, ["no such file"], checker.notes
     except IsADirectoryError:
-        return "unreadable", checker.counts, ["is a directory, not a recording"]
+        return "unreadable", checker.counts, ["is a directory, not a recording"], checker.notes
     except OSError as e:
-        return "unreadable", checker.counts, [f"cannot read: {e}"]
+        return "unreadable", checker.counts, [f"cannot read: {e}"], checker.notes
     except G.NotMcap:
-        return "unreadable", checker.counts, ["not an MCAP file (it does not start with the MCAP magic bytes)"]
+        return "unreadable", checker.counts, ["not an MCAP file (it does not start with the MCAP magic bytes)"], checker.notes
     except G.ForeignProducer as e:
-        return "unreadable", checker.counts, [f"not a gearsfd recording: no `gearsfd` metadata record (header library {e})"]
+        return "unreadable", checker.counts, [f"not a gearsfd recording: no `gearsfd` metadata record (header library {e})"], checker.notes
     problems = checker.problems
     if res.metadata is None:
         problems.insert(0, "no `gearsfd` metadata record could be read (the file is cut or damaged before it)")
-        return "unreadable", checker.counts, problems
+        return "unreadable", checker.counts, problems, checker.notes
     missing = [k for k in METADATA_KEYS if k not in res.metadata]
     if missing:
-        return "unreadable", checker.counts, [f"the `gearsfd` metadata record has no key {missing[0]!r}"]
+        return "unreadable", checker.counts, [f"the `gearsfd` metadata record has no key {missing[0]!r}"], checker.notes
     version = res.metadata["schema_version"]
     if version not in SUPPORTED_SCHEMA_VERSIONS:
-        return "unreadable", checker.counts, [f"recording schema_version {version!r} is not supported"]
+        return "unreadable", checker.counts, [f"recording schema_version {version!r} is not supported"], checker.notes
     if not res.library.startswith("gearsfd"):
         problems.append(f"the MCAP header names the library {res.library!r}, not gearsfd")
         checker.invalid_messages += 1
@@ -250,7 +316,7 @@ def verdict_of(path: str) -> tuple[str, Counter, list[str]]:
         verdict = "interrupted"
     else:
         verdict = "invalid"
-    return verdict, checker.counts, problems
+    return verdict, checker.counts, problems, checker.notes
 
 
 def exit_code(verdict: str) -> int:
@@ -266,6 +332,9 @@ def main(argv: list[str]) -> int:
         print(__doc__, file=sys.stderr)
         return 2
     path = argv[1]
+    note = G.partial_note(path)
+    if note:
+        print(f"note: {note}", file=sys.stderr)
     verdict, counts, problems = verdict_of(path)
     for topic in sorted(counts):
         print(f"{topic}\t{counts[topic]}")

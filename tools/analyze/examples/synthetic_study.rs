@@ -1,35 +1,58 @@
-//! Write a synthetic study recording for benchmarks: `cargo run --release -p gearsfd-analyze --example
-//! synthetic_study -- OUT.mcap SPEEDS` writes SPEEDS speeds × 2 directions × 2 dampers, each case with the
-//! producer's default history (64 periods × 32 samples + 1 rows of 16 states), a Poincaré set, Floquet,
-//! Lyapunov and a summary. The numbers are made up (a smooth orbit whose period doubles with speed); they
-//! exercise the reader, not the physics.
+//! Write a synthetic study recording for benchmarks of large files: `cargo run --release -p gearsfd-analyze
+//! --example synthetic_study -- OUT.mcap SPEEDS` writes SPEEDS speeds × 2 directions × 2 dampers (the chains
+//! of a `Plan`, recorded in the metadata), each case with the producer's default history (64 periods × 32
+//! samples + 1 rows of 16 states), a Poincaré set, Floquet, Lyapunov and a summary, every message valid
+//! against the schema-version-2 schemas. The numbers are made up (a smooth orbit whose period doubles with
+//! speed); they exercise the reader, not the physics. No `/sweep` is written (`summary` recomputes it).
 
 use std::collections::BTreeMap;
 use std::f64::consts::TAU;
 
+use gearsfd::config::{DamperKind, RunConfig, SweepDirectionToml, presets};
 use gearsfd::record::{
-    Bifurcation, CaseInfo, CaseSummary, FloquetMethod, FloquetResult, LyapunovHistory, LyapunovResult,
-    MeshForceStats, MotionClass, PoincareSet, RunInfo, STATE_DIM, StateBlock, StateNames, SweepDirection,
+    Bifurcation, CaseInfo, CaseStart, CaseSummary, Damper, FloquetMethod, FloquetResult, FloquetRole,
+    ImpactRegime, LyapunovHistory, LyapunovResult, MeshForceStats, MotionClass, PoincareSet, RunInfo,
+    STATE_DIM, StateBlock, StateNames, SupportForceStats, SweepDirection, TransientEndedBy, TransientInfo,
     Writer, WriterOptions,
 };
+use gearsfd::sweep::plan::{Plan, PlanKind, PointOptions};
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     anyhow::ensure!(args.len() == 3, "usage: synthetic_study OUT.mcap SPEEDS");
     let speeds: u32 = args[2].parse()?;
+    anyhow::ensure!(speeds >= 2, "SPEEDS must be at least 2");
+    let mut t = presets::toml("default")?;
+    t.sweep.speed_step_rpm = 18000.0 / f64::from(speeds - 1);
+    let cfg = RunConfig::from_toml(t)?;
+    let plan = Plan::new(
+        PlanKind::Study,
+        &cfg,
+        &[DamperKind::Sfd, DamperKind::None],
+        &[SweepDirectionToml::Forward, SweepDirectionToml::Backward],
+        PointOptions::default(),
+    )?;
     let run = RunInfo {
         command_line: format!("synthetic_study {} {speeds}", args[1]),
-        config_toml: gearsfd::config::RunConfig::default().to_toml(),
-        case_slots: 4 * u64::from(speeds),
-        ..RunInfo::default()
+        config_toml: cfg.to_toml(),
+        preset: Some("default".into()),
+        plan_json: Some(plan.to_json()),
+        case_slots: plan.cases.len() as u64,
     };
-    let mut w = Writer::create(&args[1], &run, WriterOptions::default())?;
+    let mut w = Writer::create(&args[1], &run, WriterOptions { replace: true, ..WriterOptions::default() })?;
     let (spp, periods) = (32usize, 64usize);
-    let mut id = 0u32;
-    for (label, damping) in [("with_sfd", 1.0), ("without_sfd", 0.3)] {
-        for dir in [SweepDirection::Forward, SweepDirection::Backward] {
-            for k in 0..speeds {
-                let rpm = 2000.0 + 18000.0 * f64::from(k) / f64::from(speeds.max(2) - 1);
+    for chain in &plan.chains {
+        let (label, damping, damper) = match chain.damper {
+            DamperKind::Sfd => ("with_sfd", 1.0, Damper::Sfd),
+            _ => ("without_sfd", 0.3, Damper::None),
+        };
+        let dir = match chain.direction {
+            SweepDirectionToml::Forward => SweepDirection::Forward,
+            SweepDirectionToml::Backward => SweepDirection::Backward,
+        };
+        for (index, &id) in chain.case_ids.iter().enumerate() {
+            {
+                let rpm = plan.cases[id as usize].speed_rpm;
                 let fm1 = rpm / 60.0 * 25.0;
                 let t = 2.0 / fm1;
                 let n_orbit = if rpm > 12000.0 { 2 } else { 1 };
@@ -47,12 +70,12 @@ fn main() -> anyhow::Result<()> {
                     steps_per_period: 640,
                     state_samples_per_period: spp as u32,
                     state_recorded_periods: periods as u32,
-                    damper: None,
-                    chain: None,
-                    point_index: None,
-                    start: None,
-                    window_periods: None,
-                    poincare_points: None,
+                    damper: Some(damper),
+                    chain: Some(chain.index),
+                    point_index: Some(index as u32),
+                    start: Some(if index == 0 { CaseStart::Static } else { CaseStart::Handover }),
+                    window_periods: Some(periods as u32),
+                    poincare_points: Some(periods as u32),
                 })?;
                 let row = |i: usize| {
                     let ph = TAU * i as f64 / spp as f64;
@@ -95,10 +118,10 @@ fn main() -> anyhow::Result<()> {
                     orbit_residual: 1e-12,
                     newton_iterations: 3,
                     precision: 1e-9,
-                    role: None,
-                    periodic_orbit: None,
+                    role: Some(FloquetRole::Attractor),
+                    periodic_orbit: Some(true),
                     continued: None,
-                    orbit_state: None,
+                    orbit_state: Some([0.1; STATE_DIM]),
                     at_speed_rpm: None,
                 })?;
                 w.write(&LyapunovResult {
@@ -111,10 +134,10 @@ fn main() -> anyhow::Result<()> {
                     accumulated_periods: 50,
                     convergence_1_s: 0.5,
                     history: LyapunovHistory { time_s: vec![0.1], exponents_1_s: vec![vec![-10.0, -80.0]] },
-                    spread_1_s: None,
-                    pair_spread_1_s: None,
-                    extensions: None,
-                    from_orbit: None,
+                    spread_1_s: Some(vec![0.5, 0.5]),
+                    pair_spread_1_s: Some(0.4),
+                    extensions: Some(0),
+                    from_orbit: Some(true),
                 })?;
                 let ppv: BTreeMap<String, f64> = ["x1_m", "y1_m", "x2_m", "y2_m", "x4_m", "y4_m"]
                     .iter()
@@ -126,8 +149,14 @@ fn main() -> anyhow::Result<()> {
                     dynamic_factor: 1.6,
                     separated_fraction: 0.0,
                     back_contact_fraction: 0.0,
-                    dte_ppv_um: None,
-                    impact_regime: None,
+                    dte_ppv_um: Some(3.0),
+                    impact_regime: Some(ImpactRegime::None),
+                };
+                let force = SupportForceStats {
+                    mean_n: [0.0, -1000.0],
+                    ppv_n: [200.0, 300.0],
+                    rms_dynamic_n: 80.0,
+                    max_n: 1200.0,
                 };
                 w.write(&CaseSummary {
                     case_id: id,
@@ -140,22 +169,34 @@ fn main() -> anyhow::Result<()> {
                     squeeze_reynolds_number: None,
                     steps: 1000,
                     ppv_recorded_um: None,
-                    window_periods: None,
-                    transient: None,
-                    motion_reason: None,
-                    clusters: None,
+                    window_periods: Some(periods as u32),
+                    transient: Some(TransientInfo {
+                        periods: 100,
+                        duration_s: 100.0 * t,
+                        ended_by: TransientEndedBy::PoincareSettled,
+                        settled: true,
+                        settle_period_n: Some(n_orbit),
+                        extended_periods: 0,
+                    }),
+                    motion_reason: Some("stable_orbit".into()),
+                    clusters: Some(n_orbit),
                     divergence_rate: None,
                     correlation_dimension: None,
-                    support_force: None,
+                    support_force: Some([force.clone(), force.clone(), force.clone()]),
                     film: None,
-                    end_state: None,
+                    end_state: Some([0.1; STATE_DIM]),
                 })?;
                 w.flush()?;
-                id += 1;
             }
         }
     }
     let s = w.finish()?;
-    eprintln!("{}: {} cases, {} messages, {} chunks", args[1], id, s.message_count, s.chunk_count);
+    eprintln!(
+        "{}: {} cases, {} messages, {} chunks",
+        args[1],
+        plan.cases.len(),
+        s.message_count,
+        s.chunk_count
+    );
     Ok(())
 }

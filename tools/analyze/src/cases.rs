@@ -2,35 +2,38 @@
 //!
 //! What the grouping assumes (schemas/README.md): every per-case message carries its `case_id` and comes
 //! after that case's `/case` message; a case is finished by its `/summary` (or, from schema version 2, by a
-//! `/failure`). Messages of different cases may be interleaved in the file (cases are written in completion
-//! order, their messages contiguous or not): each case is collected separately from its `/case` to its
-//! `/summary`. So memory holds the small per-case results of every case (summary, Floquet, Lyapunov,
-//! Poincaré points, a few statistics) plus, only for the cases a command asked for ([`Keep`]), their state
-//! rows or pressure fields, and only while they are open: when a case finishes, the command's callback
-//! reduces it (e.g. to a spectrum) and its rows are dropped. The state history is never held for more
-//! cases than are open at once (one, for the gearsfd writer, which writes each case as one group).
+//! `/failure`). Messages of different cases may be interleaved in the file (a study writes its points in
+//! completion order, each point's messages one contiguous group): each case is collected separately from
+//! its `/case` to its `/summary`. So memory holds the small per-case results of every case (summary,
+//! Floquet, Lyapunov, Poincaré points, a few statistics, the sweep-level point summary) plus, only for the
+//! cases a command asked for ([`Keep`]), their state rows or pressure fields, and only while they are
+//! open: when a case finishes, the command's callback reduces it (e.g. to a spectrum) and its rows are
+//! dropped. The state history is never held for more cases than are open at once (one, for the gearsfd
+//! writer, which writes each case as one group).
 //!
-//! Fields added by schema version 2 (`/case.damper`, `chain`, `point_index`; `/summary.ppv_recorded_um`,
-//! `support_force`, …; `/stability/floquet.role`) are read from the message JSON when present, so version-1
-//! files (without them) and version-2 files go through the same code.
+//! Messages are decoded into the library's structs, whose schema-version-2 fields are optional: version-1
+//! files (without them) and version-2 files go through the same code. Only the version-1 `/sweep`, whose
+//! shape differs, is kept as JSON.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use gearsfd::record::reader::decode;
 use gearsfd::record::{
-    CaseInfo, CaseSummary, FloquetResult, LyapunovResult, PoincareSet, RawMessage, RecordMessage,
-    RecordingMetadata, STATE_DIM, STATE_NAMES, SfdPressure, StateBlock, StateRow, StreamReport,
-    SweepDirection, SweepResult,
+    CaseFailure, CaseInfo, CaseSummary, FloquetMethod, FloquetResult, FloquetRole, LyapunovResult,
+    PoincareSet, RawMessage, RecordMessage, RecordingMetadata, STATE_DIM, STATE_NAMES, SfdPressure,
+    StateBlock, StateNames, StateRow, StreamReport, SweepDirection, SweepResult,
 };
+use gearsfd::sweep::events::PointSummary;
+use gearsfd::sweep::gear::{PointMessages, point_summary};
 use serde_json::Value;
 
 use crate::progress::Progress;
-use crate::recording::{AnalyzeError, Status, interrupted, open};
+use crate::recording::{AnalyzeError, Status, interrupted, open, partial_note};
 use crate::select::Selector;
 
 /// Topic of a failed point (schema version 2).
-pub const FAILURE_TOPIC: &str = "/failure";
+pub const FAILURE_TOPIC: &str = CaseFailure::TOPIC;
 
 /// The lateral displacements whose peak-to-peak values the producer reports.
 pub const LATERAL: [&str; 6] = ["x1_m", "y1_m", "x2_m", "y2_m", "x4_m", "y4_m"];
@@ -75,6 +78,9 @@ pub struct ScanOptions {
     pub rows: Keep,
     /// Cases whose pressure fields are kept.
     pub pressure: Keep,
+    /// Build every finished case's sweep-level [`PointSummary`] with the library's
+    /// `gearsfd::sweep::gear::point_summary` (keeps each case's state rows until it finishes).
+    pub points: bool,
     /// Check the summary section and footer too (for `verify`).
     pub check_tail: bool,
     /// No progress output.
@@ -153,20 +159,16 @@ impl HistoryStats {
 pub struct CaseData {
     /// The `/case` message.
     pub info: Option<CaseInfo>,
-    /// The `/case` JSON (for schema-2 fields).
-    pub case_json: Value,
     /// The `/summary` message.
     pub summary: Option<CaseSummary>,
-    /// The `/summary` JSON (for schema-2 fields).
-    pub summary_json: Value,
-    /// The `/stability/floquet` messages, with their JSON.
-    pub floquet: Vec<(FloquetResult, Value)>,
+    /// The `/stability/floquet` messages in file order (schema 2: one per role).
+    pub floquet: Vec<FloquetResult>,
     /// The `/stability/lyapunov` message.
     pub lyapunov: Option<LyapunovResult>,
     /// The `/poincare` set.
     pub poincare: Option<PoincareSet>,
     /// The `/failure` message (schema 2), if the point failed.
-    pub failure: Option<Value>,
+    pub failure: Option<CaseFailure>,
     /// Statistics of the state history.
     pub history: HistoryStats,
     /// State rows, if kept ([`ScanOptions::rows`]), in file order.
@@ -177,6 +179,8 @@ pub struct CaseData {
     pub pressure_count: usize,
     /// Finished by its `/summary` or `/failure`.
     pub finished: bool,
+    /// The sweep-level summary of the point (library rules), if [`ScanOptions::points`] and finished.
+    pub point: Option<PointSummary>,
     /// Results derived by the command's callback (e.g. a reduced spectrum), as JSON.
     pub derived: Value,
 }
@@ -195,8 +199,8 @@ impl CaseData {
     /// The damper variant: `/case.damper` (schema 2), else from the label (`with_sfd` → `sfd`, `without_sfd`
     /// → `none`, `linear_damper` → `linear`).
     pub fn damper(&self) -> String {
-        if let Some(d) = self.case_json.get("damper").and_then(Value::as_str) {
-            return d.to_owned();
+        if let Some(d) = self.info.as_ref().and_then(|c| c.damper) {
+            return d.name().to_owned();
         }
         match self.info.as_ref().map(|c| c.label.as_str()) {
             Some("with_sfd") => "sfd".into(),
@@ -216,17 +220,24 @@ impl CaseData {
         }
     }
 
-    /// The Floquet result to report: the one whose `role` is `attractor` (schema 2), else the shooting
-    /// result, else the first.
+    /// Whether the case is a point of a study chain (schema 2 `/case.chain`).
+    pub fn in_chain(&self) -> bool {
+        self.info.as_ref().is_some_and(|c| c.chain.is_some())
+    }
+
+    /// The Floquet result of `role` (schema 2).
+    pub fn floquet_role(&self, role: FloquetRole) -> Option<&FloquetResult> {
+        self.floquet.iter().find(|f| f.role == Some(role))
+    }
+
+    /// The Floquet result to report: the attractor's orbit (schema 2 role `attractor`), else the
+    /// steady-state monodromy (role `steady_state`; see its `periodic_orbit`); for version 1 (no roles) the
+    /// shooting result, else the first.
     pub fn main_floquet(&self) -> Option<&FloquetResult> {
-        let by_role =
-            self.floquet.iter().find(|(_, j)| j.get("role").and_then(Value::as_str) == Some("attractor"));
-        by_role
-            .or_else(|| {
-                self.floquet.iter().find(|(f, _)| f.method == gearsfd::record::FloquetMethod::Shooting)
-            })
-            .or_else(|| self.floquet.first())
-            .map(|(f, _)| f)
+        self.floquet_role(FloquetRole::Attractor)
+            .or_else(|| self.floquet_role(FloquetRole::SteadyState))
+            .or_else(|| self.floquet.iter().find(|f| f.role.is_none() && f.method == FloquetMethod::Shooting))
+            .or_else(|| self.floquet.iter().find(|f| f.role.is_none()))
     }
 
     /// PPV of the recorded samples of `name` in µm (recomputed), if the case has a history.
@@ -236,7 +247,17 @@ impl CaseData {
 
     /// The producer's `ppv_recorded_um` (schema 2), if stored.
     pub fn stored_ppv_recorded_um(&self, name: &str) -> Option<f64> {
-        self.summary_json.get("ppv_recorded_um").and_then(|m| m.get(name)).and_then(Value::as_f64)
+        self.summary.as_ref()?.ppv_recorded_um.as_ref()?.get(name).copied()
+    }
+
+    /// DTE of a stage (0, 1) in µm: the producer's dense `dte_ppv_um` (schema 2), else the PPV of the recorded
+    /// relative mesh displacement.
+    pub fn dte_ppv_um(&self, stage: usize) -> Option<f64> {
+        let stored = self.summary.as_ref().and_then(|s| {
+            let m = if stage == 0 { &s.mesh_force_stage1 } else { &s.mesh_force_stage2 };
+            m.dte_ppv_um
+        });
+        stored.or_else(|| self.ppv_recorded_um(MESH[stage.min(1)]))
     }
 
     /// Leading Lyapunov exponent in 1/s: from `/stability/lyapunov`, else `/summary.lambda_max_1_s`.
@@ -259,6 +280,32 @@ impl CaseData {
     pub fn column(&self, k: usize) -> Vec<f64> {
         self.rows.iter().map(|r| r[k]).collect()
     }
+
+    /// The case's sweep-level summary by the library's rules (`point_summary` on its messages); the kept
+    /// rows stand for the `/state` blocks (only their per-component range enters).
+    fn point_summary(&mut self) -> Option<PointSummary> {
+        let info = self.info.as_ref()?;
+        let block = (!self.rows.is_empty()).then(|| StateBlock {
+            case_id: info.case_id,
+            t0_s: self.history.t0_s,
+            dt_s: self.history.dt_s,
+            state_names: StateNames,
+            rows: std::mem::take(&mut self.rows),
+        });
+        let m = PointMessages {
+            case: Some(info),
+            states: block.iter().collect(),
+            poincare: self.poincare.as_ref(),
+            floquet: self.floquet.iter().collect(),
+            summary: self.summary.as_ref(),
+            failed: self.failure.is_some(),
+        };
+        let p = point_summary(&m);
+        if let Some(b) = block {
+            self.rows = b.rows;
+        }
+        p
+    }
 }
 
 /// Messages and bytes per topic.
@@ -279,8 +326,10 @@ pub struct Scan {
     pub metadata: Option<RecordingMetadata>,
     /// Cases in the order of their `/case` messages.
     pub cases: Vec<CaseData>,
-    /// `/sweep` messages.
+    /// `/sweep` messages (schema 2).
     pub sweeps: Vec<SweepResult>,
+    /// `/sweep` messages of a version-1 file, as JSON (another shape).
+    pub sweeps_v1: Vec<Value>,
     /// Messages and bytes per topic.
     pub topics: BTreeMap<String, TopicStats>,
     /// What the stream saw.
@@ -297,9 +346,18 @@ impl Scan {
         self.cases.iter().find(|c| c.id() == id)
     }
 
-    /// Whether the file is a study (several cases or any sweep direction).
+    /// Whether the file is a study (a plan in the metadata, several cases or any sweep direction).
     pub fn is_study(&self) -> bool {
-        self.cases.len() > 1 || !self.sweeps.is_empty() || self.cases.iter().any(|c| c.direction() != "none")
+        self.metadata.as_ref().is_some_and(|m| m.plan_json.is_some())
+            || self.cases.len() > 1
+            || !self.sweeps.is_empty()
+            || !self.sweeps_v1.is_empty()
+            || self.cases.iter().any(|c| c.direction() != "none")
+    }
+
+    /// The schema version of the file, if its metadata was read.
+    pub fn schema_version(&self) -> Option<&str> {
+        self.metadata.as_ref().map(|m| m.schema_version.as_str())
     }
 
     /// All warnings (stream and scan).
@@ -330,12 +388,14 @@ pub fn scan(
 ) -> Result<Scan, AnalyzeError> {
     let mut stream = open(path)?;
     let metadata = stream.metadata().cloned();
+    let v1 = crate::schemas::is_v1(metadata.as_ref().map(|m| m.schema_version.as_str()));
     let mut progress = Progress::new(&format!("reading {}", path.display()), stream.file_len(), opts.quiet);
     let mut cases: Vec<CaseData> = Vec::new();
     let mut index: BTreeMap<u32, usize> = BTreeMap::new();
     let mut sweeps = Vec::new();
+    let mut sweeps_v1 = Vec::new();
     let mut topics: BTreeMap<String, TopicStats> = BTreeMap::new();
-    let mut notes = Vec::new();
+    let mut notes: Vec<String> = partial_note(path).into_iter().collect();
     let mut unknown_case_messages = 0u64;
     let mut n = 0u64;
     while let Some(raw) = stream.next_message().map_err(|e| crate::recording::input_error(path, e))? {
@@ -360,11 +420,15 @@ pub fn scan(
                 continue;
             }
             index.insert(id, cases.len());
-            cases.push(CaseData { info: Some(info), case_json: json_of(path, &raw)?, ..Default::default() });
+            cases.push(CaseData { info: Some(info), ..Default::default() });
             continue;
         }
         if raw.topic == SweepResult::TOPIC {
-            sweeps.push(decode_as::<SweepResult>(path, &raw)?);
+            if v1 {
+                sweeps_v1.push(json_of(path, &raw)?);
+            } else {
+                sweeps.push(decode_as::<SweepResult>(path, &raw)?);
+            }
             continue;
         }
         let Some(id) = raw.case_id else { continue };
@@ -378,7 +442,7 @@ pub fn scan(
             StateBlock::TOPIC => {
                 let block: StateBlock = decode_as(path, &raw)?;
                 case.history.add(&block);
-                if opts.rows.wants(case) {
+                if opts.points || opts.rows.wants(case) {
                     case.rows.extend_from_slice(&block.rows);
                 }
             }
@@ -389,32 +453,24 @@ pub fn scan(
                     case.pressure.push(decode_as(path, &raw)?);
                 }
             }
-            FloquetResult::TOPIC => {
-                let f: FloquetResult = decode_as(path, &raw)?;
-                case.floquet.push((f, json_of(path, &raw)?));
-            }
+            FloquetResult::TOPIC => case.floquet.push(decode_as(path, &raw)?),
             LyapunovResult::TOPIC => case.lyapunov = Some(decode_as(path, &raw)?),
             CaseSummary::TOPIC => {
                 case.summary = Some(decode_as(path, &raw)?);
-                case.summary_json = json_of(path, &raw)?;
                 case.finished = true;
             }
             FAILURE_TOPIC => {
-                case.failure = Some(json_of(path, &raw)?);
+                case.failure = Some(decode_as(path, &raw)?);
                 case.finished = true;
             }
             _ => {}
         }
         if cases[i].finished && !was_finished {
-            on_finished(&mut cases[i])?;
-            cases[i].rows = Vec::new();
-            cases[i].pressure = Vec::new();
+            finish_case(&mut cases[i], opts, on_finished)?;
         }
     }
     for case in cases.iter_mut().filter(|c| !c.finished) {
-        on_finished(case)?;
-        case.rows = Vec::new();
-        case.pressure = Vec::new();
+        finish_case(case, opts, on_finished)?;
     }
     progress.finish();
     if unknown_case_messages > 0 {
@@ -425,5 +481,23 @@ pub fn scan(
     }
     let report = stream.finish(opts.check_tail).map_err(|e| crate::recording::input_error(path, e))?;
     let status = Status::of(&report);
-    Ok(Scan { path: path.to_path_buf(), metadata, cases, sweeps, topics, report, status, notes })
+    Ok(Scan { path: path.to_path_buf(), metadata, cases, sweeps, sweeps_v1, topics, report, status, notes })
+}
+
+/// A case has ended (or the file has): its point summary, the command's callback, then its rows go.
+fn finish_case(
+    case: &mut CaseData,
+    opts: &ScanOptions,
+    on_finished: &mut dyn FnMut(&mut CaseData) -> Result<(), AnalyzeError>,
+) -> Result<(), AnalyzeError> {
+    if opts.points && case.finished {
+        case.point = case.point_summary();
+    }
+    if opts.points && !opts.rows.wants(case) {
+        case.rows = Vec::new();
+    }
+    on_finished(case)?;
+    case.rows = Vec::new();
+    case.pressure = Vec::new();
+    Ok(())
 }

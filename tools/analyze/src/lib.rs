@@ -21,6 +21,7 @@ pub mod peaks;
 pub mod progress;
 pub mod recording;
 pub mod report;
+pub mod schemas;
 pub mod select;
 pub mod series;
 pub mod spectrum;

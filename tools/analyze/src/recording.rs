@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use gearsfd::record::{EndStatus, RecordError, RecordingStream, ScanStop, StreamReport};
+use gearsfd::record::{EndStatus, RecordError, RecordingStream, ScanStop, StreamReport, partial_path};
 
 /// Set by the Ctrl-C handler of the binary; long loops poll it and stop with [`AnalyzeError::Interrupted`].
 pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
@@ -76,6 +76,11 @@ impl AnalyzeError {
 pub fn input_error(path: &Path, e: RecordError) -> AnalyzeError {
     let problem = match e {
         RecordError::Io { source, .. } => match source.kind() {
+            std::io::ErrorKind::NotFound if partial_path(path).is_file() => format!(
+                "no such file, but {} exists: the recording is unfinished (its producer is still writing it, \
+                 or was killed or failed); give that file to read what it holds",
+                partial_path(path).display()
+            ),
             std::io::ErrorKind::NotFound => "no such file".to_owned(),
             std::io::ErrorKind::IsADirectory => "is a directory, not a recording".to_owned(),
             std::io::ErrorKind::PermissionDenied => "permission denied".to_owned(),
@@ -94,6 +99,19 @@ pub fn input_error(path: &Path, e: RecordError) -> AnalyzeError {
         other => other.to_string(),
     };
     AnalyzeError::input(path, problem)
+}
+
+/// The recording lifecycle (schemas/README.md): a producer writes `FILE.partial` and renames it to `FILE`
+/// when it finishes; a killed or failed producer leaves the `.partial`. A note for such a file, if `path`
+/// is one.
+pub fn partial_note(path: &Path) -> Option<String> {
+    let name = path.file_name()?.to_str()?;
+    let stem = name.strip_suffix(".partial")?;
+    Some(format!(
+        "{}: a .partial file is an unfinished recording (its producer is still writing it, or was killed or \
+         failed before renaming it to {stem}); what it holds is read",
+        path.display()
+    ))
 }
 
 /// Open a recording for streaming.

@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::classify::classify_case;
+use crate::classify::classify_all;
 use crate::figures::build::{PlotOptions, all, read};
 use crate::figures::svg_string;
 use crate::recording::{AnalyzeError, Status};
@@ -73,8 +73,8 @@ pub fn report(path: &Path, dir: &Path, opts: &PlotOptions) -> Result<ReportOutpu
         "<h2>Cases</h2><table><tr><th>id</th><th>damper</th><th>direction</th><th>speed (rpm)</th><th>class</th><th>n</th><th>λ1 (1/s)</th><th>max|μ|</th><th>PPV x1 (µm)</th><th>recorded PPV x1 (µm)</th><th>samples</th><th>recomputed class</th></tr>"
     );
     let f = |v: Option<f64>, d: usize| v.map_or_else(|| "–".to_owned(), |x| format!("{x:.d$}"));
-    for (c, data) in sum.cases.iter().zip(&scan.cases) {
-        let rc = classify_case(data);
+    let classes = classify_all(scan);
+    for (c, rc) in sum.cases.iter().zip(&classes) {
         let recomputed = match (&rc.class, rc.period_n) {
             (Some(k), Some(n)) => format!("{k} (n = {n})"),
             (Some(k), None) => k.clone(),

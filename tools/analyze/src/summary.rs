@@ -8,7 +8,7 @@ use serde::Serialize;
 use sha2::Digest;
 
 use crate::cases::{CaseData, LATERAL, MESH, Scan, TopicStats};
-use crate::sweep::{SweepTable, sweep_tables};
+use crate::sweep::{SweepCheck, sweep_checks};
 
 /// One case in the summary.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -23,6 +23,10 @@ pub struct CaseRow {
     pub speed_rpm: f64,
     /// Motion class as recorded (`periodic`, …), `failed` for a failed point, absent when unfinished.
     pub motion_class: Option<String>,
+    /// The producer's reason for the class (schema 2 `motion_reason`), or the failure kind.
+    pub reason: Option<String>,
+    /// The failure message of a failed point.
+    pub failure: Option<String>,
     /// Period multiple of periodic motion.
     pub period_n: Option<u32>,
     /// Leading Lyapunov exponent in 1/s.
@@ -53,6 +57,12 @@ impl CaseRow {
             direction: c.direction().to_owned(),
             speed_rpm: c.speed_rpm(),
             motion_class: class,
+            reason: match (&c.failure, &c.summary) {
+                (Some(f), _) => serde_json::to_value(f.kind).ok().and_then(|v| v.as_str().map(str::to_owned)),
+                (None, Some(s)) => s.motion_reason.clone(),
+                _ => None,
+            },
+            failure: c.failure.as_ref().map(|f| f.message.clone()),
             period_n: c.summary.as_ref().and_then(|s| s.period_n),
             lambda_max_1_s: c.lambda_max_1_s(),
             max_floquet_modulus: c.main_floquet().map(|f| f.max_modulus),
@@ -91,14 +101,33 @@ pub struct ConfigDifference {
 pub struct ConfigInfo {
     /// Preset the run started from: the metadata's `preset` (schema 2), else `default`.
     pub preset: String,
-    /// Whether the preset name was recorded or assumed.
+    /// Whether the preset name was recorded (schema 2) or assumed (version 1, or a `--config` file).
     pub preset_recorded: bool,
-    /// SHA-256 of the embedded TOML text, hex.
+    /// SHA-256 (FIPS 180-4) of the embedded TOML text, hex.
     pub sha256: String,
-    /// Keys that differ from the preset.
+    /// Keys whose resolved value differs from the preset's (`gearsfd::config::presets::toml`).
     pub differences: Vec<ConfigDifference>,
     /// Whether the embedded config parses with this build (`RunConfig::from_toml_str`).
     pub parses: Result<(), String>,
+}
+
+/// The plan of a study (metadata key `plan`, schema 2).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlanInfo {
+    /// `study` or `sweep`.
+    pub kind: String,
+    /// Speeds of the grid.
+    pub speeds: usize,
+    /// Lowest and highest speed in rpm.
+    pub speed_range_rpm: [f64; 2],
+    /// Damper variants.
+    pub dampers: Vec<String>,
+    /// Chains: `damper direction (points)`.
+    pub chains: Vec<String>,
+    /// Planned cases.
+    pub cases: usize,
+    /// Per-point options (long histories, full spectra, pressure fields, convergence checks).
+    pub points: gearsfd::sweep::plan::PointOptions,
 }
 
 /// The `summary` output.
@@ -118,6 +147,10 @@ pub struct Summary {
     pub library: String,
     /// Configuration.
     pub config: Option<ConfigInfo>,
+    /// The plan of a study (schema 2).
+    pub plan: Option<PlanInfo>,
+    /// Failed points (schema 2 `/failure`).
+    pub failed_points: usize,
     /// Cases.
     pub cases: Vec<CaseRow>,
     /// Messages and bytes per topic.
@@ -126,8 +159,9 @@ pub struct Summary {
     pub messages: u64,
     /// Size of the file in bytes.
     pub file_bytes: u64,
-    /// Per damper: the sweep table recomputed from the stored cases (studies only).
-    pub sweeps: Vec<SweepTable>,
+    /// Per damper: the sweep-level results recomputed from the stored cases with the library's rules and
+    /// compared with the stored `/sweep` (studies only).
+    pub sweeps: Vec<SweepCheck>,
     /// Warnings of the reader.
     pub warnings: Vec<String>,
 }
@@ -146,42 +180,85 @@ fn toml_flat(prefix: &str, v: &toml::Value, out: &mut BTreeMap<String, String>) 
     }
 }
 
-/// The configuration block of the summary: digest and differences from the preset.
-pub fn config_info(meta: &RecordingMetadata, preset_name: Option<&str>) -> ConfigInfo {
-    let sha256 = sha2::Sha256::digest(meta.config_toml.as_bytes()).iter().fold(String::new(), |mut s, b| {
+fn flat_of<T: Serialize>(t: &T) -> BTreeMap<String, String> {
+    let mut out = BTreeMap::new();
+    if let Ok(v) = toml::Value::try_from(t) {
+        toml_flat("", &v, &mut out);
+    }
+    out
+}
+
+/// The hex SHA-256 of `text`.
+pub fn sha256_hex(text: &str) -> String {
+    sha2::Sha256::digest(text.as_bytes()).iter().fold(String::new(), |mut s, b| {
         let _ = write!(s, "{b:02x}");
         s
-    });
-    let preset_toml = gearsfd::config::RunConfig::default().to_toml();
-    let mut a = BTreeMap::new();
-    let mut b = BTreeMap::new();
-    if let Ok(v) = preset_toml.parse::<toml::Value>() {
-        toml_flat("", &v, &mut a);
-    }
-    let parsed = meta.config_toml.parse::<toml::Value>();
-    if let Ok(v) = &parsed {
-        toml_flat("", v, &mut b);
-    }
-    let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
+    })
+}
+
+/// The configuration block of the summary: digest and the keys that differ from the preset. Both sides are
+/// compared resolved (a version-1 configuration is read as the library reads it: to version 2).
+pub fn config_info(meta: &RecordingMetadata) -> ConfigInfo {
+    let preset_name = meta.preset.as_deref();
+    let name = preset_name.unwrap_or(gearsfd::config::presets::STUDY_DEFAULT);
+    let parsed = gearsfd::config::RunConfig::from_toml_str(&meta.config_toml);
+    let recording = match &parsed {
+        Ok(c) => flat_of(&c.toml),
+        Err(_) => meta.config_toml.parse::<toml::Value>().map(|v| flat_of(&v)).unwrap_or_default(),
+    };
+    let preset = gearsfd::config::presets::toml(name).map(|t| flat_of(&t)).unwrap_or_default();
+    let mut keys: Vec<&String> = preset.keys().chain(recording.keys()).collect();
     keys.sort();
     keys.dedup();
     let differences = keys
         .into_iter()
-        .filter(|k| a.get(*k) != b.get(*k))
-        .map(|k| ConfigDifference { key: k.clone(), preset: a.get(k).cloned(), recording: b.get(k).cloned() })
+        .filter(|k| preset.get(*k) != recording.get(*k))
+        .map(|k| ConfigDifference {
+            key: k.clone(),
+            preset: preset.get(k).cloned(),
+            recording: recording.get(k).cloned(),
+        })
         .collect();
-    let parses =
-        gearsfd::config::RunConfig::from_toml_str(&meta.config_toml).map(|_| ()).map_err(|e| e.to_string());
     ConfigInfo {
-        preset: preset_name.unwrap_or("default").to_owned(),
+        preset: name.to_owned(),
         preset_recorded: preset_name.is_some(),
-        sha256,
+        sha256: sha256_hex(&meta.config_toml),
         differences,
-        parses,
+        parses: parsed.map(|_| ()).map_err(|e| e.to_string()),
     }
 }
 
-/// Build the summary of a scan (the scan needs no kept rows).
+/// The plan block of the summary.
+pub fn plan_info(meta: &RecordingMetadata) -> Option<PlanInfo> {
+    let plan: gearsfd::sweep::plan::Plan = serde_json::from_str(meta.plan_json.as_ref()?).ok()?;
+    let name = |d: gearsfd::config::DamperKind| {
+        serde_json::to_value(d).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default()
+    };
+    Some(PlanInfo {
+        kind: serde_json::to_value(plan.kind)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_owned))
+            .unwrap_or_default(),
+        speeds: plan.speeds_rpm.len(),
+        speed_range_rpm: [
+            plan.speeds_rpm.first().copied().unwrap_or(f64::NAN),
+            plan.speeds_rpm.last().copied().unwrap_or(f64::NAN),
+        ],
+        dampers: plan.dampers.iter().map(|d| name(*d)).collect(),
+        chains: plan
+            .chains
+            .iter()
+            .map(|c| {
+                let d = serde_json::to_value(c.direction).ok().and_then(|v| v.as_str().map(str::to_owned));
+                format!("{} {} ({} points)", name(c.damper), d.unwrap_or_default(), c.case_ids.len())
+            })
+            .collect(),
+        cases: plan.cases.len(),
+        points: plan.points,
+    })
+}
+
+/// Build the summary of a scan (made with [`crate::cases::ScanOptions::points`] for the sweep tables).
 pub fn summarize(scan: &Scan) -> Summary {
     let meta = scan.metadata.as_ref();
     Summary {
@@ -191,12 +268,14 @@ pub fn summarize(scan: &Scan) -> Summary {
         schema_version: meta.map(|m| m.schema_version.clone()),
         command_line: meta.map(|m| m.command_line.clone()),
         library: scan.report.library.clone(),
-        config: meta.map(|m| config_info(m, None)),
+        config: meta.map(config_info),
+        plan: meta.and_then(plan_info),
+        failed_points: scan.cases.iter().filter(|c| c.failure.is_some()).count(),
         cases: scan.cases.iter().map(CaseRow::of).collect(),
         topics: scan.topics.clone(),
         messages: scan.report.messages,
         file_bytes: std::fs::metadata(&scan.path).map_or(0, |m| m.len()),
-        sweeps: if scan.is_study() { sweep_tables(scan) } else { Vec::new() },
+        sweeps: if scan.is_study() { sweep_checks(scan) } else { Vec::new() },
         warnings: scan.warnings(),
     }
 }
@@ -218,7 +297,11 @@ pub fn render_text(s: &Summary) -> String {
             o,
             "config          preset {}{}, sha256 {}",
             c.preset,
-            if c.preset_recorded { "" } else { " (assumed: the recording names none)" },
+            if c.preset_recorded {
+                ""
+            } else {
+                " (assumed: the recording names none — a version-1 file or a --config file)"
+            },
             c.sha256
         );
         if c.differences.is_empty() {
@@ -239,7 +322,36 @@ pub fn render_text(s: &Summary) -> String {
             let _ = writeln!(o, "                does not parse with this build: {e}");
         }
     }
-    let _ = writeln!(o, "\ncases ({}):", s.cases.len());
+    if let Some(p) = &s.plan {
+        let _ = writeln!(
+            o,
+            "plan            {}: {} speeds {}…{} rpm, {} cases in {} chains: {}",
+            p.kind,
+            p.speeds,
+            p.speed_range_rpm[0],
+            p.speed_range_rpm[1],
+            p.cases,
+            p.chains.len(),
+            p.chains.join(", ")
+        );
+        let q = &p.points;
+        for (what, list) in [
+            ("long histories", &q.history_at_rpm),
+            ("all 16 exponents", &q.full_spectrum_at_rpm),
+            ("pressure fields", &q.pressure_at_rpm),
+            ("convergence check", &q.check_convergence_at_rpm),
+        ] {
+            if !list.is_empty() {
+                let extra = if what == "long histories" {
+                    format!(" ({} periods)", q.history_periods)
+                } else {
+                    String::new()
+                };
+                let _ = writeln!(o, "                {what}{extra} at {list:?} rpm");
+            }
+        }
+    }
+    let _ = writeln!(o, "\ncases ({}, {} failed):", s.cases.len(), s.failed_points);
     let _ = writeln!(
         o,
         "  {:>5} {:<8} {:<9} {:>9} {:<15} {:>3} {:>11} {:>8} {:>11} {:>11} {:>7}",
@@ -270,6 +382,18 @@ pub fn render_text(s: &Summary) -> String {
             opt(c.ppv_x1_um, 4),
             opt(c.ppv_recorded_x1_um, 4),
             c.samples
+        );
+    }
+    for c in s.cases.iter().filter(|c| c.failure.is_some()) {
+        let _ = writeln!(
+            o,
+            "  failed: case {} ({} {} {} rpm): {} — {}",
+            c.case_id,
+            c.damper,
+            c.direction,
+            c.speed_rpm,
+            c.reason.as_deref().unwrap_or("?"),
+            c.failure.as_deref().unwrap_or("")
         );
     }
     let _ = writeln!(o, "\ntopics:");

@@ -1,383 +1,539 @@
-//! The sweep table of a study, recomputed from the stored cases (one table per damper variant).
+//! The sweep-level results of a study (one `/sweep` per damper variant), recomputed from the stored cases
+//! with the library's own rules, and compared with the producer's `/sweep` messages.
 //!
-//! Rules (documented in the README; thresholds are constants here):
-//! * a case's *attractor label* is its recorded motion class with the period (`period-2`), `failed` for a
-//!   failed point;
-//! * *class ranges*: maximal runs of consecutive speeds of one direction with the same label;
-//! * *bistable ranges*: maximal runs of speeds where the forward and the backward case differ: another
-//!   label, or a PPV of any lateral coordinate differing by more than [`BISTABLE_PPV_RELATIVE`] of the
-//!   larger;
-//! * *jumps*: between consecutive speeds of one direction, a lateral PPV changing by more than
-//!   [`JUMP_RELATIVE`] of the larger of the two values (and by more than [`JUMP_FLOOR_OF_MAX`] of the
-//!   sweep's largest PPV of that coordinate);
-//! * *bifurcation events*: between consecutive speeds of one direction, the Floquet classification of the
-//!   attractor changing from none to a bifurcation, or a period-n orbit becoming period-2n (a period
-//!   doubling);
-//! * the largest PPV per coordinate and, where recorded (schema 2), the largest transmitted support force.
+//! Nothing here decides a range, a jump or an event: each finished case is turned into its sweep-level
+//! [`PointSummary`] by `gearsfd::sweep::gear::point_summary` (while the scan streams past it, see
+//! [`crate::cases::ScanOptions::points`]), the chains of the recording's plan (metadata key `plan`) are
+//! fed in sweep order to `gearsfd::sweep::events::sweep_events` with the thresholds of the recorded
+//! configuration (`gearsfd::sweep::study::event_options`), and `gearsfd::sweep::study::sweep_message`
+//! writes the result as a `/sweep` message — exactly what `gearsfd study` does before it writes the file.
+//! The recomputed message therefore equals the stored one bit for bit unless the file was changed, except
+//! for what needs the model: the refined event speeds of `study --refine` (bisection by shooting) are not
+//! recomputed (this tool never re-simulates) and are compared as stored.
+//!
+//! A recording without a plan (schema version 1, or made by hand) gets one from its cases: per damper, the
+//! forward cases at increasing and the backward cases at decreasing speed. A chain is used up to its first
+//! point that is not in the file (a truncated or interrupted recording): a chain is computed in order, so
+//! its finished points are a prefix.
 
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use gearsfd::record::Bifurcation;
+use gearsfd::config::{DamperKind, RunConfig, SweepDirectionToml};
+use gearsfd::record::{BistableReason, Damper, Direction, MotionClass, SweepResult};
+use gearsfd::sweep::events::{EventOptions, PointSummary, sweep_events};
+use gearsfd::sweep::plan::{Chain, Plan, PlanKind, PlannedCase, PointOptions};
+use gearsfd::sweep::study::{event_options, sweep_message};
 use serde::Serialize;
 use serde_json::Value;
 
-use crate::cases::{CaseData, LATERAL, Scan};
-use crate::summary::class_name;
+use crate::cases::{CaseData, Scan};
 
-/// Forward and backward PPV differing by more than this share of the larger: different attractors.
-pub const BISTABLE_PPV_RELATIVE: f64 = 0.05;
-/// A PPV change between consecutive speeds by more than this share of the larger value is a jump.
-pub const JUMP_RELATIVE: f64 = 0.5;
-/// … if it also exceeds this share of the sweep's largest PPV of the coordinate.
-pub const JUMP_FLOOR_OF_MAX: f64 = 0.05;
-
-/// A labelled speed range.
+/// A field of `/sweep` whose stored and recomputed values differ.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Range {
-    /// Direction (`forward`, `backward`, or `both` for bistable ranges).
-    pub direction: String,
-    /// Label (class, `chaotic`, `bistable`).
-    pub label: String,
-    /// Lowest speed in rpm.
-    pub lo_rpm: f64,
-    /// Highest speed in rpm.
-    pub hi_rpm: f64,
+pub struct Difference {
+    /// Field name (`bistable_ranges`, …).
+    pub field: String,
+    /// Entries only in the stored message.
+    pub only_stored: Vec<Value>,
+    /// Entries only in the recomputed message.
+    pub only_recomputed: Vec<Value>,
 }
 
-/// A jump of the response between consecutive speeds.
+/// A failed point of a sweep.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct JumpRow {
-    /// Direction.
-    pub direction: String,
-    /// Coordinate.
-    pub coordinate: String,
-    /// Speed before the jump.
-    pub from_rpm: f64,
-    /// Speed after the jump.
-    pub to_rpm: f64,
-    /// PPV before in µm.
-    pub from_ppv_um: f64,
-    /// PPV after in µm.
-    pub to_ppv_um: f64,
-}
-
-/// A bifurcation located between two speeds.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct EventRow {
-    /// Direction.
-    pub direction: String,
-    /// Bifurcation (`saddle_node`, `period_doubling`, `neimark_sacker`).
-    pub bifurcation: String,
-    /// Lower speed.
-    pub lo_rpm: f64,
-    /// Upper speed.
-    pub hi_rpm: f64,
-}
-
-/// A maximum over the sweep.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct MaxRow {
-    /// Quantity (coordinate name or `support_force_n`).
-    pub quantity: String,
-    /// Value (µm or N).
-    pub value: f64,
+pub struct FailedPoint {
+    /// Case id.
+    pub case_id: u32,
     /// Speed in rpm.
     pub speed_rpm: f64,
     /// Direction.
     pub direction: String,
+    /// `/failure.kind`.
+    pub kind: String,
+    /// `/failure.message`.
+    pub message: String,
 }
 
-/// The recomputed sweep table of one damper variant.
+/// The sweep-level results of one damper variant.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct SweepTable {
-    /// Damper variant.
+pub struct SweepCheck {
+    /// Damper variant (`sfd`, `none`, `linear`).
     pub damper: String,
-    /// Speeds in rpm (increasing).
-    pub speeds_rpm: Vec<f64>,
-    /// Class ranges per direction.
-    pub class_ranges: Vec<Range>,
-    /// Chaotic ranges per direction.
-    pub chaotic_ranges: Vec<Range>,
-    /// Bistable ranges.
-    pub bistable_ranges: Vec<Range>,
-    /// Jumps.
-    pub jumps: Vec<JumpRow>,
-    /// Bifurcation events.
-    pub events: Vec<EventRow>,
-    /// Largest PPV per lateral coordinate, and the largest support force where recorded.
-    pub maxima: Vec<MaxRow>,
-    /// The producer's `/sweep` bistable ranges for this variant, if stored (for comparison).
-    pub stored_bistable_ranges_rpm: Option<Vec<[f64; 2]>>,
+    /// Support label of its cases.
+    pub label: String,
+    /// Recomputed from the stored points with the library's rules.
+    pub recomputed: SweepResult,
+    /// The producer's `/sweep` for this damper, if stored.
+    pub stored: Option<SweepResult>,
+    /// Whether stored and recomputed agree (ignoring the refined event speeds, which need the model).
+    pub agrees: Option<bool>,
+    /// Fields that differ.
+    pub differences: Vec<Difference>,
+    /// Failed points, with their reasons.
+    pub failed_points: Vec<FailedPoint>,
+    /// Planned points not in the file (or after a missing one in their chain), not used.
+    pub missing_points: usize,
+    /// Where the plan came from: `metadata` or `cases` (reconstructed).
+    pub plan_source: String,
+    /// Remarks (refined speeds not recomputed, a plan that does not match, …).
+    pub notes: Vec<String>,
 }
 
-/// The attractor label of a case: `period-n`, `quasi_periodic`, `chaotic`, `unclassified`, `failed`,
-/// `unfinished`.
-pub fn label(c: &CaseData) -> String {
-    if c.failure.is_some() {
-        return "failed".into();
-    }
-    match &c.summary {
-        None => "unfinished".into(),
-        Some(s) => match (s.motion_class, s.period_n) {
-            (gearsfd::record::MotionClass::Periodic, Some(n)) => format!("period-{n}"),
-            (m, _) => class_name(m).into(),
-        },
+fn damper_kind(name: &str) -> Option<DamperKind> {
+    match name {
+        "sfd" => Some(DamperKind::Sfd),
+        "none" => Some(DamperKind::None),
+        "linear" => Some(DamperKind::Linear),
+        _ => None,
     }
 }
 
-fn ppv(c: &CaseData, name: &str) -> Option<f64> {
-    c.summary.as_ref().and_then(|s| s.ppv_um.get(name).copied())
+fn damper_name(d: DamperKind) -> &'static str {
+    match d {
+        DamperKind::Sfd => "sfd",
+        DamperKind::None => "none",
+        DamperKind::Linear => "linear",
+    }
 }
 
-fn runs(points: &[(f64, String)], direction: &str, keep: impl Fn(&str) -> bool) -> Vec<Range> {
-    let mut out: Vec<Range> = Vec::new();
-    let mut prev_label: Option<&str> = None;
-    for (speed, l) in points {
-        if !keep(l) {
-            prev_label = None;
+fn record_damper(d: DamperKind) -> Damper {
+    match d {
+        DamperKind::Sfd => Damper::Sfd,
+        DamperKind::None => Damper::None,
+        DamperKind::Linear => Damper::Linear,
+    }
+}
+
+/// The plan of a recording from its cases (files without a `plan` metadata key): per damper (in order of
+/// appearance) a forward chain at increasing and a backward chain at decreasing speed; `cases` is indexed by
+/// case id (ids absent from the file are placeholders that no chain names).
+pub fn plan_from_cases(scan: &Scan) -> Option<Plan> {
+    let swept: Vec<&CaseData> =
+        scan.cases.iter().filter(|c| c.info.is_some() && c.direction() != "none").collect();
+    if swept.is_empty() {
+        return None;
+    }
+    let mut dampers: Vec<DamperKind> = Vec::new();
+    for c in &swept {
+        if let Some(d) = damper_kind(&c.damper())
+            && !dampers.contains(&d)
+        {
+            dampers.push(d);
+        }
+    }
+    let mut speeds: Vec<f64> = swept.iter().map(|c| c.speed_rpm()).collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
+    let max_id = swept.iter().map(|c| c.id()).max()?;
+    let mut cases: Vec<PlannedCase> = (0..=max_id)
+        .map(|k| PlannedCase { case_id: k, chain: u32::MAX, point_index: 0, speed_rpm: f64::NAN })
+        .collect();
+    let mut chains = Vec::new();
+    for &d in &dampers {
+        for (dir, name) in
+            [(SweepDirectionToml::Forward, "forward"), (SweepDirectionToml::Backward, "backward")]
+        {
+            let mut list: Vec<&CaseData> = swept
+                .iter()
+                .copied()
+                .filter(|c| c.direction() == name && c.damper() == damper_name(d))
+                .collect();
+            if list.is_empty() {
+                continue;
+            }
+            list.sort_by(|a, b| a.speed_rpm().total_cmp(&b.speed_rpm()));
+            if dir == SweepDirectionToml::Backward {
+                list.reverse();
+            }
+            let index = chains.len() as u32;
+            for (i, c) in list.iter().enumerate() {
+                cases[c.id() as usize] = PlannedCase {
+                    case_id: c.id(),
+                    chain: index,
+                    point_index: i as u32,
+                    speed_rpm: c.speed_rpm(),
+                };
+            }
+            chains.push(Chain {
+                index,
+                damper: d,
+                direction: dir,
+                case_ids: list.iter().map(|c| c.id()).collect(),
+            });
+        }
+    }
+    Some(Plan {
+        kind: PlanKind::Study,
+        speeds_rpm: speeds,
+        dampers,
+        chains,
+        cases,
+        points: PointOptions::default(),
+    })
+}
+
+/// The plan in the recording's metadata, if any, checked against the file's cases (each case the plan
+/// names and the file holds has the planned speed and damper). Err: why it cannot be used.
+pub fn plan_from_metadata(scan: &Scan) -> Option<Result<Plan, String>> {
+    let text = scan.metadata.as_ref()?.plan_json.as_ref()?;
+    let plan: Plan = match serde_json::from_str(text) {
+        Ok(p) => p,
+        Err(e) => return Some(Err(format!("the recorded plan does not parse: {e}"))),
+    };
+    for chain in &plan.chains {
+        for &id in &chain.case_ids {
+            let Some(planned) = plan.cases.get(id as usize) else {
+                return Some(Err(format!("the recorded plan names case {id} but lists no such case")));
+            };
+            if let Some(c) = scan.case(id) {
+                let speed_ok =
+                    (c.speed_rpm() - planned.speed_rpm).abs() <= 1e-9 * planned.speed_rpm.abs().max(1.0);
+                if !speed_ok || c.damper() != damper_name(chain.damper) {
+                    return Some(Err(format!(
+                        "case {id} is at {} rpm with damper {} in the file but at {} rpm with damper {} in the plan",
+                        c.speed_rpm(),
+                        c.damper(),
+                        planned.speed_rpm,
+                        damper_name(chain.damper)
+                    )));
+                }
+            }
+        }
+    }
+    Some(Ok(plan))
+}
+
+/// The refined event fields cleared (they need the model; see the module docs).
+fn without_refinement(s: &SweepResult) -> SweepResult {
+    let mut s = s.clone();
+    for e in &mut s.bifurcation_events {
+        e.refined_speed_rpm = None;
+        e.refined_multiplier = None;
+    }
+    s
+}
+
+fn values<T: Serialize>(v: &[T]) -> Vec<Value> {
+    v.iter().map(|x| serde_json::to_value(x).unwrap_or(Value::Null)).collect()
+}
+
+/// The fields of two `/sweep` messages that differ.
+pub fn differences(stored: &SweepResult, recomputed: &SweepResult) -> Vec<Difference> {
+    let a = without_refinement(stored);
+    let b = without_refinement(recomputed);
+    let fields: [(&str, Vec<Value>, Vec<Value>); 12] = [
+        ("damper", values(&[a.damper]), values(&[b.damper])),
+        ("label", values(&[&a.label]), values(&[&b.label])),
+        ("speeds_rpm", values(&a.speeds_rpm), values(&b.speeds_rpm)),
+        ("forward_case_ids", values(&a.forward_case_ids), values(&b.forward_case_ids)),
+        ("backward_case_ids", values(&a.backward_case_ids), values(&b.backward_case_ids)),
+        ("failed_case_ids", values(&a.failed_case_ids), values(&b.failed_case_ids)),
+        ("class_ranges", values(&a.class_ranges), values(&b.class_ranges)),
+        ("chaotic_ranges", values(&a.chaotic_ranges), values(&b.chaotic_ranges)),
+        ("bistable_ranges", values(&a.bistable_ranges), values(&b.bistable_ranges)),
+        ("jumps", values(&a.jumps), values(&b.jumps)),
+        ("bifurcation_events", values(&a.bifurcation_events), values(&b.bifurcation_events)),
+        ("maxima", values(&a.maxima), values(&b.maxima)),
+    ];
+    let mut out = Vec::new();
+    for (field, x, y) in fields {
+        if x == y {
             continue;
         }
-        match (prev_label, out.last_mut()) {
-            (Some(p), Some(last)) if p == l => last.hi_rpm = *speed,
-            _ => out.push(Range {
-                direction: direction.into(),
-                label: l.clone(),
-                lo_rpm: *speed,
-                hi_rpm: *speed,
-            }),
-        }
-        prev_label = Some(l);
+        let only_stored: Vec<Value> = x.iter().filter(|v| !y.contains(v)).cloned().collect();
+        let only_recomputed: Vec<Value> = y.iter().filter(|v| !x.contains(v)).cloned().collect();
+        out.push(Difference { field: field.into(), only_stored, only_recomputed });
     }
     out
 }
 
-/// The largest transmitted support force in N a schema-2 summary stores (`support_force`), if any.
-pub fn support_force_max_n(c: &CaseData) -> Option<f64> {
-    fn walk(v: &Value, best: &mut Option<f64>) {
-        match v {
-            Value::Object(m) => {
-                for (k, x) in m {
-                    if k.starts_with("max")
-                        && let Some(f) = x.as_f64()
-                    {
-                        *best = Some(best.map_or(f, |b: f64| b.max(f)));
-                    } else {
-                        walk(x, best);
-                    }
-                }
+/// The sweep-level results of every damper variant of a study, recomputed and compared (the scan must have
+/// been made with [`crate::cases::ScanOptions::points`]). Empty for a file that is not a sweep.
+pub fn sweep_checks(scan: &Scan) -> Vec<SweepCheck> {
+    let mut notes = Vec::new();
+    let (plan, plan_source) = match plan_from_metadata(scan) {
+        Some(Ok(p)) => (p, "metadata"),
+        Some(Err(why)) => {
+            notes.push(format!("{why}; the chains are rebuilt from the cases"));
+            match plan_from_cases(scan) {
+                Some(p) => (p, "cases"),
+                None => return Vec::new(),
             }
-            Value::Array(a) => a.iter().for_each(|x| walk(x, best)),
-            _ => {}
         }
-    }
-    let mut best = None;
-    walk(c.summary_json.get("support_force")?, &mut best);
-    best
-}
-
-fn bifurcation_word(b: Bifurcation) -> Option<&'static str> {
-    match b {
-        Bifurcation::None => None,
-        Bifurcation::SaddleNode => Some("saddle_node"),
-        Bifurcation::PeriodDoubling => Some("period_doubling"),
-        Bifurcation::NeimarkSacker => Some("neimark_sacker"),
-        Bifurcation::Marginal => Some("marginal"),
-    }
-}
-
-/// Recompute the sweep table of every damper variant of a scan.
-pub fn sweep_tables(scan: &Scan) -> Vec<SweepTable> {
-    let mut by_damper: BTreeMap<String, Vec<&CaseData>> = BTreeMap::new();
-    for c in &scan.cases {
-        by_damper.entry(c.damper()).or_default().push(c);
-    }
-    by_damper.into_iter().map(|(damper, cases)| table(scan, &damper, &cases)).collect()
-}
-
-fn table(scan: &Scan, damper: &str, cases: &[&CaseData]) -> SweepTable {
-    let mut speeds: Vec<f64> = cases.iter().map(|c| c.speed_rpm()).collect();
-    speeds.sort_by(f64::total_cmp);
-    speeds.dedup();
-    let mut t = SweepTable {
-        damper: damper.to_owned(),
-        speeds_rpm: speeds.clone(),
-        class_ranges: Vec::new(),
-        chaotic_ranges: Vec::new(),
-        bistable_ranges: Vec::new(),
-        jumps: Vec::new(),
-        events: Vec::new(),
-        maxima: Vec::new(),
-        stored_bistable_ranges_rpm: None,
+        None => match plan_from_cases(scan) {
+            Some(p) => (p, "cases"),
+            None => return Vec::new(),
+        },
     };
-    let mut dirs: BTreeMap<&str, Vec<&CaseData>> = BTreeMap::new();
-    for c in cases {
-        dirs.entry(c.direction()).or_default().push(c);
-    }
-    for list in dirs.values_mut() {
-        list.sort_by(|a, b| a.speed_rpm().total_cmp(&b.speed_rpm()));
-    }
-    let max_of = |name: &str| cases.iter().filter_map(|c| ppv(c, name)).fold(0.0f64, f64::max);
-    for (dir, list) in &dirs {
-        let points: Vec<(f64, String)> = list.iter().map(|c| (c.speed_rpm(), label(c))).collect();
-        t.class_ranges.extend(runs(&points, dir, |_| true));
-        t.chaotic_ranges.extend(runs(&points, dir, |l| l == "chaotic"));
-        // jumps and events in the order of the sweep (decreasing speed for a backward sweep)
-        let mut in_order: Vec<&CaseData> = list.clone();
-        if *dir == "backward" {
-            in_order.reverse();
+    let meta = scan.metadata.as_ref();
+    let cfg = meta.map(|m| RunConfig::from_toml_str(&m.config_toml));
+    let opts = match &cfg {
+        Some(Ok(c)) => event_options(c),
+        Some(Err(e)) => {
+            notes.push(format!(
+                "the recorded configuration does not parse ({e}); the default thresholds of the sweep rules are used"
+            ));
+            EventOptions::default()
         }
-        for w in in_order.windows(2) {
-            let (a, b) = (w[0], w[1]);
-            for name in LATERAL {
-                if let (Some(pa), Some(pb)) = (ppv(a, name), ppv(b, name)) {
-                    let big = pa.max(pb);
-                    if (pb - pa).abs() > JUMP_RELATIVE * big
-                        && (pb - pa).abs() > JUMP_FLOOR_OF_MAX * max_of(name)
-                    {
-                        t.jumps.push(JumpRow {
-                            direction: (*dir).into(),
-                            coordinate: name.into(),
-                            from_rpm: a.speed_rpm(),
-                            to_rpm: b.speed_rpm(),
-                            from_ppv_um: pa,
-                            to_ppv_um: pb,
-                        });
+        None => EventOptions::default(),
+    };
+    let refine = matches!(&cfg, Some(Ok(c)) if c.study.refine);
+    let mut out = Vec::new();
+    for &damper in &plan.dampers {
+        let mut missing = 0;
+        let mut chain_points = |d: SweepDirectionToml| -> Option<Vec<PointSummary>> {
+            let chain = plan.chains.iter().find(|c| c.damper == damper && c.direction == d)?;
+            let mut pts = Vec::new();
+            for (i, &id) in chain.case_ids.iter().enumerate() {
+                match scan.case(id).and_then(|c| c.point.clone()) {
+                    Some(p) => pts.push(p),
+                    None => {
+                        missing += chain.case_ids.len() - i;
+                        break;
                     }
                 }
             }
-            let fa = a.main_floquet().and_then(|f| bifurcation_word(f.bifurcation));
-            let fb = b.main_floquet().and_then(|f| bifurcation_word(f.bifurcation));
-            let doubled = match (&a.summary, &b.summary) {
-                (Some(sa), Some(sb)) => {
-                    matches!((sa.period_n, sb.period_n), (Some(n), Some(m)) if m == 2 * n)
-                }
-                _ => false,
-            };
-            let kind = match (fa, fb) {
-                (None, Some(k)) => Some(k),
-                _ if doubled => Some("period_doubling"),
-                _ => None,
-            };
-            if let Some(k) = kind {
-                let (lo, hi) = (a.speed_rpm().min(b.speed_rpm()), a.speed_rpm().max(b.speed_rpm()));
-                t.events.push(EventRow {
-                    direction: (*dir).into(),
-                    bifurcation: k.into(),
-                    lo_rpm: lo,
-                    hi_rpm: hi,
-                });
-            }
-        }
-    }
-    if let (Some(fwd), Some(bwd)) = (dirs.get("forward"), dirs.get("backward")) {
-        let mut points = Vec::new();
-        for &s in &speeds {
-            let f = fwd.iter().find(|c| c.speed_rpm() == s);
-            let b = bwd.iter().find(|c| c.speed_rpm() == s);
-            let differ = match (f, b) {
-                (Some(f), Some(b)) => {
-                    label(f) != label(b)
-                        || LATERAL.iter().any(|n| match (ppv(f, n), ppv(b, n)) {
-                            (Some(x), Some(y)) => (x - y).abs() > BISTABLE_PPV_RELATIVE * x.max(y),
-                            _ => false,
-                        })
-                }
-                _ => false,
-            };
-            points.push((s, if differ { "bistable".to_owned() } else { String::new() }));
-        }
-        t.bistable_ranges = runs(&points, "both", |l| l == "bistable");
-    }
-    for name in LATERAL {
-        if let Some(best) =
-            cases.iter().filter_map(|c| ppv(c, name).map(|p| (p, c))).max_by(|a, b| a.0.total_cmp(&b.0))
+            Some(pts)
+        };
+        let f = chain_points(SweepDirectionToml::Forward);
+        let b = chain_points(SweepDirectionToml::Backward);
+        let ev = sweep_events(f.as_deref(), b.as_deref(), &opts);
+        let recomputed = sweep_message(&plan, damper, f.as_deref(), b.as_deref(), &ev);
+        let stored = scan.sweeps.iter().find(|s| s.damper == record_damper(damper)).cloned();
+        let differences = stored.as_ref().map(|s| differences(s, &recomputed)).unwrap_or_default();
+        let mut n = notes.clone();
+        if refine
+            || stored
+                .as_ref()
+                .is_some_and(|s| s.bifurcation_events.iter().any(|e| e.refined_speed_rpm.is_some()))
         {
-            t.maxima.push(MaxRow {
-                quantity: name.into(),
-                value: best.0,
-                speed_rpm: best.1.speed_rpm(),
-                direction: best.1.direction().into(),
-            });
+            n.push(
+                "refined event speeds (study --refine) come from bisection with the model and are shown as stored, not recomputed"
+                    .into(),
+            );
         }
-    }
-    if let Some(best) =
-        cases.iter().filter_map(|c| support_force_max_n(c).map(|f| (f, c))).max_by(|a, b| a.0.total_cmp(&b.0))
-    {
-        t.maxima.push(MaxRow {
-            quantity: "support_force_n".into(),
-            value: best.0,
-            speed_rpm: best.1.speed_rpm(),
-            direction: best.1.direction().into(),
+        if missing > 0 {
+            n.push(format!("{missing} planned points are not in the file; the chains are used up to their first missing point"));
+        }
+        let failed_points = recomputed
+            .failed_case_ids
+            .iter()
+            .filter_map(|&id| scan.case(id))
+            .map(|c| FailedPoint {
+                case_id: c.id(),
+                speed_rpm: c.speed_rpm(),
+                direction: c.direction().into(),
+                kind: c.failure.as_ref().map_or_else(String::new, |f| {
+                    serde_json::to_value(f.kind)
+                        .ok()
+                        .and_then(|v| v.as_str().map(str::to_owned))
+                        .unwrap_or_default()
+                }),
+                message: c.failure.as_ref().map_or_else(String::new, |f| f.message.clone()),
+            })
+            .collect();
+        out.push(SweepCheck {
+            damper: damper_name(damper).into(),
+            label: recomputed.label.clone(),
+            agrees: stored.as_ref().map(|_| differences.is_empty()),
+            recomputed,
+            stored,
+            differences,
+            failed_points,
+            missing_points: missing,
+            plan_source: plan_source.into(),
+            notes: n,
         });
     }
-    let labels: Vec<String> = cases.iter().filter_map(|c| c.info.as_ref().map(|i| i.label.clone())).collect();
-    t.stored_bistable_ranges_rpm = scan
-        .sweeps
-        .iter()
-        .find(|s| labels.contains(&s.label) || s.label == damper)
-        .map(|s| s.bistable_ranges.iter().map(|r| [r.lo_rpm, r.hi_rpm]).collect());
-    t
+    out
 }
 
-fn ranges_text(r: &[Range]) -> String {
-    if r.is_empty() {
-        return "none".into();
+/// A class with its period: `period-2`, `quasi-periodic`, `chaotic`, `unresolved`.
+pub fn class_label(c: MotionClass, n: Option<u32>) -> String {
+    match (c, n) {
+        (MotionClass::Periodic, Some(n)) => format!("period-{n}"),
+        (MotionClass::Periodic, None) => "periodic".into(),
+        (MotionClass::QuasiPeriodic, _) => "quasi-periodic".into(),
+        (MotionClass::Chaotic, _) => "chaotic".into(),
+        (MotionClass::Unclassified, _) => "unresolved".into(),
     }
-    r.iter()
-        .map(|x| {
-            let span = if x.lo_rpm == x.hi_rpm {
-                format!("{}", x.lo_rpm)
-            } else {
-                format!("{}–{}", x.lo_rpm, x.hi_rpm)
-            };
-            if x.label == "bistable" || x.label == "chaotic" {
-                format!("{} {span} rpm", x.direction)
-            } else {
-                format!("{} {span} rpm {}", x.direction, x.label)
-            }
-        })
-        .collect::<Vec<_>>()
-        .join("; ")
 }
 
-/// The table as text.
-pub fn render_text(t: &SweepTable) -> String {
+fn dir(d: Direction) -> &'static str {
+    match d {
+        Direction::Forward => "fwd",
+        Direction::Backward => "bwd",
+    }
+}
+
+fn word<T: Serialize>(v: T) -> String {
+    serde_json::to_value(v).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default()
+}
+
+fn span(lo: f64, hi: f64) -> String {
+    if lo == hi { format!("{lo}") } else { format!("{lo}–{hi}") }
+}
+
+/// The sweep table of one damper as text (the same content as `gearsfd study` prints, with the comparison).
+pub fn render_text(c: &SweepCheck) -> String {
+    let s = &c.recomputed;
     let mut o = String::new();
-    let _ = writeln!(o, "sweep, damper {} ({} speeds):", t.damper, t.speeds_rpm.len());
-    let _ = writeln!(o, "  classes    {}", ranges_text(&t.class_ranges));
-    let _ = writeln!(o, "  chaotic    {}", ranges_text(&t.chaotic_ranges));
-    let _ = writeln!(o, "  bistable   {}", ranges_text(&t.bistable_ranges));
-    if let Some(s) = &t.stored_bistable_ranges_rpm {
-        let _ = writeln!(o, "             (stored /sweep: {s:?})");
+    let _ = writeln!(
+        o,
+        "sweep, damper {} ({}), {} speeds, recomputed with the library's rules (plan from the {}):",
+        c.damper,
+        c.label,
+        s.speeds_rpm.len(),
+        c.plan_source
+    );
+    for d in [Direction::Forward, Direction::Backward] {
+        let r: Vec<String> = s
+            .class_ranges
+            .iter()
+            .filter(|r| r.direction == d)
+            .map(|r| format!("{} {} rpm", class_label(r.class, r.period_n), span(r.lo_rpm, r.hi_rpm)))
+            .collect();
+        if !r.is_empty() {
+            let _ = writeln!(o, "  motion {}   {}", dir(d), r.join("; "));
+        }
     }
-    if t.jumps.is_empty() {
-        let _ = writeln!(o, "  jumps      none");
+    let or_none = |v: Vec<String>| if v.is_empty() { "none".to_owned() } else { v.join("; ") };
+    let _ = writeln!(
+        o,
+        "  chaotic      {}",
+        or_none(
+            s.chaotic_ranges
+                .iter()
+                .map(|r| format!("{} {} rpm", dir(r.direction), span(r.lo_rpm, r.hi_rpm)))
+                .collect()
+        )
+    );
+    let _ = writeln!(
+        o,
+        "  bistable     {}",
+        or_none(
+            s.bistable_ranges
+                .iter()
+                .map(|r| format!(
+                    "{} rpm ({})",
+                    span(r.lo_rpm, r.hi_rpm),
+                    match r.reason {
+                        BistableReason::Class => "class",
+                        BistableReason::Period => "period",
+                        BistableReason::Orbit => "orbit",
+                        BistableReason::Amplitude => "amplitude",
+                    }
+                ))
+                .collect()
+        )
+    );
+    let events = c.stored.as_ref().filter(|_| c.agrees == Some(true)).unwrap_or(s);
+    if events.bifurcation_events.is_empty() {
+        let _ = writeln!(o, "  events       none");
     }
-    for j in &t.jumps {
+    for e in &events.bifurcation_events {
+        let m = e.critical_multiplier;
+        let refined =
+            e.refined_speed_rpm.map_or_else(String::new, |r| format!(", refined {r:.1} rpm (stored)"));
         let _ = writeln!(
             o,
-            "  jump       {} {} {}→{} rpm: {:.3} → {:.3} µm",
-            j.direction, j.coordinate, j.from_rpm, j.to_rpm, j.from_ppv_um, j.to_ppv_um
+            "  event        {} {} {} rpm: {} of stability ({}), critical μ = {:.4}{:+.4}i (|μ| = {:.4}){refined}",
+            dir(e.direction),
+            word(e.bifurcation),
+            span(e.speed_lo_rpm, e.speed_hi_rpm),
+            word(e.change),
+            word(e.source),
+            m[0],
+            m[1],
+            m[0].hypot(m[1])
         );
     }
-    if t.events.is_empty() {
-        let _ = writeln!(o, "  events     none");
+    if s.jumps.is_empty() {
+        let _ = writeln!(o, "  jumps        none");
     }
-    for e in &t.events {
+    for j in &s.jumps {
         let _ = writeln!(
             o,
-            "  event      {} {} between {} and {} rpm",
-            e.direction, e.bifurcation, e.lo_rpm, e.hi_rpm
+            "  jump         {} {}→{} rpm {}: {:.3} → {:.3} µm",
+            dir(j.direction),
+            j.from_rpm,
+            j.to_rpm,
+            j.coordinate,
+            j.from_ppv_um,
+            j.to_ppv_um
         );
     }
-    for m in &t.maxima {
-        let unit = if m.quantity.ends_with("_n") { "N" } else { "µm" };
+    // per quantity in the message's order (the lateral PPVs, then the supports)
+    let mut maxima: Vec<(&str, Vec<String>)> = Vec::new();
+    for m in &s.maxima {
+        let unit = if m.quantity.ends_with("_m") { "µm" } else { "N" };
+        let entry = format!("{} {:.4} {unit} at {} rpm", dir(m.direction), m.value, m.speed_rpm);
+        match maxima.iter_mut().find(|(q, _)| *q == m.quantity) {
+            Some((_, v)) => v.push(entry),
+            None => maxima.push((m.quantity.as_str(), vec![entry])),
+        }
+    }
+    for (q, v) in &maxima {
+        let what = if q.ends_with("_m") { "max PPV" } else { "max |F|" };
+        let _ = writeln!(o, "  {what:<12} {q:<14} {}", v.join("; "));
+    }
+    if c.failed_points.is_empty() {
+        let _ = writeln!(o, "  failed       none");
+    }
+    for f in &c.failed_points {
         let _ = writeln!(
             o,
-            "  max        {} {:.4} {unit} at {} rpm ({})",
-            m.quantity, m.value, m.speed_rpm, m.direction
+            "  failed       case {} {} {} rpm: {} ({})",
+            f.case_id, f.direction, f.speed_rpm, f.kind, f.message
         );
+    }
+    match (c.agrees, &c.stored) {
+        (None, _) | (_, None) => {
+            let _ = writeln!(o, "  stored /sweep: none for this damper");
+        }
+        (Some(true), _) => {
+            let _ = writeln!(o, "  stored /sweep: identical to the recomputed one");
+        }
+        (Some(false), _) => {
+            let _ = writeln!(
+                o,
+                "  stored /sweep: DIFFERS from the recomputed one in {} fields:",
+                c.differences.len()
+            );
+            for d in &c.differences {
+                let _ = writeln!(o, "    {}:", d.field);
+                for v in &d.only_stored {
+                    let _ = writeln!(o, "      stored only:     {v}");
+                }
+                for v in &d.only_recomputed {
+                    let _ = writeln!(o, "      recomputed only: {v}");
+                }
+                if d.only_stored.is_empty() && d.only_recomputed.is_empty() {
+                    let _ = writeln!(o, "      the same entries in another order");
+                }
+            }
+        }
+    }
+    for n in &c.notes {
+        let _ = writeln!(o, "  note: {n}");
     }
     o
+}
+
+/// The bistable ranges of a damper to shade in figures: the stored `/sweep` (the producer's), else the
+/// recomputed one.
+pub fn bistable_ranges_rpm(checks: &[SweepCheck], damper: &str) -> Vec<(f64, f64)> {
+    checks
+        .iter()
+        .find(|c| c.damper == damper)
+        .map(|c| {
+            c.stored
+                .as_ref()
+                .unwrap_or(&c.recomputed)
+                .bistable_ranges
+                .iter()
+                .map(|r| (r.lo_rpm, r.hi_rpm))
+                .collect()
+        })
+        .unwrap_or_default()
 }

@@ -1,5 +1,10 @@
 //! `verify`: the verdict on a recording, shared with `tools/python/validate_recording.py`.
 //!
+//! Messages are checked against the published schemas of the file's schema version ([`crate::schemas`]:
+//! version 2 = `schemas/`, version 1 = `tools/analyze/schemas/v1/`), then decoded into the library's
+//! structs and checked with their cross-field rules (`src/record/messages.rs`). A `.partial` file (the
+//! live or left-over file of an unfinished recording) is read like any other; a note says what it is.
+//!
 //! # Verdicts (the same rules, in the same order, in both tools)
 //!
 //! | verdict | exit | when |
@@ -25,14 +30,14 @@ use std::path::Path;
 
 use gearsfd::record::reader::decode;
 use gearsfd::record::{
-    CaseInfo, CaseSummary, EndStatus, FloquetResult, LyapunovResult, PoincareSet, RawMessage, RecordMessage,
-    ScanStop, SfdPressure, StateBlock, SweepResult, TOPICS, TailCheck,
+    CaseFailure, CaseInfo, CaseSummary, EndStatus, FloquetResult, LyapunovResult, PoincareSet, RawMessage,
+    RecordMessage, ScanStop, SfdPressure, StateBlock, SweepResult, TailCheck,
 };
 use serde_json::Value;
 
-use crate::cases::FAILURE_TOPIC;
 use crate::progress::Progress;
-use crate::recording::{AnalyzeError, interrupted, open};
+use crate::recording::{AnalyzeError, interrupted, open, partial_note};
+use crate::schemas::SchemaSet;
 
 /// At most this many problems are listed.
 pub const MAX_PROBLEMS: usize = 20;
@@ -96,21 +101,28 @@ pub struct VerifyReport {
     pub problems: Vec<String>,
     /// Problems in all.
     pub problem_count: usize,
+    /// Remarks that do not change the verdict (an unfinished `.partial` recording, …).
+    pub notes: Vec<String>,
 }
 
 struct Validators {
+    set: SchemaSet,
     by_schema: BTreeMap<&'static str, jsonschema::Validator>,
+    /// Version 1: its `/sweep` is not the current struct's shape (schema check only).
+    v1: bool,
 }
 
 impl Validators {
-    fn new() -> Result<Self, String> {
+    fn new(version: &str) -> Result<Self, String> {
+        let set = crate::schemas::for_version(version)
+            .ok_or_else(|| format!("no schemas for recording schema version {version:?}"))?;
         let mut by_schema = BTreeMap::new();
-        for (_, name, text) in TOPICS {
+        for (_, name, text) in set {
             let schema: Value = serde_json::from_str(text).map_err(|e| format!("schema {name}: {e}"))?;
             let v = jsonschema::validator_for(&schema).map_err(|e| format!("schema {name}: {e}"))?;
-            by_schema.insert(name, v);
+            by_schema.insert(*name, v);
         }
-        Ok(Self { by_schema })
+        Ok(Self { set, by_schema, v1: version == "1" })
     }
 }
 
@@ -123,8 +135,8 @@ fn typed_problem<M: RecordMessage>(raw: &RawMessage) -> Option<String> {
 
 /// Check one message against its schema and the cross-field rules; `None` if valid.
 fn message_problem(v: &Validators, raw: &RawMessage) -> Option<String> {
-    let Some((_, schema_name, _)) = TOPICS.iter().find(|(t, _, _)| *t == raw.topic) else {
-        return (raw.topic != FAILURE_TOPIC).then(|| format!("unknown topic {}", raw.topic));
+    let Some((_, schema_name, _)) = v.set.iter().find(|(t, _, _)| *t == raw.topic) else {
+        return Some(format!("unknown topic {}", raw.topic));
     };
     if raw.schema_name != *schema_name {
         return Some(format!("schema {:?}, expected {schema_name:?}", raw.schema_name));
@@ -150,7 +162,8 @@ fn message_problem(v: &Validators, raw: &RawMessage) -> Option<String> {
         FloquetResult::TOPIC => typed_problem::<FloquetResult>(raw),
         LyapunovResult::TOPIC => typed_problem::<LyapunovResult>(raw),
         CaseSummary::TOPIC => typed_problem::<CaseSummary>(raw),
-        SweepResult::TOPIC => typed_problem::<SweepResult>(raw),
+        CaseFailure::TOPIC => typed_problem::<CaseFailure>(raw),
+        SweepResult::TOPIC if !v.v1 => typed_problem::<SweepResult>(raw),
         _ => None,
     }
 }
@@ -164,6 +177,7 @@ pub fn verify(path: &Path, quiet: bool) -> Result<VerifyReport, AnalyzeError> {
         messages: 0,
         problems: Vec::new(),
         problem_count: 0,
+        notes: partial_note(path).into_iter().collect(),
     };
     let mut problems: Vec<String> = Vec::new();
     let mut stream = match open(path) {
@@ -175,7 +189,11 @@ pub fn verify(path: &Path, quiet: bool) -> Result<VerifyReport, AnalyzeError> {
         }
         Err(e) => return Err(e),
     };
-    let validators = Validators::new().map_err(|e| AnalyzeError::data(path, e))?;
+    // the schemas of the file's version (a file cut before its metadata: the current version)
+    let version = stream
+        .metadata()
+        .map_or_else(|| gearsfd::record::SCHEMA_VERSION.to_owned(), |m| m.schema_version.clone());
+    let validators = Validators::new(&version).map_err(|e| AnalyzeError::data(path, e))?;
     let mut progress = Progress::new(&format!("verifying {}", path.display()), stream.file_len(), quiet);
     let mut cases: BTreeSet<u32> = BTreeSet::new();
     let mut finished: BTreeSet<u32> = BTreeSet::new();
@@ -209,7 +227,7 @@ pub fn verify(path: &Path, quiet: bool) -> Result<VerifyReport, AnalyzeError> {
                 bad.push(format!("log_time not increasing within case {id} (previous {prev})"));
             }
             last_log_time.insert(id, raw.log_time_ns);
-            if raw.topic == CaseSummary::TOPIC || raw.topic == FAILURE_TOPIC {
+            if raw.topic == CaseSummary::TOPIC || raw.topic == CaseFailure::TOPIC {
                 finished.insert(id);
             }
         }

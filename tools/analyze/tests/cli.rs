@@ -123,30 +123,82 @@ fn study_summary_recomputes_the_sweep_table() {
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(v["status"], "complete");
     assert_eq!(v["cases"].as_array().unwrap().len(), 14);
+    assert_eq!(v["plan"]["speeds"], 7);
+    assert_eq!(v["config"]["preset"], "default");
+    assert_eq!(v["config"]["preset_recorded"], true);
+    // the synthetic grid differs from the preset's
+    let keys: Vec<&str> =
+        v["config"]["differences"].as_array().unwrap().iter().map(|d| d["key"].as_str().unwrap()).collect();
+    assert_eq!(keys, ["sweep.speed_max_rpm", "sweep.speed_step_rpm"]);
     let t = &v["sweeps"][0];
     assert_eq!(t["damper"], "sfd");
+    assert_eq!(t["plan_source"], "metadata");
+    assert_eq!(t["agrees"], true, "{t}");
+    let r = &t["recomputed"];
+    // forward period 2 from 5000 rpm, backward from 6000 rpm: the attractors differ at 5000 rpm
     assert_eq!(
-        t["bistable_ranges"],
-        serde_json::json!([{"direction": "both", "label": "bistable", "lo_rpm": 5000.0, "hi_rpm": 5000.0}])
+        r["bistable_ranges"],
+        serde_json::json!([{"lo_rpm": 5000.0, "hi_rpm": 5000.0, "reason": "period"}])
     );
-    let events = t["events"].as_array().unwrap();
-    assert!(
-        events.iter().any(|e| e["direction"] == "forward"
-            && e["bifurcation"] == "period_doubling"
-            && e["lo_rpm"] == 4000.0
-            && e["hi_rpm"] == 5000.0),
-        "{events:?}"
+    assert_eq!(
+        r["class_ranges"],
+        serde_json::json!([
+            {"direction": "forward", "class": "periodic", "period_n": 1, "lo_rpm": 2000.0, "hi_rpm": 4000.0},
+            {"direction": "forward", "class": "periodic", "period_n": 2, "lo_rpm": 5000.0, "hi_rpm": 8000.0},
+            {"direction": "backward", "class": "periodic", "period_n": 1, "lo_rpm": 2000.0, "hi_rpm": 5000.0},
+            {"direction": "backward", "class": "periodic", "period_n": 2, "lo_rpm": 6000.0, "hi_rpm": 8000.0},
+        ])
     );
-    // the backward sweep, in its own order, sees period 2 become period 1: not a period doubling
-    assert!(!events.iter().any(|e| e["direction"] == "backward"), "{events:?}");
-    let classes = t["class_ranges"].as_array().unwrap();
-    assert!(
-        classes.iter().any(|r| r["direction"] == "forward"
-            && r["label"] == "period-1"
-            && r["lo_rpm"] == 2000.0
-            && r["hi_rpm"] == 4000.0),
-        "{classes:?}"
+    // no family orbits recorded: no bifurcation events
+    assert_eq!(r["bifurcation_events"], serde_json::json!([]));
+    let text = stdout(&analyze(&["summary", file.to_str().unwrap()]));
+    assert!(text.contains("stored /sweep: identical to the recomputed one"), "{text}");
+    assert!(text.contains("bistable     5000 rpm (period)"), "{text}");
+}
+
+#[test]
+fn a_changed_sweep_and_failed_points_are_reported() {
+    let dir = tmp("cli-study-changed");
+    // a failed point in the middle of the forward chain, and a stored /sweep that was edited
+    let mut cases = study_cases();
+    cases[2].failed = true;
+    let mut sweep = support::sweep_of(&cases);
+    assert_eq!(sweep.failed_case_ids, vec![2]);
+    sweep.bistable_ranges[0].hi_rpm = 6000.0;
+    let file = dir.join("study.mcap");
+    support::write_recording(&file, &support::study_run_info(), &cases, Some(&sweep));
+    let o = analyze(&["summary", file.to_str().unwrap(), "--json"]);
+    assert_eq!(o.status.code(), Some(0), "a difference is a finding, not a failure: {}", stderr(&o));
+    assert!(stderr(&o).contains("differs from the one recomputed"), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["failed_points"], 1);
+    let failed = &v["cases"][2];
+    assert_eq!(
+        (failed["motion_class"].as_str(), failed["reason"].as_str()),
+        (Some("failed"), Some("film_eccentricity_limit"))
     );
+    let t = &v["sweeps"][0];
+    assert_eq!(t["agrees"], false);
+    let d = t["differences"].as_array().unwrap();
+    assert_eq!(d.len(), 1, "{d:?}");
+    assert_eq!(d[0]["field"], "bistable_ranges");
+    assert_eq!(d[0]["only_stored"][0]["hi_rpm"], 6000.0);
+    assert_eq!(d[0]["only_recomputed"][0]["hi_rpm"], 5000.0);
+    assert_eq!(t["failed_points"][0]["case_id"], 2);
+    // a failed point splits the forward class range
+    let fwd: Vec<(f64, f64)> = t["recomputed"]["class_ranges"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["direction"] == "forward")
+        .map(|r| (r["lo_rpm"].as_f64().unwrap(), r["hi_rpm"].as_f64().unwrap()))
+        .collect();
+    assert_eq!(fwd, [(2000.0, 3000.0), (5000.0, 8000.0)]);
+    // --strict turns the difference into a failure
+    let o = analyze(&["summary", file.to_str().unwrap(), "--strict"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("DIFFERS") && text.contains("failed       case 2 forward 4000 rpm"), "{text}");
 }
 
 #[test]
@@ -205,9 +257,10 @@ fn ctrl_c_exits_130() {
             label: "with_sfd",
             branch_um: vec![10.0],
             lambda_1_s: -20.0,
+            ..Default::default()
         })
         .collect();
-    write_study(&file, &cases);
+    support::write_recording(&file, &support::run_info(), &cases, None);
     let child = Command::new(env!("CARGO_BIN_EXE_gearsfd-analyze"))
         .args(["summary", "--quiet", file.to_str().unwrap()])
         .stdout(Stdio::null())

@@ -7,47 +7,7 @@ mod support;
 
 use gearsfd_analyze::figures::Written;
 use gearsfd_analyze::figures::build::{PlotOptions, plot};
-use support::{analyze, reference, stdout, study_cases, tmp, write_study};
-
-fn check_files(figs: &[Written]) {
-    for f in figs {
-        let img = image::open(&f.png).unwrap_or_else(|e| panic!("{}: {e}", f.png.display())).to_rgb8();
-        assert!(img.width() >= 480 && img.height() >= 400, "{}: {}×{}", f.name, img.width(), img.height());
-        let inked = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();
-        assert!(inked > 1000, "{}: only {inked} non-white pixels", f.name);
-        let text = std::fs::read_to_string(&f.svg).unwrap();
-        let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", f.svg.display()));
-        assert_eq!(doc.root_element().tag_name().name(), "svg", "{}", f.name);
-        assert!(
-            doc.descendants().filter(|n| n.tag_name().name() == "text").count() >= 4,
-            "{}: no axis text",
-            f.name
-        );
-    }
-}
-
-/// Pixels within a box of half-width `r` around `(x, y)` whose colour is within 60 of `color`.
-fn near(img: &image::RgbImage, (x, y): (i32, i32), r: i32, colors: &[(u8, u8, u8)]) -> usize {
-    let mut n = 0;
-    for dy in -r..=r {
-        for dx in -r..=r {
-            let (px, py) = (x + dx, y + dy);
-            if px < 0 || py < 0 || px >= img.width() as i32 || py >= img.height() as i32 {
-                continue;
-            }
-            let p = img.get_pixel(px as u32, py as u32).0;
-            if colors.iter().any(|c| {
-                (i32::from(p[0]) - i32::from(c.0)).abs()
-                    + (i32::from(p[1]) - i32::from(c.1)).abs()
-                    + (i32::from(p[2]) - i32::from(c.2)).abs()
-                    < 60
-            }) {
-                n += 1;
-            }
-        }
-    }
-    n
-}
+use support::{analyze, check_files, near, reference, stdout, study_cases, tmp, write_study};
 
 #[test]
 fn bifurcation_diagram_has_points_on_the_branches_only() {
@@ -72,28 +32,59 @@ fn bifurcation_diagram_has_points_on_the_branches_only() {
     }
     assert!(names.iter().filter(|n| n.starts_with("history-case")).count() == 3, "{names:?}");
     let bif = r.figures.iter().find(|f| f.name == "bifurcation-sfd").unwrap();
+    assert_eq!(bif.layout.len(), 2, "one panel per direction");
     let img = image::open(&bif.png).unwrap().to_rgb8();
-    let l = &bif.layout[0];
-    let dots = [gearsfd_analyze::figures::PALETTE[0], gearsfd_analyze::figures::PALETTE[1]];
-    // period 1 at 10 µm below 5000 rpm (both directions), period 2 at 4 and 16 µm from 6000 rpm on; at
-    // 5000 rpm forward is period 2 and backward period 1 (bistable)
-    for s in [2000.0, 3000.0, 4000.0] {
-        assert!(near(&img, l.pixel(s, 10.0), 3, &dots) >= 9, "no point at ({s} rpm, 10 µm)");
-        for empty in [4.0, 16.0] {
-            assert_eq!(near(&img, l.pixel(s, empty), 3, &dots), 0, "a point at ({s} rpm, {empty} µm)");
+    let [fwd, bwd] = [&bif.layout[0], &bif.layout[1]];
+    let (blue, red) = (gearsfd_analyze::figures::PALETTE[0], gearsfd_analyze::figures::PALETTE[1]);
+    // forward: period 1 at 10 µm up to 4000 rpm, period 2 at 4 and 16 µm from 5000 rpm on; backward:
+    // period 1 up to 5000 rpm, period 2 from 6000 rpm on (so 5000 rpm is bistable)
+    for (l, color, last_period1) in [(fwd, blue, 4000.0), (bwd, red, 5000.0)] {
+        for k in 2..=8 {
+            let s = f64::from(k) * 1000.0;
+            let (on, off): (&[f64], &[f64]) =
+                if s <= last_period1 { (&[10.0], &[4.0, 16.0]) } else { (&[4.0, 16.0], &[10.0]) };
+            for &y in on {
+                assert!(near(&img, l.pixel(s, y), 3, &[color]) >= 9, "no point at ({s} rpm, {y} µm)");
+            }
+            for &y in off {
+                assert_eq!(near(&img, l.pixel(s, y), 3, &[color]), 0, "a point at ({s} rpm, {y} µm)");
+            }
         }
+        // between the speeds nothing is drawn
+        assert_eq!(near(&img, l.pixel(2500.0, 10.0), 3, &[color]), 0);
+        // the bistable range (5000 rpm, ± half a step) is shaded, outside it is not
+        let band = |x: f64| {
+            let p = img.get_pixel(l.pixel(x, 13.0).0 as u32, l.pixel(x, 13.0).1 as u32).0;
+            p != [255, 255, 255] && p[0] > p[2]
+        };
+        assert!(band(4800.0) && band(5200.0), "bistable range not shaded");
+        assert!(!band(3500.0) && !band(6500.0), "shading outside the bistable range");
     }
-    for s in [6000.0, 7000.0, 8000.0] {
-        for y in [4.0, 16.0] {
-            assert!(near(&img, l.pixel(s, y), 3, &dots) >= 9, "no point at ({s} rpm, {y} µm)");
-        }
-        assert_eq!(near(&img, l.pixel(s, 10.0), 3, &dots), 0, "a point at ({s} rpm, 10 µm)");
+}
+
+#[test]
+fn failed_points_are_marked() {
+    let dir = tmp("figures-failed");
+    let mut cases = study_cases();
+    cases[2].failed = true; // forward, 4000 rpm
+    let file = dir.join("study.mcap");
+    write_study(&file, &cases);
+    let r =
+        plot(&file, &dir.join("fig"), &PlotOptions { coord: 0, speeds: vec![6000.0], quiet: true }).unwrap();
+    check_files(&r.figures);
+    let failed = gearsfd_analyze::figures::build::FAILED;
+    for name in ["bifurcation-sfd", "ppv-sfd", "stability", "support-force"] {
+        let f = r.figures.iter().find(|f| f.name == name).unwrap_or_else(|| panic!("no {name}"));
+        let img = image::open(&f.png).unwrap().to_rgb8();
+        let l = &f.layout[0];
+        let bottom = l.y_range.0 + 0.02 * (l.y_range.1 - l.y_range.0);
+        assert!(near(&img, l.pixel(4000.0, bottom), 5, &[failed]) >= 6, "{name}: no × at the failed point");
+        assert_eq!(near(&img, l.pixel(3000.0, bottom), 4, &[failed]), 0, "{name}: a × where no point failed");
     }
-    for y in [4.0, 10.0, 16.0] {
-        assert!(near(&img, l.pixel(5000.0, y), 3, &dots) >= 9, "no point at (5000 rpm, {y} µm)");
-    }
-    // between the speeds nothing is drawn
-    assert_eq!(near(&img, l.pixel(2500.0, 10.0), 3, &dots), 0);
+    // no Poincaré points at the failed speed in the forward diagram
+    let bif = r.figures.iter().find(|f| f.name == "bifurcation-sfd").unwrap();
+    let img = image::open(&bif.png).unwrap().to_rgb8();
+    assert_eq!(near(&img, bif.layout[0].pixel(4000.0, 10.0), 3, &[gearsfd_analyze::figures::PALETTE[0]]), 0);
 }
 
 #[test]

@@ -1,6 +1,7 @@
-//! Reanalysis from the file alone reproduces the producer: the motion class from the recorded Poincaré set
-//! (and λ), spectra from the recorded history and the PPV of the recorded samples, bit for bit; the
-//! sampled PPV is below the dense one by at most 1 % at 8000 rpm with the default sampling.
+//! Reanalysis from the file alone reproduces the producer (schema version 2): the motion class from the
+//! recorded Poincaré set (and λ), spectra from the recorded history, and the producer's `ppv_recorded_um`
+//! from the recorded `/state` rows, bit for bit; the sampled PPV is below the dense `ppv_um` by at most
+//! 1 % at 8000 rpm with the default sampling. Version-1 files are still reanalysed.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod support;
@@ -14,7 +15,7 @@ use gearsfd::model::DIM;
 use gearsfd::produce::{CasePlace, Grouping, RecordedCase, Recording, run_recorded_case};
 use gearsfd::record::{Reader, RunInfo};
 use gearsfd_analyze::cases::{Keep, LATERAL, state_index};
-use gearsfd_analyze::classify::classify_case;
+use gearsfd_analyze::classify::{Context, classify_all, classify_case};
 use gearsfd_analyze::spectrum::{case_spectrum, choose_window, remove_mean};
 use gearsfd_analyze::{ScanOptions, scan};
 
@@ -85,17 +86,19 @@ fn reanalysis_reproduces_class_spectrum_and_recorded_ppv() {
     let case = &s.cases[0];
     assert_eq!(case.history.samples, samples.len());
 
-    // the class: the producer ran classify_motion on exactly these points
-    let row = classify_case(case);
+    // the class: the producer classified exactly these points (classify_section, no stability analysis)
+    let row = classify_case(case, &Context::of(&s));
     assert!(
         row.agrees,
-        "recorded {:?} (n {:?}), recomputed {:?} (n {:?}): {}",
-        row.recorded_class, row.recorded_period_n, row.class, row.period_n, row.reason
+        "recorded {:?} (n {:?}, {:?}), recomputed {:?} (n {:?}): {}",
+        row.recorded_class, row.recorded_period_n, row.recorded_reason, row.class, row.period_n, row.reason
     );
-    assert_eq!(row.basis, "poincare");
+    assert_eq!(row.basis, "evidence");
+    assert!(row.recorded_reason.is_some(), "schema 2 records the reason");
 
-    // recorded PPV: this code's value equals an independent computation from `Reader`, bit for bit, and
-    // lies at most 1 % below the dense window PPV of the producer
+    // recorded PPV: the producer's `ppv_recorded_um` is reproduced from the recorded /state rows, bit for
+    // bit, by this code and by an independent computation from `Reader` ((max − min) × 1e6 of the recorded
+    // values), and lies at most 1 % below the dense window PPV of the producer
     let reader = Reader::open(&file).unwrap();
     let h = reader.state_history(0).unwrap();
     let dense = &case.summary.as_ref().unwrap().ppv_um;
@@ -105,7 +108,9 @@ fn reanalysis_reproduces_class_spectrum_and_recorded_ppv() {
             h.rows.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| (a.min(r[k]), b.max(r[k])));
         let independent = (hi - lo) * 1e6;
         let ours = case.ppv_recorded_um(name).unwrap();
+        let stored = case.stored_ppv_recorded_um(name).unwrap();
         assert_eq!(ours.to_bits(), independent.to_bits(), "{name}: {ours} vs {independent}");
+        assert_eq!(stored.to_bits(), ours.to_bits(), "{name}: stored {stored} vs recomputed {ours}");
         let d = dense[name];
         eprintln!("{name}: recorded {ours:.6} µm, dense {d:.6} µm ({:+.4} %)", 100.0 * (ours / d - 1.0));
         assert!(ours <= d * (1.0 + 1e-12), "{name}: sampled PPV {ours} above the dense {d}");
@@ -114,14 +119,34 @@ fn reanalysis_reproduces_class_spectrum_and_recorded_ppv() {
 }
 
 #[test]
-fn the_reference_recording_is_reanalysed_consistently() {
+fn the_reference_recordings_are_reanalysed_consistently() {
+    // schema version 2: `run --stability` (shooting, Floquet roles, 16 exponents with their spreads)
     let s = scan(&support::reference(), &ScanOptions { quiet: true, ..Default::default() }, &mut |_| Ok(()))
         .unwrap();
-    let row = classify_case(&s.cases[0]);
+    let rows = classify_all(&s);
+    let row = &rows[0];
     assert!(row.agrees && row.class.as_deref() == Some("periodic") && row.period_n == Some(1), "{row:?}");
-    let dense = &s.cases[0].summary.as_ref().unwrap().ppv_um;
+    assert_eq!(row.basis, "evidence");
+    let c = &s.cases[0];
+    let dense = &c.summary.as_ref().unwrap().ppv_um;
     for name in LATERAL {
-        let (ours, d) = (s.cases[0].ppv_recorded_um(name).unwrap(), dense[name]);
+        let (ours, d) = (c.ppv_recorded_um(name).unwrap(), dense[name]);
+        assert_eq!(ours.to_bits(), c.stored_ppv_recorded_um(name).unwrap().to_bits(), "{name}");
+        assert!(ours <= d * (1.0 + 1e-12) && ours >= 0.99 * d, "{name}: {ours} vs {d}");
+    }
+    // schema version 1: the version-1 rule (a shooting-converged stable orbit decides)
+    let s =
+        scan(&support::reference_v1(), &ScanOptions { quiet: true, ..Default::default() }, &mut |_| Ok(()))
+            .unwrap();
+    assert_eq!(s.schema_version(), Some("1"));
+    let row = &classify_all(&s)[0];
+    assert!(row.agrees && row.basis == "shooting" && row.period_n == Some(1), "{row:?}");
+    let c = &s.cases[0];
+    assert_eq!(c.damper(), "sfd", "the damper of a version-1 case comes from its label");
+    assert!(c.stored_ppv_recorded_um("x1_m").is_none(), "version 1 has no ppv_recorded_um");
+    let dense = &c.summary.as_ref().unwrap().ppv_um;
+    for name in LATERAL {
+        let (ours, d) = (c.ppv_recorded_um(name).unwrap(), dense[name]);
         assert!(ours <= d * (1.0 + 1e-12) && ours >= 0.99 * d, "{name}: {ours} vs {d}");
     }
 }

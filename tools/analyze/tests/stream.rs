@@ -5,7 +5,7 @@
 mod support;
 
 use gearsfd::record::{RawMessage, Reader, RecordingStream, ScanStop, SweepDirection, Writer, WriterOptions};
-use support::{Synthetic, run_info, tmp};
+use support::{Synthetic, WriteMsg, run_info, tmp};
 
 fn stream_messages(path: &std::path::Path) -> Option<(Vec<RawMessage>, gearsfd::record::StreamReport)> {
     let mut s = RecordingStream::open(path).ok()?;
@@ -30,6 +30,7 @@ fn sample(name: &str) -> Vec<u8> {
             label: "with_sfd",
             branch_um: vec![3.0, 9.0],
             lambda_1_s: -5.0,
+            ..Default::default()
         }
         .write(&mut w);
     }
@@ -126,7 +127,7 @@ fn interleaved_cases_are_grouped_like_contiguous_ones() {
     let cases: Vec<Synthetic> =
         support::study_cases().into_iter().filter(|c| c.speed_rpm >= 5000.0).take(3).collect();
     let contiguous = dir.join("contiguous.mcap");
-    support::write_study(&contiguous, &cases);
+    support::write_recording(&contiguous, &run_info(), &cases, None);
     let interleaved = dir.join("interleaved.mcap");
     let mut w = Writer::create(
         &interleaved,

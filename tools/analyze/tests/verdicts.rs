@@ -9,8 +9,10 @@ use std::process::Command;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-use gearsfd::record::{SweepDirection, Writer, WriterOptions};
-use support::{Synthetic, analyze, python, python_script, run_info, stdout, tmp};
+use gearsfd::record::{SweepDirection, Writer, WriterOptions, partial_path};
+use support::{
+    Synthetic, WriteMsg, analyze, python, python_script, reference, reference_v1, run_info, stdout, tmp,
+};
 
 fn cases(n: u32) -> Vec<Synthetic> {
     (0..n)
@@ -21,6 +23,7 @@ fn cases(n: u32) -> Vec<Synthetic> {
             label: "with_sfd",
             branch_um: vec![10.0],
             lambda_1_s: -20.0,
+            ..Default::default()
         })
         .collect()
 }
@@ -88,9 +91,38 @@ fn rust_and_python_verdicts_agree_on_damaged_recordings() {
         c.write(&mut w);
     }
     // the live file of an open recording is FILE.partial
-    let killed = std::fs::read(gearsfd::record::partial_path(&p)).unwrap();
+    let killed = std::fs::read(partial_path(&p)).unwrap();
     drop(w);
     add("killed.mcap", &killed, "truncated");
+    // … under the name a killed producer leaves, and the finished name it never got
+    add("left-by-kill.mcap.partial", &killed, "truncated");
+
+    // a study point that failed (`/case` and `/failure`, no `/summary`): complete
+    let p = dir.join("failed-point.mcap");
+    let mut w = Writer::create(&p, &run_info(), small_chunks()).unwrap();
+    for mut c in cases(3) {
+        c.failed = c.id == 1;
+        c.write(&mut w);
+    }
+    w.finish().unwrap();
+    add("failed-point.mcap", &std::fs::read(&p).unwrap(), "complete");
+
+    // a version-1-shaped message in a version-2 file (no `damper`, `start`, … in `/case`): invalid
+    let p = dir.join("v1-message.mcap");
+    let mut w = Writer::create(&p, &run_info(), small_chunks()).unwrap();
+    let c = &cases(1)[0];
+    for m in c.messages() {
+        match m {
+            support::Msg::Case(mut info) => {
+                (info.damper, info.start, info.window_periods, info.poincare_points) =
+                    (None, None, None, None);
+                w.write(&info).unwrap();
+            }
+            other => other.write(&mut w),
+        }
+    }
+    w.finish().unwrap();
+    add("v1-message-in-v2-file.mcap", &std::fs::read(&p).unwrap(), "invalid");
 
     // the writer failed: dropped without finish (summary and footer, no end record)
     let p = dir.join("unfinished-src.mcap");
@@ -154,7 +186,12 @@ fn rust_and_python_verdicts_agree_on_damaged_recordings() {
     }
     files.push((foreign, "unreadable".into()));
     files.push((complete, "complete".into()));
+    // the repository's reference recordings: schema version 2, and version 1 (old files stay readable)
+    files.push((reference(), "complete".into()));
+    files.push((reference_v1(), "complete".into()));
     files.push((dir.join("does-not-exist.mcap"), "unreadable".into()));
+    // only the .partial exists: unreadable, and the problem names the .partial
+    files.push((dir.join("left-by-kill.mcap"), "unreadable".into()));
     files.push((dir.clone(), "unreadable".into()));
 
     let mut report = Vec::new();
@@ -172,6 +209,13 @@ fn rust_and_python_verdicts_agree_on_damaged_recordings() {
         };
         assert_eq!(rc, want_code, "{}: exit code", path.display());
     }
+    // the problem of a missing FILE names its .partial, in both tools
+    let left = dir.join("left-by-kill.mcap");
+    let o = analyze(&["verify", left.to_str().unwrap()]);
+    let partial = partial_path(&left);
+    assert!(support::stderr(&o).contains(partial.to_str().unwrap()), "{}", support::stderr(&o));
+    let o = Command::new(&py).arg(python_script("validate_recording.py")).arg(&left).output().unwrap();
+    assert!(support::stderr(&o).contains(partial.to_str().unwrap()), "{}", support::stderr(&o));
     eprintln!("{}", report.join("\n"));
 }
 

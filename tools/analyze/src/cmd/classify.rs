@@ -1,7 +1,7 @@
 //! `gearsfd-analyze classify FILE [--json]`.
 use std::io::Write;
 
-use gearsfd_analyze::classify::classify_case;
+use gearsfd_analyze::classify::classify_all;
 use gearsfd_analyze::{ScanOptions, scan};
 
 /// Arguments of `classify`.
@@ -12,12 +12,15 @@ pub struct Args {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Exit 1 when a recomputed class disagrees with the recorded one.
+    #[arg(long)]
+    pub strict: bool,
 }
 
 pub fn main(a: Args, out: &mut dyn Write) -> anyhow::Result<u8> {
     let opts = ScanOptions { quiet: a.common.quiet, ..Default::default() };
     let s = scan(&a.common.file, &opts, &mut |_| Ok(()))?;
-    let rows: Vec<_> = s.cases.iter().map(classify_case).collect();
+    let rows = classify_all(&s);
     let disagreements: Vec<_> = rows.iter().filter(|r| r.recorded_class.is_some() && !r.agrees).collect();
     if a.json {
         let doc = serde_json::json!({
@@ -30,7 +33,7 @@ pub fn main(a: Args, out: &mut dyn Write) -> anyhow::Result<u8> {
     } else {
         writeln!(
             out,
-            "{:>5} {:<8} {:<9} {:>9}  {:<18} {:<18} {:<18} reason",
+            "{:>5} {:<8} {:<9} {:>9}  {:<18} {:<18} {:<18} reason (recorded / recomputed)",
             "id", "damper", "direction", "rpm", "recorded", "recomputed", "basis"
         )?;
         let show = |c: &Option<String>, n: Option<u32>| match (c, n) {
@@ -49,7 +52,10 @@ pub fn main(a: Args, out: &mut dyn Write) -> anyhow::Result<u8> {
                 show(&r.recorded_class, r.recorded_period_n),
                 show(&r.class, r.period_n),
                 r.basis,
-                r.reason
+                match &r.recorded_reason {
+                    Some(rec) if *rec != r.reason => format!("{rec} / {}", r.reason),
+                    _ => r.reason.clone(),
+                }
             )?;
         }
         if disagreements.is_empty() {
@@ -69,5 +75,6 @@ pub fn main(a: Args, out: &mut dyn Write) -> anyhow::Result<u8> {
             }
         }
     }
-    Ok(super::finish_status(s.status, &s.warnings()))
+    let code = super::finish_status(s.status, &s.warnings());
+    Ok(if a.strict && !disagreements.is_empty() { 1 } else { code })
 }

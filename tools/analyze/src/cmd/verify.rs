@@ -15,6 +15,9 @@ pub struct Args {
 
 pub fn main(a: Args, out: &mut dyn Write) -> anyhow::Result<u8> {
     let r = verify::verify(&a.common.file, a.common.quiet)?;
+    for n in &r.notes {
+        eprintln!("note: {n}");
+    }
     if a.json {
         writeln!(out, "{}", serde_json::to_string_pretty(&r)?)?;
     } else {

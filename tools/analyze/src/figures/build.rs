@@ -3,13 +3,13 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use gearsfd::record::{DamperId, STATE_NAMES};
+use gearsfd::record::{DamperId, FloquetRole, ImpactRegime, STATE_DIM, STATE_NAMES};
 
 use super::{Cell, Figure, PALETTE, Panel, Rgb, Series, Style, padded};
 use crate::cases::{CaseData, Keep, MESH, Scan, ScanOptions, scan};
 use crate::recording::{AnalyzeError, Status};
 use crate::spectrum::{Reduced, case_spectrum, reduce};
-use crate::sweep::{support_force_max_n, sweep_tables};
+use crate::sweep::{SweepCheck, bistable_ranges_rpm, sweep_checks};
 
 /// Frequency bins per case in the waterfall.
 pub const WATERFALL_BINS: usize = 150;
@@ -21,6 +21,11 @@ pub const WATERFALL_ORDERS: f64 = 4.0;
 pub const DEFAULT_CHOSEN: usize = 3;
 
 const BAND: Rgb = (255, 160, 0);
+/// Colour of the failed-point markers.
+pub const FAILED: Rgb = (200, 0, 0);
+/// Names of the three supports of `/summary.support_force`.
+pub const SUPPORTS: [&str; 3] =
+    ["damper 1 (gear-1 journal)", "damper 2 (intermediate shaft)", "gear-4 bearing"];
 
 /// Scale and unit of a state for plotting: µm for displacements, mm/s for velocities.
 pub fn unit_of(name: &str) -> (f64, &'static str) {
@@ -37,6 +42,8 @@ pub fn velocity_of(k: usize) -> Option<usize> {
 pub struct PlotInput {
     /// The scan (per-case results of every case).
     pub scan: Scan,
+    /// The sweep-level results per damper (stored and recomputed), for studies.
+    pub checks: Vec<SweepCheck>,
     /// Reduced spectra of every case with a history (for the waterfall).
     pub spectra: Vec<Reduced>,
     /// The chosen cases with their rows and pressure fields.
@@ -87,7 +94,7 @@ pub fn choose(scan: &Scan, speeds: &[f64]) -> Vec<u32> {
 /// one for the chosen cases' histories and pressure fields.
 pub fn read(path: &Path, opts: &PlotOptions) -> Result<PlotInput, AnalyzeError> {
     let mut spectra = Vec::new();
-    let first = ScanOptions { rows: Keep::All, quiet: opts.quiet, ..Default::default() };
+    let first = ScanOptions { rows: Keep::All, points: true, quiet: opts.quiet, ..Default::default() };
     let coord = opts.coord;
     let s = scan(path, &first, &mut |c| {
         if let (Ok(sp), Some(info)) = (case_spectrum(c, coord, 0), c.info.as_ref()) {
@@ -121,25 +128,29 @@ pub fn read(path: &Path, opts: &PlotOptions) -> Result<PlotInput, AnalyzeError> 
         })?;
     }
     chosen.sort_by_key(|c| ids.iter().position(|&i| i == c.id()));
-    Ok(PlotInput { scan: s, spectra, chosen, coord })
+    let checks = if s.is_study() { sweep_checks(&s) } else { Vec::new() };
+    Ok(PlotInput { scan: s, checks, spectra, chosen, coord })
 }
 
 fn color(i: usize) -> Rgb {
     PALETTE[i % PALETTE.len()]
 }
 
+/// The damper variants of a scan: sfd, none, linear (the study's order), then any other label.
 fn dampers(scan: &Scan) -> Vec<String> {
+    let rank = |d: &str| ["sfd", "none", "linear"].iter().position(|x| *x == d).unwrap_or(3);
     let mut d: Vec<String> = scan.cases.iter().map(CaseData::damper).collect();
-    d.sort();
+    d.sort_by(|a, b| rank(a).cmp(&rank(b)).then_with(|| a.cmp(b)));
     d.dedup();
     d
 }
 
+/// The sweep directions of `cases`, forward first.
 fn directions(cases: &[&CaseData]) -> Vec<&'static str> {
-    let mut d: Vec<&'static str> = cases.iter().map(|c| c.direction()).collect();
-    d.sort_unstable();
-    d.dedup();
-    d
+    ["forward", "backward", "none"]
+        .into_iter()
+        .filter(|d| cases.iter().any(|c| c.direction() == *d))
+        .collect()
 }
 
 fn by_speed<'a>(scan: &'a Scan, damper: &str, direction: &str) -> Vec<&'a CaseData> {
@@ -149,47 +160,78 @@ fn by_speed<'a>(scan: &'a Scan, damper: &str, direction: &str) -> Vec<&'a CaseDa
     v
 }
 
-fn bistable_bands(scan: &Scan, damper: &str) -> Vec<(f64, f64, Rgb)> {
-    let tables = sweep_tables(scan);
-    let Some(t) = tables.iter().find(|t| t.damper == damper) else { return Vec::new() };
-    let step = t.speeds_rpm.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
+fn bistable_bands(scan: &Scan, checks: &[SweepCheck], damper: &str) -> Vec<(f64, f64, Rgb)> {
+    let mut speeds: Vec<f64> =
+        scan.cases.iter().filter(|c| c.damper() == damper).map(CaseData::speed_rpm).collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
+    let step = speeds.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
     let half = if step.is_finite() { 0.5 * step } else { 0.0 };
-    t.bistable_ranges.iter().map(|r| (r.lo_rpm - half, r.hi_rpm + half, BAND)).collect()
+    bistable_ranges_rpm(checks, damper).into_iter().map(|(lo, hi)| (lo - half, hi + half, BAND)).collect()
 }
 
-/// Bifurcation diagram of one damper: the Poincaré values of `coord` against speed, per direction.
-pub fn bifurcation(scan: &Scan, damper: &str, coord: usize) -> Figure {
+/// Failed points of `cases` as crosses at the bottom of the panel's data range (call after autoscale).
+fn mark_failed(p: &mut Panel, cases: &[&CaseData]) {
+    let speeds: Vec<f64> = cases.iter().filter(|c| c.failure.is_some()).map(|c| c.speed_rpm()).collect();
+    if speeds.is_empty() {
+        return;
+    }
+    let y = p.y_range.0 + 0.02 * (p.y_range.1 - p.y_range.0);
+    let mut s =
+        Series::new("failed point", FAILED, Style::Crosses, speeds.into_iter().map(|x| (x, y)).collect());
+    s.radius = 5;
+    p.series.push(s);
+}
+
+/// Bifurcation diagram of one damper: the Poincaré values of `coord` against speed, one panel per sweep
+/// direction; bistable ranges shaded (the stored `/sweep`); failed points marked.
+pub fn bifurcation(scan: &Scan, checks: &[SweepCheck], damper: &str, coord: usize) -> Figure {
     let name = STATE_NAMES[coord];
     let (scale, unit) = unit_of(name);
-    let mut p = Panel::new(
-        format!("Bifurcation diagram, damper {damper}"),
-        "input speed (rpm)",
-        format!("{name} at the strobe times ({unit})"),
-    );
     let cases: Vec<&CaseData> = scan.cases.iter().filter(|c| c.damper() == damper).collect();
+    let mut panels = Vec::new();
     for (i, dir) in directions(&cases).into_iter().enumerate() {
+        let mut p = Panel::new(
+            format!("Bifurcation diagram, damper {damper}, {dir}"),
+            "input speed (rpm)",
+            format!("{name} at the strobe times ({unit})"),
+        );
+        let list = by_speed(scan, damper, dir);
         let mut pts = Vec::new();
-        for c in by_speed(scan, damper, dir) {
+        for c in &list {
             if let Some(ps) = &c.poincare {
                 pts.extend(ps.points.iter().map(|row| (c.speed_rpm(), row[coord] * scale)));
             }
         }
-        let mut s = Series::new(dir, color(i), Style::Points, pts);
+        let mut s = Series::new(format!("{dir} sweep"), color(i), Style::Points, pts);
         s.radius = 2;
         p.series.push(s);
+        p.bands = bistable_bands(scan, checks, damper);
+        p.autoscale();
+        mark_failed(&mut p, &list);
+        panels.push(p);
     }
-    p.bands = bistable_bands(scan, damper);
-    p.autoscale();
+    // one vertical scale for the directions
+    let y = panels
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.y_range.0), b.max(p.y_range.1)));
+    let x = panels
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.x_range.0), b.max(p.x_range.1)));
+    for p in &mut panels {
+        p.y_range = y;
+        p.x_range = x;
+    }
     Figure {
         name: format!("bifurcation-{damper}"),
         caption: format!(
-            "Bifurcation diagram (damper {damper}): {name} at every recorded Poincaré point against speed, forward and backward; shaded: bistable ranges"
+            "Bifurcation diagrams (damper {damper}): {name} at every recorded Poincaré point against speed, one panel per sweep direction; shaded: bistable ranges (stored /sweep); ×: failed points"
         ),
-        panels: vec![p],
+        panels,
     }
 }
 
-fn ppv_panel(scan: &Scan, damper: &str, name: &str) -> Panel {
+fn ppv_panel(scan: &Scan, checks: &[SweepCheck], damper: &str, name: &str) -> Panel {
     let mut p = Panel::new(
         format!("PPV of {name}, damper {damper}"),
         "input speed (rpm)",
@@ -203,26 +245,51 @@ fn ppv_panel(scan: &Scan, damper: &str, name: &str) -> Panel {
             .collect();
         p.series.push(Series::new(dir, color(i), Style::LinePoints, pts));
     }
-    p.bands = bistable_bands(scan, damper);
+    p.bands = bistable_bands(scan, checks, damper);
     p.autoscale();
     p.y_range.0 = p.y_range.0.min(0.0);
+    mark_failed(&mut p, &cases);
     p
 }
 
 /// PPV against speed, one figure per damper, bistable ranges shaded.
-pub fn ppv(scan: &Scan, damper: &str, coord: usize) -> Figure {
+pub fn ppv(scan: &Scan, checks: &[SweepCheck], damper: &str, coord: usize) -> Figure {
     let name = STATE_NAMES[coord];
     let name = if name.ends_with("_m") && !MESH.contains(&name) { name } else { "x1_m" };
     Figure {
         name: format!("ppv-{damper}"),
         caption: format!(
-            "Peak-to-peak value of {name} over the analysis window against speed (damper {damper}), forward and backward; shaded: bistable ranges"
+            "Peak-to-peak value of {name} over the analysis window against speed (damper {damper}), forward and backward; shaded: bistable ranges of the stored /sweep; ×: failed points"
         ),
-        panels: vec![ppv_panel(scan, damper, name)],
+        panels: vec![ppv_panel(scan, checks, damper, name)],
     }
 }
 
-/// λ1 (and λmin) and max|μ| against speed.
+/// The Floquet result shown in the stability figure: the attractor's orbit (role `attractor`); else the
+/// steady-state monodromy (role `steady_state`) with whether it is a periodic orbit; version 1: the main
+/// result, counted as an orbit when it came from shooting.
+fn floquet_shown(c: &CaseData) -> Option<(f64, &'static str)> {
+    if let Some(f) = c.floquet_role(FloquetRole::Attractor) {
+        return Some((f.max_modulus, "attractor orbit"));
+    }
+    if let Some(f) = c.floquet_role(FloquetRole::SteadyState) {
+        let orbit = f.periodic_orbit == Some(true);
+        return Some((
+            f.max_modulus,
+            if orbit { "steady state, periodic orbit" } else { "steady state, not an orbit" },
+        ));
+    }
+    c.main_floquet().map(|f| {
+        let kind = if f.method == gearsfd::record::FloquetMethod::Shooting {
+            "attractor orbit"
+        } else {
+            "steady state, periodic orbit"
+        };
+        (f.max_modulus, kind)
+    })
+}
+
+/// λ1 (and λmin where all 16 exponents were recorded) and max|μ| against speed.
 pub fn stability(scan: &Scan) -> Option<Figure> {
     let mut lam = Panel::new("Lyapunov exponents", "input speed (rpm)", "exponent (1/s)");
     let mut mu = Panel::new("Floquet multipliers", "input speed (rpm)", "max |μ|");
@@ -234,35 +301,57 @@ pub fn stability(scan: &Scan) -> Option<Figure> {
             let cs = by_speed(scan, &d, dir);
             let l1: Vec<(f64, f64)> =
                 cs.iter().filter_map(|c| c.lambda_max_1_s().map(|v| (c.speed_rpm(), v))).collect();
-            let lmin: Vec<(f64, f64)> =
-                cs.iter().filter_map(|c| c.lambda_min_1_s().map(|v| (c.speed_rpm(), v))).collect();
-            let m: Vec<(f64, f64)> =
-                cs.iter().filter_map(|c| c.main_floquet().map(|f| (c.speed_rpm(), f.max_modulus))).collect();
-            any |= !l1.is_empty() || !m.is_empty();
+            let lmin: Vec<(f64, f64)> = cs
+                .iter()
+                .filter(|c| c.lyapunov.as_ref().is_some_and(|l| l.exponents_1_s.len() == STATE_DIM))
+                .filter_map(|c| c.lambda_min_1_s().map(|v| (c.speed_rpm(), v)))
+                .collect();
+            any |= !l1.is_empty();
             lam.series.push(Series::new(format!("λ1 {d} {dir}"), color(k), Style::LinePoints, l1));
             if !lmin.is_empty() {
-                lam.series.push(Series::new(
-                    format!("λmin {d} {dir}"),
-                    color(k + 4),
-                    Style::LinePoints,
-                    lmin,
-                ));
+                let mut s =
+                    Series::new(format!("λmin {d} {dir} (16 exponents)"), color(k + 4), Style::Points, lmin);
+                s.radius = 4;
+                lam.series.push(s);
             }
-            mu.series.push(Series::new(format!("{d} {dir}"), color(k), Style::LinePoints, m));
+            let shown: Vec<(f64, f64, &str)> = cs
+                .iter()
+                .filter_map(|c| floquet_shown(c).map(|(m, kind)| (c.speed_rpm(), m, kind)))
+                .collect();
+            any |= !shown.is_empty();
+            let line: Vec<(f64, f64)> = shown.iter().map(|x| (x.0, x.1)).collect();
+            mu.series.push(Series::new("", color(k), Style::Line, line));
+            for (kind, style) in [
+                ("attractor orbit", Style::Points),
+                ("steady state, periodic orbit", Style::Rings),
+                ("steady state, not an orbit", Style::Crosses),
+            ] {
+                let pts: Vec<(f64, f64)> = shown.iter().filter(|x| x.2 == kind).map(|x| (x.0, x.1)).collect();
+                if !pts.is_empty() {
+                    let mut s = Series::new(format!("{d} {dir}: {kind}"), color(k), style, pts);
+                    s.radius = 3;
+                    mu.series.push(s);
+                }
+            }
             k += 1;
         }
     }
     if !any {
         return None;
     }
+    lam.series.retain(|s| !s.points.is_empty());
+    mu.series.retain(|s| !s.points.is_empty());
     lam.autoscale();
     mu.autoscale();
+    let all: Vec<&CaseData> = scan.cases.iter().collect();
+    mark_failed(&mut lam, &all);
     let x = mu.x_range;
     mu.series.push(Series::new("|μ| = 1", (120, 120, 120), Style::Line, vec![(x.0, 1.0), (x.1, 1.0)]));
     mu.autoscale();
+    mark_failed(&mut mu, &all);
     Some(Figure {
         name: "stability".into(),
-        caption: "Leading (and smallest recorded) Lyapunov exponent and the largest Floquet multiplier modulus against speed".into(),
+        caption: "Leading Lyapunov exponent λ1 (and λmin where all 16 exponents were recorded) and the largest Floquet multiplier modulus against speed: of the attractor's periodic orbit (role attractor, dots), else of the steady-state monodromy (rings: a periodic orbit, ×: not an orbit, its multipliers are not those of an orbit); red ×: failed points".into(),
         panels: vec![lam, mu],
     })
 }
@@ -270,12 +359,18 @@ pub fn stability(scan: &Scan) -> Option<Figure> {
 fn regime(c: &CaseData, stage: usize) -> Option<&'static str> {
     let s = c.summary.as_ref()?;
     let m = if stage == 0 { &s.mesh_force_stage1 } else { &s.mesh_force_stage2 };
-    Some(if m.back_contact_fraction > 0.0 {
-        "double-sided impact"
+    // schema 2 records the regime; version 1: from the contact fractions, with the same rule
+    let r = m.impact_regime.unwrap_or(if m.back_contact_fraction > 0.0 {
+        ImpactRegime::DoubleSided
     } else if m.separated_fraction > 0.0 {
-        "single-sided impact"
+        ImpactRegime::SingleSided
     } else {
-        "no impact"
+        ImpactRegime::None
+    });
+    Some(match r {
+        ImpactRegime::None => "no impact",
+        ImpactRegime::SingleSided => "single-sided impact",
+        ImpactRegime::DoubleSided => "double-sided impact",
     })
 }
 
@@ -310,7 +405,7 @@ pub fn dynamic(scan: &Scan) -> Option<Figure> {
                 .cases
                 .iter()
                 .filter(|c| regime(c, stage) == Some(*r))
-                .filter_map(|c| c.ppv_recorded_um(MESH[stage]).map(|v| (c.speed_rpm(), v)))
+                .filter_map(|c| c.dte_ppv_um(stage).map(|v| (c.speed_rpm(), v)))
                 .collect();
             let mut s =
                 Series::new(format!("stage {} {r}", stage + 1), color(stage * 3 + ri), Style::Points, d);
@@ -325,61 +420,91 @@ pub fn dynamic(scan: &Scan) -> Option<Figure> {
     dte.series.retain(|s| !s.points.is_empty());
     df.autoscale();
     dte.autoscale();
+    let all: Vec<&CaseData> = scan.cases.iter().collect();
+    mark_failed(&mut df, &all);
+    mark_failed(&mut dte, &all);
     Some(Figure {
         name: "dynamic-factor-dte".into(),
-        caption: "Dynamic factor (max/static mesh force) and dynamic transmission error (PPV of the recorded relative mesh displacement) per stage against speed; marker colour: impact regime (single-sided = teeth separate, double-sided = back-side contact)".into(),
+        caption: "Dynamic factor (max/static mesh force) and dynamic transmission error (peak-to-peak relative mesh displacement over the analysis window; version 1: of the recorded samples) per stage against speed; marker colour: tooth-impact regime (Kahraman & Singh 1990: single-sided = teeth separate, double-sided = back-side contact); ×: failed points".into(),
         panels: vec![df, dte],
     })
 }
 
-/// Transmitted support force against speed per damper (schema 2 `support_force`).
+/// Transmitted support force against speed, one panel per damper: the largest |F| at each support
+/// (schema 2 `support_force`), per direction.
 pub fn support_force(scan: &Scan) -> Result<Figure, String> {
-    let mut p = Panel::new("Transmitted support force", "input speed (rpm)", "largest transmitted force (N)");
-    let mut any = false;
-    for (i, d) in dampers(scan).iter().enumerate() {
-        let cases: Vec<&CaseData> = scan.cases.iter().filter(|c| &c.damper() == d).collect();
+    let mut panels = Vec::new();
+    for d in dampers(scan) {
+        let cases: Vec<&CaseData> = scan.cases.iter().filter(|c| c.damper() == d).collect();
+        let mut p = Panel::new(
+            format!("Transmitted support force, damper {d}"),
+            "input speed (rpm)",
+            "largest transmitted |F| (N)",
+        );
+        let mut any = false;
         for (j, dir) in directions(&cases).into_iter().enumerate() {
-            let pts: Vec<(f64, f64)> = by_speed(scan, d, dir)
-                .iter()
-                .filter_map(|c| support_force_max_n(c).map(|f| (c.speed_rpm(), f)))
-                .collect();
-            any |= !pts.is_empty();
-            p.series.push(Series::new(format!("{d} {dir}"), color(2 * i + j), Style::LinePoints, pts));
+            for (k, support) in SUPPORTS.iter().enumerate() {
+                let pts: Vec<(f64, f64)> = by_speed(scan, &d, dir)
+                    .iter()
+                    .filter_map(|c| {
+                        let f = c.summary.as_ref()?.support_force.as_ref()?;
+                        Some((c.speed_rpm(), f[k].max_n))
+                    })
+                    .collect();
+                any |= !pts.is_empty();
+                let style = if j == 0 { Style::LinePoints } else { Style::Rings };
+                p.series.push(Series::new(format!("{support}, {dir}"), color(k), style, pts));
+            }
         }
+        if !any {
+            continue;
+        }
+        p.series.retain(|s| !s.points.is_empty());
+        p.autoscale();
+        p.y_range.0 = p.y_range.0.min(0.0);
+        mark_failed(&mut p, &cases);
+        panels.push(p);
     }
-    if !any {
+    if panels.is_empty() {
         return Err(
             "no case records a transmitted support force (`/summary.support_force`, schema version 2)".into(),
         );
     }
-    p.autoscale();
+    let y = panels
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.y_range.0), b.max(p.y_range.1)));
+    for p in &mut panels {
+        p.y_range = y;
+    }
     Ok(Figure {
         name: "support-force".into(),
-        caption: "Largest transmitted support force against speed, per damper and direction".into(),
-        panels: vec![p],
+        caption: "Largest force transmitted to the housing at damper 1, damper 2 and the gear-4 bearing against speed, one panel per damper variant on a common scale (lines: forward, rings: backward); ×: failed points".into(),
+        panels,
     })
 }
 
-/// Campbell diagram: the linearised natural frequencies (from the recorded configuration) and the mesh
-/// orders 1–3 of both stages against speed.
+/// Campbell diagram: the damped natural frequencies of the linearised model (`gearsfd::model::modes::
+/// damped_modes` on the recorded configuration: mean mesh stiffness, no film force), mesh orders 1–3 of
+/// both stages, and the critical speeds where they cross (`critical_speeds`), with the recorded speeds.
 pub fn campbell(scan: &Scan) -> Result<Figure, String> {
+    use gearsfd::model::modes::{critical_speeds, damped_modes};
     let meta = scan.metadata.as_ref().ok_or("no metadata record: no configuration")?;
     let cfg = gearsfd::config::RunConfig::from_toml_str(&meta.config_toml)
         .map_err(|e| format!("the recorded configuration does not parse: {e}"))?;
-    let fn_hz = gearsfd::model::modes::natural_frequencies_hz(&cfg.gears).map_err(|e| e.to_string())?;
+    let modes = damped_modes(&cfg.gears).map_err(|e| e.to_string())?;
     let c0 = scan.cases.iter().find_map(|c| c.info.as_ref()).ok_or("no /case message")?;
     let (k1, k2) = (c0.mesh_frequency_stage1_hz / c0.speed_rpm, c0.mesh_frequency_stage2_hz / c0.speed_rpm);
     let speeds: Vec<f64> = scan.cases.iter().map(CaseData::speed_rpm).collect();
     let hi = speeds.iter().copied().fold(0.0f64, f64::max) * 1.25;
     let mut p = Panel::new("Campbell diagram", "input speed (rpm)", "frequency (Hz)");
-    let f_top = (3.0 * k1 * hi).max(fn_hz.iter().copied().fold(0.0, f64::max)) * 1.05;
-    for (i, f) in fn_hz.iter().enumerate() {
-        if *f > 0.0 && *f <= f_top {
+    let f_top = (3.0 * k1 * hi).max(modes.iter().map(|m| m.frequency_hz).fold(0.0, f64::max)) * 1.05;
+    for (i, m) in modes.iter().enumerate() {
+        if m.frequency_hz > 0.0 && m.frequency_hz <= f_top {
             p.series.push(Series::new(
-                if i == 0 { "natural frequencies" } else { "" },
+                if i == 0 { "damped natural frequencies" } else { "" },
                 (90, 90, 90),
                 Style::Line,
-                vec![(0.0, *f), (hi, *f)],
+                vec![(0.0, m.frequency_hz), (hi, m.frequency_hz)],
             ));
         }
     }
@@ -398,15 +523,32 @@ pub fn campbell(scan: &Scan) -> Result<Figure, String> {
             vec![(0.0, 0.0), (hi, o * k2 * hi)],
         ));
     }
+    let crit = critical_speeds(&cfg.gears, &modes, 3, 0.0, hi);
+    let mut cs = Series::new(
+        "critical speeds",
+        color(3),
+        Style::Rings,
+        crit.iter().map(|c| (c.speed_rpm, c.frequency_hz)).filter(|c| c.1 <= f_top).collect(),
+    );
+    cs.radius = 5;
+    p.series.push(cs);
     let marks: Vec<(f64, f64)> = speeds.iter().map(|&s| (s, k1 * s)).collect();
     let mut m = Series::new("recorded speeds (stage-1 mesh)", color(2), Style::Points, marks);
     m.radius = 3;
     p.series.push(m);
     p.x_range = (0.0, hi);
     p.y_range = (0.0, f_top);
+    if let Some(least) = modes.iter().min_by(|a, b| a.damping_ratio.total_cmp(&b.damping_ratio)) {
+        p.notes.push(format!(
+            "{} modes; least damped ζ = {:.3} at {:.0} Hz",
+            modes.len(),
+            least.damping_ratio,
+            least.frequency_hz
+        ));
+    }
     Ok(Figure {
         name: "campbell".into(),
-        caption: "Campbell diagram: undamped natural frequencies of the linearised model at mean mesh stiffness (from the configuration in the recording) and mesh orders 1–3 of both stages".into(),
+        caption: "Campbell diagram: damped natural frequencies of the linearised model at mean mesh stiffness without film force (from the configuration in the recording), mesh orders 1–3 of both stages, the critical speeds where they cross (rings) and the recorded speeds".into(),
         panels: vec![p],
     })
 }
@@ -621,10 +763,10 @@ pub fn waterfall(spectra: &[Reduced], coord: usize) -> Option<Figure> {
 }
 
 /// PPV against speed for every damper side by side, on one scale.
-pub fn side_by_side(scan: &Scan, coord: usize) -> Figure {
+pub fn side_by_side(scan: &Scan, checks: &[SweepCheck], coord: usize) -> Figure {
     let name = STATE_NAMES[coord];
     let name = if name.ends_with("_m") && !MESH.contains(&name) { name } else { "x1_m" };
-    let mut panels: Vec<Panel> = dampers(scan).iter().map(|d| ppv_panel(scan, d, name)).collect();
+    let mut panels: Vec<Panel> = dampers(scan).iter().map(|d| ppv_panel(scan, checks, d, name)).collect();
     let y = panels
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.y_range.0), b.max(p.y_range.1)));
@@ -647,11 +789,12 @@ pub fn side_by_side(scan: &Scan, coord: usize) -> Figure {
 /// Every figure of the input, and the ones that could not be made with the reason.
 pub fn all(input: &PlotInput) -> (Vec<Figure>, Vec<(String, String)>) {
     let scan = &input.scan;
+    let checks = &input.checks;
     let mut figs = Vec::new();
     let mut skipped = Vec::new();
     for d in dampers(scan) {
-        figs.push(bifurcation(scan, &d, input.coord));
-        figs.push(ppv(scan, &d, input.coord));
+        figs.push(bifurcation(scan, checks, &d, input.coord));
+        figs.push(ppv(scan, checks, &d, input.coord));
     }
     match stability(scan) {
         Some(f) => figs.push(f),
@@ -694,7 +837,7 @@ pub fn all(input: &PlotInput) -> (Vec<Figure>, Vec<(String, String)>) {
         Some(f) => figs.push(f),
         None => skipped.push(("waterfall".into(), "no case has a uniform state history".into())),
     }
-    figs.push(side_by_side(scan, input.coord));
+    figs.push(side_by_side(scan, checks, input.coord));
     (figs, skipped)
 }
 

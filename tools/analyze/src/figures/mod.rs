@@ -54,6 +54,10 @@ pub enum Style {
     Points,
     /// Lines and dots.
     LinePoints,
+    /// Crosses (×), e.g. failed points.
+    Crosses,
+    /// Open circles.
+    Rings,
 }
 
 /// One series of a chart.
@@ -274,9 +278,12 @@ where
 {
     let (x0, x1) = p.x_range;
     let (y0, mut y1) = p.y_range;
-    // headroom for the legend (upper right), so it covers no data
-    if p.series.iter().any(|s| !s.name.is_empty()) && p.cells.is_empty() {
-        y1 += 0.16 * (y1 - y0);
+    // headroom for the legend (upper right), so it covers no data: about one legend row per 4.5 % of the
+    // plot height
+    let entries = p.series.iter().filter(|s| !s.name.is_empty() && !s.points.is_empty()).count();
+    if entries > 0 && p.cells.is_empty() {
+        let share = (0.045 * entries as f64 + 0.03).clamp(0.12, 0.6);
+        y1 += share / (1.0 - share) * (y1 - y0);
     }
     let right = if p.color_scale.is_some() { 90 } else { 20 };
     let mut chart = ChartBuilder::on(area)
@@ -330,6 +337,34 @@ where
                     .label(s.name.as_str())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
             }
+        }
+        if matches!(s.style, Style::Crosses | Style::Rings) {
+            let r = s.radius.max(3) as i32;
+            let pts = thinned(&s.points, p.x_range, (y0, y1));
+            let drawn = if s.style == Style::Crosses {
+                chart
+                    .draw_series(pts.into_iter().map(|(x, y)| Cross::new((x, y), r, color.stroke_width(2))))
+                    .map_err(err)?
+            } else {
+                chart
+                    .draw_series(
+                        pts.into_iter().map(|(x, y)| Circle::new((x, y), r as u32, color.stroke_width(2))),
+                    )
+                    .map_err(err)?
+            };
+            if !s.name.is_empty() {
+                legend = true;
+                if s.style == Style::Crosses {
+                    drawn
+                        .label(s.name.as_str())
+                        .legend(move |(x, y)| Cross::new((x + 9, y), 4, color.stroke_width(2)));
+                } else {
+                    drawn
+                        .label(s.name.as_str())
+                        .legend(move |(x, y)| Circle::new((x + 9, y), 4, color.stroke_width(2)));
+                }
+            }
+            continue;
         }
         if matches!(s.style, Style::Points | Style::LinePoints) || s.points.len() == 1 {
             let r = s.radius;

@@ -1,0 +1,37 @@
+//! The published message schemas of each recording schema version, by topic.
+//!
+//! A recording is checked against the schemas of the version its `gearsfd` metadata record names: version 2
+//! (current) against `schemas/` of this build (`gearsfd::record::TOPICS`), version 1 against the version-1
+//! schemas in `tools/analyze/schemas/v1/` (those of the last commit that wrote version 1; only three
+//! descriptions were shortened, which changes no rule). The Python validator
+//! (`tools/python/validate_recording.py`) selects the same files.
+
+/// (topic, schema name, schema text) of every topic of a version.
+pub type SchemaSet = &'static [(&'static str, &'static str, &'static str)];
+
+/// The version-1 schemas (no `/failure` topic).
+pub const V1: [(&str, &str, &str); 8] = [
+    ("/case", "gearsfd.Case", include_str!("../schemas/v1/case.json")),
+    ("/state", "gearsfd.StateBlock", include_str!("../schemas/v1/state_block.json")),
+    ("/poincare", "gearsfd.PoincareSet", include_str!("../schemas/v1/poincare.json")),
+    ("/sfd/pressure", "gearsfd.SfdPressure", include_str!("../schemas/v1/sfd_pressure.json")),
+    ("/stability/floquet", "gearsfd.FloquetResult", include_str!("../schemas/v1/floquet.json")),
+    ("/stability/lyapunov", "gearsfd.LyapunovResult", include_str!("../schemas/v1/lyapunov.json")),
+    ("/summary", "gearsfd.CaseSummary", include_str!("../schemas/v1/summary.json")),
+    ("/sweep", "gearsfd.SweepResult", include_str!("../schemas/v1/sweep.json")),
+];
+
+/// The schemas of recording schema version `version`, if this build knows it.
+pub fn for_version(version: &str) -> Option<SchemaSet> {
+    match version {
+        "1" => Some(&V1),
+        v if v == gearsfd::record::SCHEMA_VERSION => Some(&gearsfd::record::TOPICS),
+        _ => None,
+    }
+}
+
+/// Whether `version` is an older schema version whose messages the current structs read only partly
+/// (version 1: its `/sweep` has another shape).
+pub fn is_v1(version: Option<&str>) -> bool {
+    version == Some("1")
+}
