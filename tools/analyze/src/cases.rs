@@ -79,7 +79,7 @@ pub struct ScanOptions {
     /// Cases whose pressure fields are kept.
     pub pressure: Keep,
     /// Build every finished case's sweep-level [`PointSummary`] with the library's
-    /// `gearsfd::sweep::gear::point_summary` (keeps each case's state rows until it finishes).
+    /// `gearsfd::sweep::gear::point_summary` (no rows kept: see [`CaseData::point`]).
     pub points: bool,
     /// Check the summary section and footer too (for `verify`).
     pub check_tail: bool,
@@ -281,16 +281,19 @@ impl CaseData {
         self.rows.iter().map(|r| r[k]).collect()
     }
 
-    /// The case's sweep-level summary by the library's rules (`point_summary` on its messages); the kept
-    /// rows stand for the `/state` blocks (only their per-component range enters).
-    fn point_summary(&mut self) -> Option<PointSummary> {
+    /// The case's sweep-level summary by the library's rules (`point_summary` on its messages). Of the
+    /// `/state` rows only their per-component range enters (the attractor size), so the rows are stood for
+    /// by two: the running minima and maxima of the history. Dividing by the positive scales of `/case` is
+    /// monotone in IEEE arithmetic, so the dimensionless range, and the summary, are bit for bit those of
+    /// all rows (the real-study tests compare the resulting `/sweep` with the producer's).
+    fn point_summary(&self) -> Option<PointSummary> {
         let info = self.info.as_ref()?;
-        let block = (!self.rows.is_empty()).then(|| StateBlock {
+        let block = (self.history.samples > 0).then(|| StateBlock {
             case_id: info.case_id,
             t0_s: self.history.t0_s,
             dt_s: self.history.dt_s,
             state_names: StateNames,
-            rows: std::mem::take(&mut self.rows),
+            rows: vec![self.history.min, self.history.max],
         });
         let m = PointMessages {
             case: Some(info),
@@ -300,11 +303,7 @@ impl CaseData {
             summary: self.summary.as_ref(),
             failed: self.failure.is_some(),
         };
-        let p = point_summary(&m);
-        if let Some(b) = block {
-            self.rows = b.rows;
-        }
-        p
+        point_summary(&m)
     }
 }
 
@@ -442,7 +441,7 @@ pub fn scan(
             StateBlock::TOPIC => {
                 let block: StateBlock = decode_as(path, &raw)?;
                 case.history.add(&block);
-                if opts.points || opts.rows.wants(case) {
+                if opts.rows.wants(case) {
                     case.rows.extend_from_slice(&block.rows);
                 }
             }
@@ -492,9 +491,6 @@ fn finish_case(
 ) -> Result<(), AnalyzeError> {
     if opts.points && case.finished {
         case.point = case.point_summary();
-    }
-    if opts.points && !opts.rows.wants(case) {
-        case.rows = Vec::new();
     }
     on_finished(case)?;
     case.rows = Vec::new();

@@ -107,6 +107,26 @@ fn the_stored_sweep_equals_the_one_recomputed_with_the_library() {
 }
 
 #[test]
+fn the_point_summaries_equal_those_of_all_messages() {
+    // the scan stands for the /state rows by their minima and maxima; the library's point_summary on every
+    // message of each case (as the producer computed it) gives the same summary, bit for bit
+    use gearsfd::record::{AnyMessage, Reader};
+    use gearsfd::sweep::gear::{PointMessages, point_summary};
+    let s = scanned();
+    let reader = Reader::open(study()).unwrap();
+    for c in &s.cases {
+        let id = c.id();
+        let mut group = vec![AnyMessage::Case(reader.case(id).unwrap().unwrap())];
+        group.extend(reader.states(id).unwrap().into_iter().map(AnyMessage::State));
+        group.push(AnyMessage::Poincare(reader.poincare(id).unwrap().unwrap()));
+        group.extend(reader.read_case(id).unwrap().into_iter().map(AnyMessage::Floquet));
+        group.push(AnyMessage::Summary(reader.summary(id).unwrap().unwrap()));
+        let full = point_summary(&PointMessages::of(&group)).unwrap();
+        assert_eq!(c.point.as_ref(), Some(&full), "case {id}");
+    }
+}
+
+#[test]
 fn the_recomputed_class_agrees_with_the_producer_at_every_point() {
     let s = scanned();
     let rows = classify_all(&s);
