@@ -64,30 +64,36 @@ pub struct PlotOptions {
 }
 
 /// The cases of the per-case figures: at the requested speeds, else up to [`DEFAULT_CHOSEN`] speeds (the
-/// lowest, the middle and the highest); at each speed the first case in file order (forward before
-/// backward for a study).
+/// lowest, the middle and the highest) and, if none of them has film pressure fields, the lowest speed
+/// that has (a study records them only at its `--pressure-at` speeds). At each speed the first case in
+/// file order with a history, one with pressure fields first.
 pub fn choose(scan: &Scan, speeds: &[f64]) -> Vec<u32> {
     let mut all: Vec<f64> = scan.cases.iter().map(CaseData::speed_rpm).collect();
     all.sort_by(f64::total_cmp);
     all.dedup();
-    let picked: Vec<f64> = if !speeds.is_empty() {
+    let at = |s: f64| {
+        let here =
+            |c: &&CaseData| (c.speed_rpm() - s).abs() <= 1e-9 * s.abs().max(1.0) && c.history.samples > 0;
+        scan.cases.iter().filter(here).find(|c| c.pressure_count > 0).or_else(|| scan.cases.iter().find(here))
+    };
+    let mut picked: Vec<f64> = if !speeds.is_empty() {
         speeds.to_vec()
     } else if all.len() <= DEFAULT_CHOSEN {
         all.clone()
     } else {
         vec![all[0], all[all.len() / 2], all[all.len() - 1]]
     };
-    let mut ids = Vec::new();
-    for s in picked {
-        if let Some(c) = scan
+    if speeds.is_empty() && !picked.iter().any(|&s| at(s).is_some_and(|c| c.pressure_count > 0)) {
+        let mut with: Vec<f64> = scan
             .cases
             .iter()
-            .find(|c| (c.speed_rpm() - s).abs() <= 1e-9 * s.abs().max(1.0) && c.history.samples > 0)
-        {
-            ids.push(c.id());
-        }
+            .filter(|c| c.pressure_count > 0 && c.history.samples > 0)
+            .map(CaseData::speed_rpm)
+            .collect();
+        with.sort_by(f64::total_cmp);
+        picked.extend(with.first());
     }
-    ids
+    picked.iter().filter_map(|&s| at(s).map(CaseData::id)).collect()
 }
 
 /// Read a recording for its figures: one pass for every case's results and reduced spectrum, a second
@@ -828,7 +834,12 @@ pub fn all(input: &PlotInput) -> (Vec<Figure>, Vec<(String, String)>) {
         if p.is_empty() {
             skipped.push((
                 format!("pressure-case{}", c.id()),
-                "no pressure field recorded (no squeeze-film damper)".into(),
+                if c.damper() == "sfd" {
+                    "no pressure field recorded at this speed (a study records them at its --pressure-at speeds)"
+                        .into()
+                } else {
+                    "no pressure field: no squeeze-film damper".into()
+                },
             ));
         }
         figs.extend(p);
