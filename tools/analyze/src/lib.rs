@@ -3,10 +3,13 @@
 //! Everything here reads a recording through [`gearsfd::record::RecordingStream`], which holds one record at
 //! a time: [`scan`] groups the messages per case as they stream past and keeps, per case, only what the
 //! command asked for (see [`cases`] for what the grouping assumes). The numerics are reused from
-//! `gearsfd::analysis` (FFT, windows, motion classification) or live here when only a reader needs them
-//! (interpolated spectral peaks, the data-driven Lyapunov exponent).
+//! `gearsfd::analysis` (FFT, windows, motion classification), the producer's rules are the library's own
+//! (`gearsfd::case::stability::classify_evidence` for the motion class, `gearsfd::sweep` for the sweep-level
+//! results), and numerics live here only when only a reader needs them (interpolated spectral peaks, the
+//! data-driven Lyapunov exponent).
 //!
-//! Layers, one way: [`recording`] (opening, status, errors naming the file) → [`cases`] (per-case grouping)
+//! Layers, one way: [`recording`] (opening, status, errors naming the file) and [`schemas`] (the published
+//! schemas of each version) → [`cases`] (per-case grouping, with the library's sweep-level point summaries)
 //! → numerics ([`peaks`], [`datalyap`], [`kdtree`]) → products ([`summary`], [`verify`], [`spectrum`],
 //! [`classify`], [`sweep`], [`figures`], [`report`], [`export`]). The binary (`src/main.rs`, one module per
 //! subcommand in `src/cmd/`) only parses arguments, calls one function, prints and picks the exit code.

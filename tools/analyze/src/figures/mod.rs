@@ -2,7 +2,7 @@
 //! (assets/), registered once before anything is drawn (the `ab_glyph` font backend has no system fonts).
 //!
 //! A figure is a description ([`Figure`]: panels of line/point charts, or heat maps) drawn by one generic
-//! function on either backend, so the PNG and the SVG show the same thing. [`write`] returns the pixel
+//! function on either backend, so the PNG and the SVG show the same thing. [`write()`] returns the pixel
 //! layout of every panel's plot area, which the tests use to look for points where data are.
 
 pub mod build;
