@@ -278,6 +278,12 @@ pub fn sweep_checks(scan: &Scan) -> Vec<SweepCheck> {
         None => EventOptions::default(),
     };
     let refine = matches!(&cfg, Some(Ok(c)) if c.study.refine);
+    if !scan.sweeps_v1.is_empty() {
+        notes.push(format!(
+            "the file's {} version-1 /sweep messages have another shape and are not compared",
+            scan.sweeps_v1.len()
+        ));
+    }
     let mut out = Vec::new();
     for &damper in &plan.dampers {
         let mut missing = 0;
