@@ -161,6 +161,9 @@ fn chunks_are_zstd_compressed_and_much_smaller_than_the_json() {
 #[test]
 fn dropped_writer_leaves_a_readable_file_marked_unfinished() {
     let path = tmp("dropped.mcap");
+    // a reused target directory may hold a file from an earlier run
+    std::fs::remove_file(&path).ok();
+    std::fs::remove_file(gearsfd::record::partial_path(&path)).ok();
     {
         let mut w = Writer::create(
             &path,

@@ -258,7 +258,11 @@ pub fn write_study_sized(path: &Path, cases: &[Case], size: Size) {
             failed_case_ids: vec![],
             class_ranges: vec![],
             chaotic_ranges: vec![],
-            bistable_ranges: vec![BistableRange { lo_rpm: 3000.0, hi_rpm: 5000.0, reason: BistableReason::Orbit }],
+            bistable_ranges: vec![BistableRange {
+                lo_rpm: 3000.0,
+                hi_rpm: 5000.0,
+                reason: BistableReason::Orbit,
+            }],
             jumps: vec![],
             bifurcation_events: vec![BifurcationEvent {
                 direction: Direction::Forward,
