@@ -2,10 +2,11 @@
 //! (assets/), registered once before anything is drawn (the `ab_glyph` font backend has no system fonts).
 //!
 //! A figure is a description ([`Figure`]: panels of line/point charts, or heat maps) drawn by one generic
-//! function on either backend, so the PNG and the SVG show the same thing. [`write`] returns the pixel
+//! function on either backend, so the PNG and the SVG show the same thing. [`write()`] returns the pixel
 //! layout of every panel's plot area, which the tests use to look for points where data are.
 
 pub mod build;
+pub mod maps;
 
 use std::path::{Path, PathBuf};
 use std::sync::Once;
@@ -54,6 +55,10 @@ pub enum Style {
     Points,
     /// Lines and dots.
     LinePoints,
+    /// Crosses (×), e.g. failed points.
+    Crosses,
+    /// Open circles.
+    Rings,
 }
 
 /// One series of a chart.
@@ -87,6 +92,20 @@ pub struct Cell {
     pub y: (f64, f64),
     /// Value.
     pub value: f64,
+    /// Drawn with diagonal hatching over its colour (a map's bistable cells).
+    pub hatched: bool,
+}
+
+/// How the cells of a panel are coloured.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Palette {
+    /// Viridis over the colour scale's (min, max).
+    Viridis,
+    /// Blue – white – red, white at 0, over (−m, m) with m = the scale's max(|min|, |max|) (a signed
+    /// quantity such as λ1, whose sign is the information).
+    Diverging,
+    /// One colour per integer value 0, 1, …, with its legend text.
+    Classes(Vec<(String, Rgb)>),
 }
 
 /// One panel.
@@ -110,6 +129,8 @@ pub struct Panel {
     pub cells: Vec<Cell>,
     /// Colour scale of the cells: (min, max, label).
     pub color_scale: Option<(f64, f64, String)>,
+    /// Colours of the cells.
+    pub palette: Palette,
     /// Notes written in the plot area's upper left corner.
     pub notes: Vec<String>,
 }
@@ -127,6 +148,7 @@ impl Panel {
             bands: Vec::new(),
             cells: Vec::new(),
             color_scale: None,
+            palette: Palette::Viridis,
             notes: Vec::new(),
         }
     }
@@ -239,6 +261,38 @@ pub fn viridis(t: f64) -> Rgb {
     (mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
+/// Colour of `v` on the diverging map over (−m, m): linear from blue (59, 76, 192) through white to red
+/// (180, 4, 38), the end colours of Moreland's cool-warm map (Moreland 2009); NaN grey.
+pub fn diverging(v: f64, m: f64) -> Rgb {
+    if !v.is_finite() {
+        return (160, 160, 160);
+    }
+    let t = (v / m.max(f64::MIN_POSITIVE)).clamp(-1.0, 1.0);
+    let (end, f) = if t < 0.0 { ((59.0, 76.0, 192.0), -t) } else { ((180.0, 4.0, 38.0), t) };
+    let mix = |e: f64| (255.0 + (e - 255.0) * f).round() as u8;
+    (mix(end.0), mix(end.1), mix(end.2))
+}
+
+impl Palette {
+    /// Colour of a cell value on the scale (lo, hi).
+    pub fn color(&self, v: f64, lo: f64, hi: f64) -> Rgb {
+        match self {
+            Palette::Viridis => viridis((v - lo) / (hi - lo).max(f64::MIN_POSITIVE)),
+            Palette::Diverging => diverging(v, lo.abs().max(hi.abs())),
+            Palette::Classes(c) => {
+                if v.is_finite() && v >= 0.0 && (v as usize) < c.len() {
+                    c[v as usize].1
+                } else {
+                    (160, 160, 160)
+                }
+            }
+        }
+    }
+}
+
+/// Colour of hatching lines.
+pub const HATCH: Rgb = (20, 20, 20);
+
 fn rgb(c: Rgb) -> RGBColor {
     RGBColor(c.0, c.1, c.2)
 }
@@ -274,11 +328,18 @@ where
 {
     let (x0, x1) = p.x_range;
     let (y0, mut y1) = p.y_range;
-    // headroom for the legend (upper right), so it covers no data
-    if p.series.iter().any(|s| !s.name.is_empty()) && p.cells.is_empty() {
-        y1 += 0.16 * (y1 - y0);
+    // headroom for the legend (upper right), so it covers no data: about one legend row per 4.5 % of the
+    // plot height
+    let entries = p.series.iter().filter(|s| !s.name.is_empty() && !s.points.is_empty()).count();
+    if entries > 0 && p.cells.is_empty() {
+        let share = (0.045 * entries as f64 + 0.03).clamp(0.12, 0.6);
+        y1 += share / (1.0 - share) * (y1 - y0);
     }
-    let right = if p.color_scale.is_some() { 90 } else { 20 };
+    let right = match (&p.color_scale, &p.palette) {
+        (Some(_), Palette::Classes(_)) => 130,
+        (Some(_), _) => 90,
+        (None, _) => 20,
+    };
     let mut chart = ChartBuilder::on(area)
         .caption(&p.title, (FONT, 18))
         .margin(8)
@@ -309,13 +370,30 @@ where
             .map_err(err)?;
     }
     if let Some((lo, hi, _)) = &p.color_scale {
-        let span = (hi - lo).max(f64::MIN_POSITIVE);
         chart
             .draw_series(p.cells.iter().map(|c| {
-                let col = viridis((c.value - lo) / span);
+                let col = p.palette.color(c.value, *lo, *hi);
                 Rectangle::new([(c.x.0, c.y.0), (c.x.1, c.y.1)], rgb(col).filled())
             }))
             .map_err(err)?;
+        // hatching: diagonals (lower left to upper right) about 14 px apart, in data coordinates; u, v are
+        // the cell's own coordinates in [0, 1], a line is u − v = d
+        let hatch = rgb(HATCH).stroke_width(2);
+        for c in p.cells.iter().filter(|c| c.hatched) {
+            let (w, h) = (c.x.1 - c.x.0, c.y.1 - c.y.0);
+            let (a, b) = (chart.backend_coord(&(c.x.0, c.y.0)), chart.backend_coord(&(c.x.1, c.y.1)));
+            let size = (a.0 - b.0).abs() + (a.1 - b.1).abs();
+            let n = (size / 20).clamp(2, 40);
+            for k in 1..n {
+                let d = -1.0 + 2.0 * f64::from(k) / f64::from(n);
+                let (start, end) =
+                    if d >= 0.0 { ((d, 0.0), (1.0, 1.0 - d)) } else { ((0.0, -d), (1.0 + d, 1.0)) };
+                let at = |(u, v): (f64, f64)| (c.x.0 + u * w, c.y.0 + v * h);
+                chart
+                    .draw_series(std::iter::once(PathElement::new(vec![at(start), at(end)], hatch)))
+                    .map_err(err)?;
+            }
+        }
     }
     let mut legend = false;
     for s in &p.series {
@@ -330,6 +408,34 @@ where
                     .label(s.name.as_str())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
             }
+        }
+        if matches!(s.style, Style::Crosses | Style::Rings) {
+            let r = s.radius.max(3) as i32;
+            let pts = thinned(&s.points, p.x_range, (y0, y1));
+            let drawn = if s.style == Style::Crosses {
+                chart
+                    .draw_series(pts.into_iter().map(|(x, y)| Cross::new((x, y), r, color.stroke_width(2))))
+                    .map_err(err)?
+            } else {
+                chart
+                    .draw_series(
+                        pts.into_iter().map(|(x, y)| Circle::new((x, y), r as u32, color.stroke_width(2))),
+                    )
+                    .map_err(err)?
+            };
+            if !s.name.is_empty() {
+                legend = true;
+                if s.style == Style::Crosses {
+                    drawn
+                        .label(s.name.as_str())
+                        .legend(move |(x, y)| Cross::new((x + 9, y), 4, color.stroke_width(2)));
+                } else {
+                    drawn
+                        .label(s.name.as_str())
+                        .legend(move |(x, y)| Circle::new((x + 9, y), 4, color.stroke_width(2)));
+                }
+            }
+            continue;
         }
         if matches!(s.style, Style::Points | Style::LinePoints) || s.points.len() == 1 {
             let r = s.radius;
@@ -376,16 +482,30 @@ where
         // colour bar right of the plot area
         let bx = ax.1 + 14;
         let (top, bottom) = ay;
-        let steps = 64;
-        for k in 0..steps {
-            let t = k as f64 / f64::from(steps - 1);
-            let ya = bottom - ((bottom - top) as f64 * (k as f64 / f64::from(steps))) as i32;
-            let yb = bottom - ((bottom - top) as f64 * ((k + 1) as f64 / f64::from(steps))) as i32;
-            area.draw(&Rectangle::new([(bx, yb), (bx + 14, ya)], rgb(viridis(t)).filled())).map_err(err)?;
-        }
         let style = (FONT, 12).into_font().color(&BLACK);
-        area.draw(&Text::new(format!("{hi:.3}"), (bx + 16, top), style.clone())).map_err(err)?;
-        area.draw(&Text::new(format!("{lo:.3}"), (bx + 16, bottom - 12), style.clone())).map_err(err)?;
+        if let Palette::Classes(classes) = &p.palette {
+            // one swatch per class with its name, top down
+            for (k, (name, c)) in classes.iter().enumerate() {
+                let y = top + 20 * k as i32;
+                area.draw(&Rectangle::new([(bx, y), (bx + 14, y + 14)], rgb(*c).filled())).map_err(err)?;
+                area.draw(&Text::new(name.clone(), (bx + 18, y), style.clone())).map_err(err)?;
+            }
+        } else {
+            let (slo, shi) = match p.palette {
+                Palette::Diverging => (-lo.abs().max(hi.abs()), lo.abs().max(hi.abs())),
+                _ => (*lo, *hi),
+            };
+            let steps = 64;
+            for k in 0..steps {
+                let t = k as f64 / f64::from(steps - 1);
+                let ya = bottom - ((bottom - top) as f64 * (k as f64 / f64::from(steps))) as i32;
+                let yb = bottom - ((bottom - top) as f64 * ((k + 1) as f64 / f64::from(steps))) as i32;
+                let col = p.palette.color(slo + t * (shi - slo), slo, shi);
+                area.draw(&Rectangle::new([(bx, yb), (bx + 14, ya)], rgb(col).filled())).map_err(err)?;
+            }
+            area.draw(&Text::new(format!("{shi:.3}"), (bx + 16, top), style.clone())).map_err(err)?;
+            area.draw(&Text::new(format!("{slo:.3}"), (bx + 16, bottom - 12), style.clone())).map_err(err)?;
+        }
         area.draw(&Text::new(label.clone(), (bx - 4, top - 16), style)).map_err(err)?;
     }
     Ok(Layout { px_x: (px.start, px.end), px_y: (py.start, py.end), x_range: p.x_range, y_range: (y0, y1) })

@@ -1,0 +1,53 @@
+//! The published message schemas of each recording schema version, by topic.
+//!
+//! A recording is checked against the schemas of the version its `gearsfd` metadata record names: version 3
+//! (current) against `schemas/` of this build (`gearsfd::record::TOPICS`), version 2 against
+//! `tools/analyze/schemas/v2/` (the schemas of the last commit that wrote version 2, verbatim), version 1
+//! against `tools/analyze/schemas/v1/` (those of the last commit that wrote version 1; only three
+//! descriptions were shortened, which changes no rule). Version 3 only adds (`/map`, the optional `chain`
+//! of `/case` and `/sweep`), so the current structs read version 2 in full. The Python validator
+//! (`tools/python/validate_recording.py`) selects the same files.
+
+/// (topic, schema name, schema text) of every topic of a version.
+pub type SchemaSet = &'static [(&'static str, &'static str, &'static str)];
+
+/// The version-1 schemas (no `/failure` topic).
+pub const V1: [(&str, &str, &str); 8] = [
+    ("/case", "gearsfd.Case", include_str!("../schemas/v1/case.json")),
+    ("/state", "gearsfd.StateBlock", include_str!("../schemas/v1/state_block.json")),
+    ("/poincare", "gearsfd.PoincareSet", include_str!("../schemas/v1/poincare.json")),
+    ("/sfd/pressure", "gearsfd.SfdPressure", include_str!("../schemas/v1/sfd_pressure.json")),
+    ("/stability/floquet", "gearsfd.FloquetResult", include_str!("../schemas/v1/floquet.json")),
+    ("/stability/lyapunov", "gearsfd.LyapunovResult", include_str!("../schemas/v1/lyapunov.json")),
+    ("/summary", "gearsfd.CaseSummary", include_str!("../schemas/v1/summary.json")),
+    ("/sweep", "gearsfd.SweepResult", include_str!("../schemas/v1/sweep.json")),
+];
+
+/// The version-2 schemas (`/failure`, no `/map`).
+pub const V2: [(&str, &str, &str); 9] = [
+    ("/case", "gearsfd.Case", include_str!("../schemas/v2/case.json")),
+    ("/state", "gearsfd.StateBlock", include_str!("../schemas/v2/state_block.json")),
+    ("/poincare", "gearsfd.PoincareSet", include_str!("../schemas/v2/poincare.json")),
+    ("/sfd/pressure", "gearsfd.SfdPressure", include_str!("../schemas/v2/sfd_pressure.json")),
+    ("/stability/floquet", "gearsfd.FloquetResult", include_str!("../schemas/v2/floquet.json")),
+    ("/stability/lyapunov", "gearsfd.LyapunovResult", include_str!("../schemas/v2/lyapunov.json")),
+    ("/summary", "gearsfd.CaseSummary", include_str!("../schemas/v2/summary.json")),
+    ("/sweep", "gearsfd.SweepResult", include_str!("../schemas/v2/sweep.json")),
+    ("/failure", "gearsfd.CaseFailure", include_str!("../schemas/v2/failure.json")),
+];
+
+/// The schemas of recording schema version `version`, if this build knows it.
+pub fn for_version(version: &str) -> Option<SchemaSet> {
+    match version {
+        "1" => Some(&V1),
+        "2" => Some(&V2),
+        v if v == gearsfd::record::SCHEMA_VERSION => Some(&gearsfd::record::TOPICS),
+        _ => None,
+    }
+}
+
+/// Whether `version` is an older schema version whose messages the current structs read only partly
+/// (version 1: its `/sweep` has another shape).
+pub fn is_v1(version: Option<&str>) -> bool {
+    version == Some("1")
+}
