@@ -27,22 +27,24 @@ pub enum Index {
 pub enum Data {
     /// One scalar per row (`Scalars`, sent in bulk as a column of unit batches).
     Scalars(Vec<f64>),
-    /// Name and colour of the series at this entity (`SeriesLines`, plus `SeriesPoints` with
-    /// `markers`), static.
+    /// Name and colour of the series at this entity, static: `SeriesLines` for a line,
+    /// `SeriesPoints` for markers, both for [`SeriesKind::LinesAndMarkers`].
     SeriesStyle {
         /// Series name shown in the legend.
         name: String,
         /// Line / marker colour.
         color: Rgba,
-        /// Also draw a marker at every value (needed where a series may have one point only).
-        markers: bool,
+        /// How the values are drawn.
+        kind: SeriesKind,
     },
     /// Polylines (`LineStrips2D`).
     LineStrips2D {
         /// The strips, each a list of (x, y).
         strips: Vec<Vec<[f32; 2]>>,
-        /// Colour of every strip.
-        color: Rgba,
+        /// One colour for every strip, or one per strip.
+        colors: Vec<Rgba>,
+        /// No labels, or one per strip (drawn by the viewer next to the strip).
+        labels: Vec<String>,
         /// Line radius in UI points.
         radius_ui: f32,
     },
@@ -50,8 +52,10 @@ pub enum Data {
     Points2D {
         /// Positions (x, y).
         positions: Vec<[f32; 2]>,
-        /// Colour of every point.
-        color: Rgba,
+        /// One colour for every point, or one per point.
+        colors: Vec<Rgba>,
+        /// No labels, or one per point.
+        labels: Vec<String>,
         /// Point radius in UI points.
         radius_ui: f32,
     },
@@ -68,6 +72,17 @@ pub enum Data {
     },
     /// A markdown document (`TextDocument`).
     TextDocument(String),
+}
+
+/// How a series is drawn in a time-series view.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SeriesKind {
+    /// A line through the values (dense histories).
+    Lines,
+    /// A line with a marker at every value (sweep series, where a series may have one value only).
+    LinesAndMarkers,
+    /// Markers only (values that are not a curve: events, non-periodic points).
+    Markers,
 }
 
 /// One unit of the mapping: an entity path, its timeline values and its component arrays.

@@ -272,11 +272,11 @@ fn run(cli: &Cli) -> Result<Outcome, Failure> {
         (rec, format!("spawned viewer at {url}"))
     };
 
-    let mut groups: Vec<(String, String)> =
-        views.iter().map(|v| (v.damper.clone(), v.direction.clone())).collect();
-    groups.sort();
-    groups.dedup();
-    sink::send_blueprint(&rec, &sink::blueprint(chosen.first().copied(), &groups, views.len() > 1))
+    let info_items = mapping::map_recording_info(&reader, &views)?;
+    let sweep_documents: Vec<String> =
+        info_items.iter().filter(|i| i.path.starts_with("sweep_results/")).map(|i| i.path.clone()).collect();
+    let first = chosen.iter().min_by_key(|v| v.info.case_id).copied();
+    sink::send_blueprint(&rec, &sink::blueprint(&sink::Layout::new(first, &views, sweep_documents)))
         .context("cannot send the blueprint")?;
 
     // Work units for the progress: JSON bytes of the chosen cases, plus the sweep level.
@@ -296,7 +296,7 @@ fn run(cli: &Cli) -> Result<Outcome, Failure> {
         }
         Ok(())
     };
-    send_all(mapping::map_recording_info(&reader, &views)?)?;
+    send_all(info_items)?;
     let mut cases_done = 0;
     for view in &chosen {
         if interrupted.load(Ordering::SeqCst) {

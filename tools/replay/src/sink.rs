@@ -12,7 +12,7 @@ use rerun::blueprint::{
 };
 use rerun::{AsComponents, RecordingStream, RecordingStreamError, TimeColumn};
 
-use crate::items::{Data, Index, Item, Rgba, SIM_TIME, SPEED_RPM};
+use crate::items::{Data, Index, Item, Rgba, SIM_TIME, SPEED_RPM, SeriesKind};
 use crate::mapping::{CaseView, case_prefix};
 
 /// The gears drawn in the default layout: (entity name, view title).
@@ -117,30 +117,41 @@ fn send_inner(rec: &RecordingStream, item: &Item) -> Result<(), Inner> {
 /// A static item as one row of components.
 fn archetype(data: &Data) -> Result<Vec<Box<dyn AsComponents>>, Inner> {
     Ok(match data {
-        Data::SeriesStyle { name, color: c, markers } => {
-            let mut out: Vec<Box<dyn AsComponents>> = vec![Box::new(
-                rerun::SeriesLines::new().with_names([name.as_str()]).with_colors([color(*c)]),
-            )];
-            if *markers {
+        Data::SeriesStyle { name, color: c, kind } => {
+            let mut out: Vec<Box<dyn AsComponents>> = Vec::new();
+            if *kind != SeriesKind::Markers {
+                out.push(Box::new(
+                    rerun::SeriesLines::new().with_names([name.as_str()]).with_colors([color(*c)]),
+                ));
+            }
+            if *kind != SeriesKind::Lines {
                 out.push(Box::new(
                     rerun::SeriesPoints::new()
                         .with_names([name.as_str()])
                         .with_colors([color(*c)])
-                        .with_marker_sizes([3.0]),
+                        .with_marker_sizes([if *kind == SeriesKind::Markers { 4.5 } else { 3.0 }]),
                 ));
             }
             out
         }
-        Data::LineStrips2D { strips, color: c, radius_ui } => vec![Box::new(
-            rerun::LineStrips2D::new(strips.iter().map(|s| s.iter().copied()))
-                .with_colors([color(*c)])
-                .with_radii([rerun::Radius::new_ui_points(*radius_ui)]),
-        )],
-        Data::Points2D { positions, color: c, radius_ui } => vec![Box::new(
-            rerun::Points2D::new(positions.iter().copied())
-                .with_colors([color(*c)])
-                .with_radii([rerun::Radius::new_ui_points(*radius_ui)]),
-        )],
+        Data::LineStrips2D { strips, colors, labels, radius_ui } => {
+            let mut a = rerun::LineStrips2D::new(strips.iter().map(|s| s.iter().copied()))
+                .with_colors(colors.iter().map(|c| color(*c)))
+                .with_radii([rerun::Radius::new_ui_points(*radius_ui)]);
+            if !labels.is_empty() {
+                a = a.with_labels(labels.iter().map(String::as_str)).with_show_labels(true);
+            }
+            vec![Box::new(a)]
+        }
+        Data::Points2D { positions, colors, labels, radius_ui } => {
+            let mut a = rerun::Points2D::new(positions.iter().copied())
+                .with_colors(colors.iter().map(|c| color(*c)))
+                .with_radii([rerun::Radius::new_ui_points(*radius_ui)]);
+            if !labels.is_empty() {
+                a = a.with_labels(labels.iter().map(String::as_str)).with_show_labels(true);
+            }
+            vec![Box::new(a)]
+        }
         Data::TextDocument(md) => {
             vec![Box::new(rerun::TextDocument::from_markdown(md.as_str()))]
         }
@@ -150,19 +161,74 @@ fn archetype(data: &Data) -> Result<Vec<Box<dyn AsComponents>>, Inner> {
     })
 }
 
-/// The default layout. Top: the first replayed case — state time series, orbits, Poincaré
-/// section, Floquet multipliers, the two pressure fields, and its summary beside the recording's
-/// config. Bottom, for files with more than one case: the sweep plots, one tab per damper and
-/// direction (bifurcation diagram, λ1, max|μ|, PPV, film and transmitted force against speed).
-/// The blueprint and selection panels start collapsed to leave the room to the plots.
-pub fn blueprint(first_case: Option<&CaseView>, groups: &[(String, String)], multi_case: bool) -> Blueprint {
+/// What the default layout shows.
+#[derive(Debug, Clone, Default)]
+pub struct Layout<'a> {
+    /// The case of the top row (the first replayed case).
+    pub first_case: Option<&'a CaseView>,
+    /// The (damper, direction) groups of the sweep plots, in tab order.
+    pub groups: Vec<(String, String)>,
+    /// More than one case in the file: the sweep plots, on the `speed_rpm` timeline.
+    pub multi_case: bool,
+    /// Entity paths of the `/sweep` documents (`sweep_results/{label}`).
+    pub sweep_documents: Vec<String>,
+    /// The file has failed points (`recording/failures`).
+    pub failures: bool,
+}
+
+impl<'a> Layout<'a> {
+    /// The layout of a replay: `first_case` on top; the sweep groups of all `views`, ordered by
+    /// damper (`sfd`, `linear`, `none`, others) and direction (`forward`, `backward`, `none`).
+    pub fn new(first_case: Option<&'a CaseView>, views: &[CaseView], sweep_documents: Vec<String>) -> Self {
+        let rank = |s: &str, order: &[&str]| order.iter().position(|o| *o == s).unwrap_or(order.len());
+        let mut groups: Vec<(String, String)> =
+            views.iter().map(|v| (v.damper.clone(), v.direction.clone())).collect();
+        groups.sort_by(|a, b| {
+            (rank(&a.0, &["sfd", "linear", "none"]), &a.0, rank(&a.1, &["forward", "backward", "none"]))
+                .cmp(&(rank(&b.0, &["sfd", "linear", "none"]), &b.0, rank(&b.1, &["forward", "backward", "none"])))
+        });
+        groups.dedup();
+        Layout {
+            first_case,
+            groups,
+            multi_case: views.len() > 1,
+            sweep_documents,
+            failures: views.iter().any(|v| v.failure.is_some()),
+        }
+    }
+}
+
+/// The default layout. Top: the first replayed case — state time series, orbits with their
+/// Poincaré points, Floquet multipliers, the two pressure fields, and its summary beside the
+/// recording's config. For files with more than one case the top row gives its first column to
+/// the sweep documents (the time series, on `sim_time`, move to tabs behind them) and the bottom
+/// row holds the sweep plots, one tab per damper and direction: the bifurcation diagram with the
+/// `/sweep` marks, λ1 with its ±2·spread band, max|μ|, PPV, transmitted and film force, film
+/// eccentricity against speed. The blueprint and selection panels start collapsed to leave the
+/// room to the plots.
+pub fn blueprint(layout: &Layout<'_>) -> Blueprint {
+    let multi_case = layout.multi_case;
     let mut rows: Vec<ContainerLike> = Vec::new();
-    if let Some(v) = first_case {
+    if let Some(v) = layout.first_case {
         let p = case_prefix(v.info.case_id);
-        let series = Vertical::new([
-            TimeSeriesView::new("displacement (µm)").with_origin(format!("{p}/displacement_um")).into(),
-            TimeSeriesView::new("mesh deflection (µm)").with_origin(format!("{p}/mesh_um")).into(),
-        ]);
+        let displacement =
+            TimeSeriesView::new("displacement (µm)").with_origin(format!("{p}/displacement_um")).into();
+        let mesh = TimeSeriesView::new("mesh deflection (µm)").with_origin(format!("{p}/mesh_um")).into();
+        let series: ContainerLike = if multi_case {
+            let mut tabs: Vec<ContainerLike> = layout
+                .sweep_documents
+                .iter()
+                .map(|d| {
+                    TextDocumentView::new(d.trim_start_matches("sweep_results/").replace('_', " "))
+                        .with_origin(d.clone())
+                        .into()
+                })
+                .collect();
+            tabs.extend([displacement, mesh]);
+            Tabs::new(tabs).into()
+        } else {
+            Vertical::new([displacement, mesh]).into()
+        };
         // One view per gear: its orbit with its Poincaré points on top (the gears' static
         // deflections differ by tens of µm, so a shared view would shrink each orbit to a dash).
         let gears: Vec<ContainerLike> = GEAR_VIEWS
@@ -177,10 +243,15 @@ pub fn blueprint(first_case: Option<&CaseView>, groups: &[(String, String)], mul
                     .into()
             })
             .collect();
-        let planes = Vertical::new([
-            Horizontal::new(gears).into(),
+        let floquet: ContainerLike =
+            Spatial2DView::new("Floquet multipliers").with_origin(format!("{p}/floquet")).into();
+        // A study records pressure fields only at `--pressure-at` speeds, on `sim_time`: its
+        // layout gives their place to the multipliers.
+        let lower: ContainerLike = if multi_case {
+            floquet
+        } else {
             Horizontal::new([
-                Spatial2DView::new("Floquet multipliers").with_origin(format!("{p}/floquet")).into(),
+                floquet,
                 Vertical::new([
                     Spatial2DView::new("SFD 1 pressure (kPa), Θ →, z ↓")
                         .with_origin(format!("{p}/sfd/damper1/pressure_kpa"))
@@ -191,9 +262,10 @@ pub fn blueprint(first_case: Option<&CaseView>, groups: &[(String, String)], mul
                 ])
                 .into(),
             ])
-            .into(),
-        ]);
-        let text = Tabs::new([
+            .into()
+        };
+        let planes = Vertical::new([Horizontal::new(gears).into(), lower]);
+        let mut text: Vec<ContainerLike> = vec![
             TextDocumentView::new(format!(
                 "case {} · {} rpm · {} · {}",
                 v.info.case_id, v.info.speed_rpm, v.damper, v.direction
@@ -201,34 +273,51 @@ pub fn blueprint(first_case: Option<&CaseView>, groups: &[(String, String)], mul
             .with_origin(format!("{p}/summary"))
             .into(),
             TextDocumentView::new("recording").with_origin("recording/config").into(),
-        ]);
+        ];
+        if layout.failures {
+            text.push(TextDocumentView::new("failed points").with_origin("recording/failures").into());
+        }
         rows.push(
-            Horizontal::new([series.into(), planes.into(), text.into()])
-                .with_column_shares([2.0, 2.0, 1.0])
+            Horizontal::new([series, planes.into(), Tabs::new(text).into()])
+                .with_column_shares(if multi_case { [1.5, 2.0, 1.0] } else { [2.0, 2.0, 1.0] })
                 .into(),
         );
     }
     let mut sweeps: Vec<ContainerLike> = Vec::new();
-    for (damper, direction) in groups {
+    for (damper, direction) in &layout.groups {
         let b = format!("sweep/{damper}/{direction}");
+        let column = |views: [ContainerLike; 2]| -> ContainerLike { Vertical::new(views).into() };
         let sweep = Horizontal::new([
             Spatial2DView::new(format!("bifurcation {damper} {direction}: x1 (µm) vs speed (krpm)"))
                 .with_origin(format!("{b}/bifurcation_x1_um_vs_krpm"))
                 .into(),
-            TimeSeriesView::new("λ1 (1/s)").with_origin(format!("{b}/lambda1_1_s")).into(),
-            TimeSeriesView::new("max |μ|").with_origin(format!("{b}/max_modulus")).into(),
-            TimeSeriesView::new("PPV (µm)").with_origin(format!("{b}/ppv_um")).into(),
-            TimeSeriesView::new("film force peak (N)").with_origin(format!("{b}/film_force_peak_n")).into(),
-            TimeSeriesView::new("transmitted force (N)")
-                .with_origin(format!("{b}/transmitted_force_n"))
-                .into(),
-        ]);
+            column([
+                TimeSeriesView::new("λ1 ± 2·spread (1/s)").with_origin(format!("{b}/lambda1_1_s")).into(),
+                TimeSeriesView::new("max |μ|").with_origin(format!("{b}/max_modulus")).into(),
+            ]),
+            column([
+                TimeSeriesView::new("PPV (µm)").with_origin(format!("{b}/ppv_um")).into(),
+                TimeSeriesView::new("transmitted force, max |F| (N)")
+                    .with_origin(format!("{b}/transmitted_force_n"))
+                    .with_contents(
+                        ["support_1", "support_2", "gear4_bearing"].map(|s| format!("$origin/{s}/max")),
+                    )
+                    .into(),
+            ]),
+            column([
+                TimeSeriesView::new("film force, max |F| (N)").with_origin(format!("{b}/film_force_peak_n")).into(),
+                TimeSeriesView::new("film eccentricity, max ε")
+                    .with_origin(format!("{b}/film_eccentricity_max"))
+                    .into(),
+            ]),
+        ])
+        .with_column_shares([2.0, 1.0, 1.0, 1.0]);
         sweeps.push(sweep.with_name(format!("sweep {damper} {direction}")).into());
     }
     if multi_case && !sweeps.is_empty() {
         rows.push(Tabs::new(sweeps).into());
     }
-    let shares: Vec<f32> = if rows.len() == 2 { vec![2.0, 1.0] } else { vec![1.0; rows.len()] };
+    let shares: Vec<f32> = if rows.len() == 2 { vec![1.0, 1.3] } else { vec![1.0; rows.len()] };
     // Sweeps open on their speed axis, a single run on simulated time: time series views plot
     // against the active timeline.
     let timeline = if multi_case { SPEED_RPM } else { SIM_TIME };

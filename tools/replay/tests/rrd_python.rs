@@ -39,7 +39,7 @@ fn reference_rrd_verifies_with_every_entity_and_row_count() {
     let out = replay(&[support::reference().to_str().unwrap(), "--save", rrd.to_str().unwrap(), "--quiet"]);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     let stdout = verify_and_check(&rrd, &manifest("tests/reference-entities.tsv"));
-    assert!(stdout.ends_with("rrd check: 65 passed, 0 failed\n"), "{stdout}");
+    assert!(stdout.ends_with("rrd check: 96 passed, 0 failed\n"), "{stdout}");
 }
 
 /// `--connect` streams to a running Rerun server: `rerun --test-receive` (127.0.0.1 only) takes
@@ -95,26 +95,57 @@ fn connect_streams_to_a_running_viewer() {
     assert!(received > 100, "{received} messages: {log}");
 }
 
+/// Replay `mcap` whole to an .rrd and check it against the mapping's own list of entities and
+/// rows; returns the number of entities.
+fn replay_and_check(mcap: &Path, name: &str) -> usize {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let reader = Reader::open(mcap).unwrap();
+    let ids: Vec<u32> = case_views(&reader).unwrap().iter().map(|v| v.info.case_id).collect();
+    let rows = rows_per_path(&map_recording(&reader, &ids).unwrap());
+    let tsv = dir.join(format!("{name}-entities.tsv"));
+    std::fs::write(&tsv, rows.iter().map(|(p, n)| format!("{p}\t{n}\n")).collect::<String>()).unwrap();
+
+    let rrd = dir.join(format!("{name}.rrd"));
+    let out = replay(&[mcap.to_str().unwrap(), "--save", rrd.to_str().unwrap(), "--quiet"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let n_rows: usize = rows.values().sum();
+    assert!(
+        text(&out.stdout).contains(&format!("replayed {} of {} cases ({} entities, {n_rows} rows)", ids.len(), ids.len(), rows.len())),
+        "{}",
+        text(&out.stdout)
+    );
+    let stdout = verify_and_check(&rrd, &tsv);
+    assert!(stdout.ends_with(&format!("rrd check: {} passed, 0 failed\n", rows.len())), "{stdout}");
+    rows.len()
+}
+
 #[test]
 fn study_rrd_verifies_with_every_entity_and_row_count() {
     if tools::require("GEARSFD_SKIP_RERUN_SDK", tools::rerun_sdk()).is_err() {
         return;
     }
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
-    let (mcap, cases) = support::default_study(dir, "rrd-study.mcap");
-    // Expected entities: the mapping's own list for the whole file.
-    let reader = Reader::open(&mcap).unwrap();
-    let ids: Vec<u32> = case_views(&reader).unwrap().iter().map(|v| v.info.case_id).collect();
-    assert_eq!(ids.len(), cases.len());
-    let rows = rows_per_path(&map_recording(&reader, &ids).unwrap());
-    let tsv = dir.join("rrd-study-entities.tsv");
-    std::fs::write(&tsv, rows.iter().map(|(p, n)| format!("{p}\t{n}\n")).collect::<String>()).unwrap();
+    let (mcap, cases) = support::default_study(Path::new(env!("CARGO_TARGET_TMPDIR")), "rrd-study.mcap");
+    assert_eq!(cases.len(), 12);
+    // 380 case entities (one failed point), 148 sweep-level, 4 recording-level (tests/mapping.rs
+    // counts them).
+    assert_eq!(replay_and_check(&mcap, "rrd-study"), 380 + 148 + 4);
+}
 
-    let rrd = dir.join("rrd-study.rrd");
-    let out = replay(&[mcap.to_str().unwrap(), "--save", rrd.to_str().unwrap(), "--quiet"]);
-    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
-    let stdout = verify_and_check(&rrd, &tsv);
-    // 6 cases with film (37 entities), 6 without (27), 24 sweep-level, 3 recording-level.
-    assert_eq!(rows.len(), 6 * 37 + 6 * 27 + 24 + 3);
-    assert!(stdout.ends_with(&format!("rrd check: {} passed, 0 failed\n", rows.len())), "{stdout}");
+/// A real small study (20 points computed by the library), in completion order in the file.
+#[test]
+fn real_study_rrd_verifies_with_every_entity_and_row_count() {
+    if tools::require("GEARSFD_SKIP_RERUN_SDK", tools::rerun_sdk()).is_err() {
+        return;
+    }
+    let n = replay_and_check(&support::real_study(), "rrd-real-study");
+    assert!(n > 20 * 50, "{n} entities");
+}
+
+/// The schema-1 reference run still replays to a valid .rrd.
+#[test]
+fn schema_1_reference_rrd_verifies() {
+    if tools::require("GEARSFD_SKIP_RERUN_SDK", tools::rerun_sdk()).is_err() {
+        return;
+    }
+    assert_eq!(replay_and_check(&support::reference_v1(), "rrd-reference-v1"), 64);
 }

@@ -1,7 +1,8 @@
-//! Seen in the real viewer: the replayed reference run, served by `rerun --serve-web` (Python
-//! rerun-sdk 0.36.3, bound to 127.0.0.1) and drawn by the official web viewer in headless
-//! Chromium (tools/browser/screenshot.mjs). The screenshot must show the plots: coloured series,
-//! orbit and pressure pixels in the regions of their views, which a blank or error page lacks.
+//! Seen in the real viewer: the replayed reference run and a real small study, served by `rerun
+//! --serve-web` (Python rerun-sdk 0.36.3, bound to 127.0.0.1) and drawn by the official web
+//! viewer in headless Chromium (tools/browser/screenshot.mjs). The screenshots must show the
+//! plots: coloured series, orbit, pressure and bifurcation-diagram pixels in the regions of their
+//! views, which a blank or error page lacks.
 //! Fails without rerun-sdk, Chromium or the npm harness unless `GEARSFD_SKIP_RERUN_SDK=1` /
 //! `GEARSFD_SKIP_CHROMIUM=1`.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
@@ -102,6 +103,10 @@ const REGIONS: [(&str, [f64; 4], f64); 5] = [
     ("pressure fields", [0.60, 0.48, 0.80, 0.83], 0.10),
 ];
 
+/// Regions of the study layout's sweep plots (the bottom row, first tab: SFD forward) and the
+/// least share of saturated pixels each must have (placeholder until measured).
+const STUDY_REGIONS: [(&str, [f64; 4], f64); 1] = [("bifurcation diagram", [0.0, 0.5, 0.4, 1.0], 0.001)];
+
 /// Share of pixels in a region near the top of the viridis colormap (yellow, #fde725): the
 /// pressure fields are drawn over their own range, so each reaches it.
 fn viridis_top_share(img: &Image, region: [f64; 4]) -> f64 {
@@ -118,24 +123,28 @@ fn viridis_top_share(img: &Image, region: [f64; 4]) -> f64 {
     hit as f64 / n as f64
 }
 
-#[test]
-fn web_viewer_draws_the_replayed_reference_run() {
-    if tools::require("GEARSFD_SKIP_RERUN_SDK", tools::rerun_sdk()).is_err() {
-        return;
-    }
-    let Ok(chromium) = tools::require_value("GEARSFD_SKIP_CHROMIUM", tools::chromium()) else {
-        return;
-    };
-    let Ok(harness) = tools::require_value("GEARSFD_SKIP_CHROMIUM", tools::browser_harness()) else {
-        return;
-    };
+/// The tools, or `None` when one is missing and its skip variable is set.
+fn tools_present() -> Option<(String, PathBuf)> {
+    tools::require("GEARSFD_SKIP_RERUN_SDK", tools::rerun_sdk()).ok()?;
+    let chromium = tools::require_value("GEARSFD_SKIP_CHROMIUM", tools::chromium()).ok()?;
+    let harness = tools::require_value("GEARSFD_SKIP_CHROMIUM", tools::browser_harness()).ok()?;
+    Some((chromium, harness))
+}
+
+/// One browser at a time: the two screenshots would share the 2 cores' software rendering.
+static BROWSER: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// Replay `mcap` to `{name}.rrd`, serve it with `rerun --serve-web` on 127.0.0.1, and take the
+/// web viewer's screenshot `{name}.png` after [`WAIT_MS`].
+fn screenshot(mcap: &Path, name: &str, chromium: &str, harness: &Path) -> (PathBuf, Image) {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
-    let rrd = dir.join("web-reference.rrd");
-    let out = replay(&[support::reference().to_str().unwrap(), "--save", rrd.to_str().unwrap(), "--quiet"]);
+    let rrd = dir.join(format!("{name}.rrd"));
+    let out = replay(&[mcap.to_str().unwrap(), "--save", rrd.to_str().unwrap(), "--quiet"]);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
 
+    let _one = BROWSER.lock().unwrap_or_else(|e| e.into_inner());
     let (grpc, web) = (free_port(), free_port());
-    let log = std::fs::File::create(dir.join("web-server.log")).unwrap();
+    let log = std::fs::File::create(dir.join(format!("{name}-server.log"))).unwrap();
     let _server = Server(
         Command::new(rerun_cli())
             .args(["--serve-web", "--bind", "127.0.0.1", "--port", &grpc.to_string()])
@@ -155,7 +164,7 @@ fn web_viewer_draws_the_replayed_reference_run() {
         std::thread::sleep(Duration::from_millis(200));
     }
 
-    let png = dir.join("web-reference.png");
+    let png = dir.join(format!("{name}.png"));
     let _ = std::fs::remove_file(&png);
     let url = format!("http://127.0.0.1:{web}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{grpc}%2Fproxy");
     let out = Command::new("node")
@@ -170,7 +179,7 @@ fn web_viewer_draws_the_replayed_reference_run() {
             "--height",
             &VIEWPORT.1.to_string(),
         ])
-        .args(["--chromium", &chromium])
+        .args(["--chromium", chromium])
         .output()
         .unwrap();
     assert!(out.status.success(), "screenshot failed: {}{}", text(&out.stdout), text(&out.stderr));
@@ -180,18 +189,36 @@ fn web_viewer_draws_the_replayed_reference_run() {
     assert_eq!((img.width, img.height), VIEWPORT);
     let colours = distinct_colours(&img);
     assert!(colours > 2000, "{colours} distinct colours in {}: a blank or error page?", png.display());
-    let yellow = viridis_top_share(&img, REGIONS[4].1);
-    eprintln!("pressure fields: {:.2} % pixels at the top of the colormap", 100.0 * yellow);
-    assert!(yellow >= 0.005, "pressure fields: {:.3} % yellow pixels, expected ≥ 0.5 %", 100.0 * yellow);
-    for (view, region, least) in REGIONS {
-        let share = saturated_share(&img, region);
+    (png, img)
+}
+
+fn check_regions(img: &Image, png: &Path, regions: &[(&str, [f64; 4], f64)]) {
+    for (view, region, least) in regions {
+        let share = saturated_share(img, *region);
         eprintln!("{view}: {:.2} % saturated pixels", 100.0 * share);
         assert!(
-            share >= least,
+            share >= *least,
             "{view}: {:.3} % saturated pixels, expected ≥ {:.3} % (see {})",
             100.0 * share,
             100.0 * least,
             png.display()
         );
     }
+}
+
+#[test]
+fn web_viewer_draws_the_replayed_reference_run() {
+    let Some((chromium, harness)) = tools_present() else { return };
+    let (png, img) = screenshot(&support::reference(), "web-reference", &chromium, &harness);
+    let yellow = viridis_top_share(&img, REGIONS[4].1);
+    eprintln!("pressure fields: {:.2} % pixels at the top of the colormap", 100.0 * yellow);
+    assert!(yellow >= 0.005, "pressure fields: {:.3} % yellow pixels, expected ≥ 0.5 %", 100.0 * yellow);
+    check_regions(&img, &png, &REGIONS);
+}
+
+#[test]
+fn web_viewer_draws_the_sweep_plots_of_a_study() {
+    let Some((chromium, harness)) = tools_present() else { return };
+    let (png, img) = screenshot(&support::real_study(), "web-study", &chromium, &harness);
+    check_regions(&img, &png, &STUDY_REGIONS);
 }

@@ -1,6 +1,8 @@
-//! A synthetic multi-case study recording written with `gearsfd::record::Writer`, with values
-//! chosen so that the tests can predict every mapped number. Not physics: a sine history, two
-//! Poincaré points at ±(speed in krpm) µm, a 3 × 2 pressure grid, fixed stability results.
+//! The recordings of the tests: a synthetic multi-case study (schema 2) written with
+//! `gearsfd::record::Writer`, with values chosen so that the tests can predict every mapped
+//! number (not physics: a sine history, two Poincaré points at ±(speed in krpm) µm, a 3 × 2
+//! pressure grid, fixed stability results, one failed point); a real small study computed by the
+//! library ([`real_study`]); the committed reference run (schema 2) and its schema-1 predecessor.
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
 #[cfg(test)]
@@ -9,11 +11,13 @@ pub mod tools;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use std::sync::OnceLock;
+
 use gearsfd::record::{
-    BifurcationEvent, BifurcationKind, BistableRange, BistableReason, CaseInfo, CaseSummary, CavitationModel,
-    Damper, DamperId, Direction, EventSource, FloquetResult, LyapunovResult, PoincareSet, RunInfo, STATE_DIM,
-    SfdPressure, StabilityChange, StateBlock, StateNames, StateRow, SweepDirection, SweepResult, Writer,
-    WriterOptions,
+    BifurcationEvent, BifurcationKind, BistableRange, BistableReason, CaseFailure, CaseInfo, CaseSummary,
+    CavitationModel, ClassRange, Damper, DamperId, Direction, EventSource, FailureKind, FloquetResult, Jump,
+    LyapunovResult, MotionClass, PoincareSet, RunInfo, STATE_DIM, SfdPressure, SpeedRange, StabilityChange,
+    StateBlock, StateNames, StateRow, SweepDirection, SweepMax, SweepResult, Writer, WriterOptions,
 };
 use serde_json::json;
 
@@ -75,16 +79,39 @@ pub fn state_row(t_s: f64, speed_rpm: f64) -> StateRow {
     row
 }
 
-/// Messages are built from their JSON (fields of schema 1 only), so that they also parse where
-/// a newer schema adds optional fields; `RunInfo` and `SweepResult` below are the two literals a
-/// schema change can break.
+/// Messages are built from their JSON, so that they also parse where a newer schema adds
+/// optional fields; `RunInfo` and `SweepResult` below are the two literals a schema change can
+/// break.
 fn from_json<T: serde::de::DeserializeOwned>(v: serde_json::Value) -> T {
     serde_json::from_value(v).unwrap()
 }
 
+/// The damper of a label, as the producer names it.
+pub fn damper_of(label: &str) -> &'static str {
+    match label {
+        "with_sfd" => "sfd",
+        "linear_damper" => "linear",
+        _ => "none",
+    }
+}
+
+/// Chain of a case: one per label and direction, in plan order; its point index is its place in
+/// the chain.
+fn chain_and_point(c: &Case) -> (u32, u32) {
+    let chain = c.id / 3;
+    (chain, c.id % 3)
+}
+
 pub fn case_info(c: &Case) -> CaseInfo {
     let f1 = c.speed_rpm / 60.0 * 25.0;
+    let (chain, point) = chain_and_point(c);
     from_json(json!({
+        "damper": damper_of(c.label),
+        "chain_index": chain,
+        "point_index": point,
+        "start": if point == 0 { "static" } else { "handover" },
+        "window_periods": 100,
+        "poincare_points": 2,
         "case_id": c.id,
         "label": c.label,
         "sweep_direction": c.direction,
@@ -133,31 +160,94 @@ pub fn ppv_x1(c: &Case) -> f64 {
     c.speed_rpm / 100.0 + if c.direction == SweepDirection::Backward { 1.0 } else { 0.0 }
 }
 
+/// Largest transmitted force at support k (0, 1, 2): (k + 1) · speed/10 N.
+pub fn support_max_n(c: &Case, k: usize) -> f64 {
+    (k as f64 + 1.0) * c.speed_rpm / 10.0
+}
+
+/// Cases with an attractor orbit (the others have a non-periodic steady state only): all but
+/// 6000 rpm backward.
+pub fn has_attractor(c: &Case) -> bool {
+    !(c.speed_rpm == 6000.0 && c.direction == SweepDirection::Backward)
+}
+
 fn summary(c: &Case) -> CaseSummary {
     let stats = json!({
         "mean_n": 1000.0, "max_n": 2000.0, "dynamic_factor": 2.0, "separated_fraction": 0.0,
-        "back_contact_fraction": 0.0
+        "back_contact_fraction": 0.0, "dte_ppv_um": 3.0, "impact_regime": "none"
     });
-    from_json(json!({
+    let support = |k: usize| {
+        json!({"mean_n": [10.0 * k as f64, -20.0], "ppv_n": [5.0, 6.0], "rms_dynamic_n": 7.0 + k as f64,
+               "max_n": support_max_n(c, k)})
+    };
+    let mut v = json!({
         "case_id": c.id,
         "ppv_um": BTreeMap::from([("x1_m", ppv_x1(c)), ("y1_m", 2.0)]),
-        "motion_class": "periodic",
-        "period_n": 1,
+        "ppv_recorded_um": BTreeMap::from([("x1_m", ppv_x1(c) - 0.5), ("y1_m", 1.5)]),
+        "motion_class": if has_attractor(c) { "periodic" } else { "quasi_periodic" },
         "lambda_max_1_s": lambda1(c),
         "mesh_force_stage1": stats,
         "mesh_force_stage2": stats,
-        "squeeze_reynolds_number": 10.0,
-        "steps": 1000
-    }))
+        "steps": 1000,
+        "window_periods": 100,
+        "transient": {"periods": 40, "duration_s": 0.04, "ended_by": "poincare_settled", "settled": true,
+                      "settle_period_n": 1, "extended_periods": 0},
+        "motion_reason": if has_attractor(c) { "stable_orbit" } else { "closed_curve" },
+        "clusters": if has_attractor(c) { 1 } else { 2 },
+        "support_force": [support(0), support(1), support(2)],
+        "end_state": [0.1; STATE_DIM]
+    });
+    if has_attractor(c) {
+        v["period_n"] = json!(1);
+    }
+    if c.label == "with_sfd" {
+        v["squeeze_reynolds_number"] = json!(10.0);
+        v["film"] = json!([
+            {"max_eccentricity_ratio": 0.3, "max_force_n": 800.0, "dissipated_power_w": 20.0},
+            {"max_eccentricity_ratio": 0.35, "max_force_n": 700.0, "dissipated_power_w": 21.0}
+        ]);
+    }
+    from_json(v)
 }
 
-/// Write the study at the tests' size; cases labelled `with_sfd` get pressure fields.
+fn floquet(c: &Case, role: &str, max_modulus: f64, periodic_orbit: bool) -> FloquetResult {
+    let mut v = json!({
+        "case_id": c.id,
+        "method": if role == "steady_state" { "steady_state" } else { "shooting" },
+        "period_n": 1,
+        "multipliers_re": [0.5, 0.5, -0.25],
+        "multipliers_im": [0.1, -0.1, 0.0],
+        "max_modulus": max_modulus,
+        "bifurcation": "none",
+        "seed_wording": "stable",
+        "orbit_residual": 1e-12,
+        "newton_iterations": 3,
+        "precision": 1e-9,
+        "role": role,
+        "periodic_orbit": periodic_orbit
+    });
+    if role == "family_end" {
+        v["at_speed_rpm"] = json!(c.speed_rpm - 500.0);
+    }
+    from_json(v)
+}
+
+/// The failed points of [`default_study`]: case 8 (without SFD, forward, 6000 rpm).
+pub const FAILED: [u32; 1] = [8];
+
+/// Write the study at the tests' size, no failed points; cases labelled `with_sfd` get
+/// pressure fields.
 pub fn write_study(path: &Path, cases: &[Case]) {
-    write_study_sized(path, cases, SMALL);
+    write_study_full(path, cases, SMALL, &[]);
 }
 
-/// Write the study with `size` samples and fields per case.
+/// Write the study with `size` samples and fields per case, no failed points.
 pub fn write_study_sized(path: &Path, cases: &[Case], size: Size) {
+    write_study_full(path, cases, size, &[]);
+}
+
+/// Write the study; the cases in `failed` have their `/case` and a `/failure` only.
+pub fn write_study_full(path: &Path, cases: &[Case], size: Size, failed: &[u32]) {
     let run = RunInfo {
         command_line: "gearsfd study --synthetic".to_owned(),
         config_toml: "[study]\nspeeds = \"synthetic\"\n".to_owned(),
@@ -169,6 +259,15 @@ pub fn write_study_sized(path: &Path, cases: &[Case], size: Size) {
     let mut w = Writer::create(path, &run, options).unwrap();
     for c in cases {
         w.write(&case_info(c)).unwrap();
+        if failed.contains(&c.id) {
+            w.write(&CaseFailure {
+                case_id: c.id,
+                kind: FailureKind::FilmEccentricityLimit,
+                message: format!("damper 1: eps = 0.96 exceeds sfd.eps_max = 0.95 at {} rpm", c.speed_rpm),
+            })
+            .unwrap();
+            continue;
+        }
         w.write(&StateBlock {
             case_id: c.id,
             t0_s: T0_S,
@@ -198,20 +297,17 @@ pub fn write_study_sized(path: &Path, cases: &[Case], size: Size) {
                 }
             }
         }
-        let floquet: FloquetResult = from_json(json!({
-            "case_id": c.id,
-            "method": "shooting",
-            "period_n": 1,
-            "multipliers_re": [0.5, 0.5, -0.25],
-            "multipliers_im": [0.1, -0.1, 0.0],
-            "max_modulus": 0.5f64.hypot(0.1),
-            "bifurcation": "none",
-            "seed_wording": "stable",
-            "orbit_residual": 1e-12,
-            "newton_iterations": 3,
-            "precision": 1e-9
-        }));
-        w.write(&floquet).unwrap();
+        // Attractor (where periodic), family, steady state; a family that ended before 4000 rpm
+        // forward.
+        let mu = 0.5f64.hypot(0.1);
+        if has_attractor(c) {
+            w.write(&floquet(c, "attractor", mu, true)).unwrap();
+        }
+        w.write(&floquet(c, "family", c.speed_rpm / 5000.0, true)).unwrap();
+        if c.speed_rpm == 4000.0 && c.direction == SweepDirection::Forward {
+            w.write(&floquet(c, "family_end", 1.0, true)).unwrap();
+        }
+        w.write(&floquet(c, "steady_state", mu + 0.01, has_attractor(c))).unwrap();
         let lyapunov: LyapunovResult = from_json(json!({
             "case_id": c.id,
             "exponents_1_s": [lambda1(c), -500.0],
@@ -221,6 +317,10 @@ pub fn write_study_sized(path: &Path, cases: &[Case], size: Size) {
             "settle_periods": 10,
             "accumulated_periods": 10,
             "convergence_1_s": 1.0,
+            "spread_1_s": [1.0, 2.0],
+            "pair_spread_1_s": 0.5,
+            "extensions": 0,
+            "from_orbit": true,
             "history": {
                 "time_s": [0.2, 0.3, 0.4],
                 "exponents_1_s": [[1.0, -400.0], [0.5, -450.0], [lambda1(c), -500.0]]
@@ -236,7 +336,11 @@ pub fn write_study_sized(path: &Path, cases: &[Case], size: Size) {
     };
     for label in labels {
         let of: Vec<&Case> = cases.iter().filter(|c| c.label == label).collect();
-        let damper = if label == "with_sfd" { Damper::Sfd } else { Damper::None };
+        let damper = match damper_of(label) {
+            "sfd" => Damper::Sfd,
+            "linear" => Damper::Linear,
+            _ => Damper::None,
+        };
         // case ids per speed of the grid, increasing
         let ids = |d: SweepDirection| {
             let mut v: Vec<&&Case> = of.iter().filter(|c| c.direction == d).collect();
@@ -249,36 +353,67 @@ pub fn write_study_sized(path: &Path, cases: &[Case], size: Size) {
             v.dedup();
             v
         };
+        let fwd = Direction::Forward;
+        let bwd = Direction::Backward;
         w.write(&SweepResult {
             damper,
             label: label.to_owned(),
             speeds_rpm: speeds,
             forward_case_ids: ids(SweepDirection::Forward),
             backward_case_ids: ids(SweepDirection::Backward),
-            failed_case_ids: vec![],
-            class_ranges: vec![],
-            chaotic_ranges: vec![],
+            failed_case_ids: of.iter().map(|c| c.id).filter(|id| failed.contains(id)).collect(),
+            class_ranges: vec![
+                ClassRange { direction: fwd, class: MotionClass::Periodic, period_n: Some(1), lo_rpm: 2000.0, hi_rpm: 6000.0 },
+                ClassRange { direction: bwd, class: MotionClass::Periodic, period_n: Some(1), lo_rpm: 2000.0, hi_rpm: 4000.0 },
+                ClassRange { direction: bwd, class: MotionClass::QuasiPeriodic, period_n: None, lo_rpm: 6000.0, hi_rpm: 6000.0 },
+            ],
+            chaotic_ranges: if label == "with_sfd" {
+                vec![]
+            } else {
+                vec![SpeedRange { direction: bwd, lo_rpm: 6000.0, hi_rpm: 6000.0 }]
+            },
             bistable_ranges: vec![BistableRange { lo_rpm: 3000.0, hi_rpm: 5000.0, reason: BistableReason::Orbit }],
-            jumps: vec![],
-            bifurcation_events: vec![BifurcationEvent {
-                direction: Direction::Forward,
-                speed_lo_rpm: 4000.0,
-                speed_hi_rpm: 6000.0,
-                bifurcation: BifurcationKind::PeriodDoubling,
-                change: StabilityChange::Loss,
-                source: EventSource::StabilityChange,
-                critical_multiplier: [-1.05, 0.0],
-                refined_speed_rpm: None,
-                refined_multiplier: None,
+            jumps: vec![Jump {
+                direction: bwd,
+                from_rpm: 6000.0,
+                to_rpm: 4000.0,
+                coordinate: "x1_m".to_owned(),
+                from_ppv_um: 61.0,
+                to_ppv_um: 41.0,
             }],
-            maxima: vec![],
+            bifurcation_events: vec![
+                BifurcationEvent {
+                    direction: fwd,
+                    speed_lo_rpm: 4000.0,
+                    speed_hi_rpm: 6000.0,
+                    bifurcation: BifurcationKind::PeriodDoubling,
+                    change: StabilityChange::Loss,
+                    source: EventSource::StabilityChange,
+                    critical_multiplier: [-1.05, 0.0],
+                    refined_speed_rpm: None,
+                    refined_multiplier: None,
+                },
+                BifurcationEvent {
+                    direction: bwd,
+                    speed_lo_rpm: 2000.0,
+                    speed_hi_rpm: 4000.0,
+                    bifurcation: BifurcationKind::NeimarkSacker,
+                    change: StabilityChange::Gain,
+                    source: EventSource::StabilityChange,
+                    critical_multiplier: [0.6, 0.9],
+                    refined_speed_rpm: Some(3210.4),
+                    refined_multiplier: Some([0.6, 0.8]),
+                },
+            ],
+            maxima: vec![SweepMax { quantity: "x1_m".to_owned(), direction: bwd, speed_rpm: 6000.0, value: 61.0 }],
         })
         .unwrap();
     }
     w.finish().unwrap();
 }
 
-/// The default synthetic study: `with_sfd` and `without_sfd`, forward and backward, 3 speeds.
+/// The default synthetic study: `with_sfd` and `without_sfd`, forward and backward, 3 speeds;
+/// the cases in [`FAILED`] failed.
 pub fn default_study(dir: &Path, name: &str) -> (PathBuf, Vec<Case>) {
     let cases = plan(
         &["with_sfd", "without_sfd"],
@@ -286,11 +421,71 @@ pub fn default_study(dir: &Path, name: &str) -> (PathBuf, Vec<Case>) {
         &[2000.0, 4000.0, 6000.0],
     );
     let path = dir.join(name);
-    write_study(&path, &cases);
+    write_study_full(&path, &cases, SMALL, &FAILED);
     (path, cases)
 }
 
-/// The committed reference recording.
+/// The committed reference recording (schema 2): `gearsfd run --rpm 8000 --periods 8
+/// --stability`.
 pub fn reference() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../recordings/reference/run-8000rpm.mcap")
+}
+
+/// The reference recording as the schema-1 producer wrote it (committed as a fixture: old runs
+/// stay readable).
+pub fn reference_v1() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/run-8000rpm-schema1.mcap")
+}
+
+/// Speeds of [`real_study`]: 6000 … 8000 rpm in steps of 500.
+pub const REAL_STUDY_RPM: (f64, f64, f64) = (6000.0, 8000.0, 500.0);
+
+/// A real small study computed by the library, once per test process: preset `rich` (the
+/// study's default), 6000 … 8000 rpm step 500, SFD and no damper, forward and backward (20
+/// points), with the short test settings of the core's study tests (100 window periods and
+/// stroboscopic points, 32 recorded periods, Lyapunov 50 + 50 periods, extended to at most 200).
+/// Without the SFD its backward sweep jumps at 7500 rpm and the two directions differ at
+/// 8000 rpm.
+pub fn real_study() -> PathBuf {
+    static PATH: OnceLock<PathBuf> = OnceLock::new();
+    PATH.get_or_init(|| {
+        use gearsfd::config::{DamperKind, RunConfig, SweepDirectionToml, presets};
+        use gearsfd::sweep::plan::{Plan, PlanKind, PointOptions};
+        use gearsfd::sweep::study::{StudyRequest, run_study};
+        let mut t = presets::toml("rich").unwrap();
+        (t.sweep.speed_min_rpm, t.sweep.speed_max_rpm, t.sweep.speed_step_rpm) = REAL_STUDY_RPM;
+        let dampers = [DamperKind::Sfd, DamperKind::None];
+        let directions = [SweepDirectionToml::Forward, SweepDirectionToml::Backward];
+        t.study.dampers = dampers.to_vec();
+        t.study.directions = directions.to_vec();
+        t.study.window_periods = 100;
+        t.study.poincare_points = 100;
+        t.study.recorded_periods = 32;
+        t.study.lyapunov_settle_periods = 50;
+        t.study.lyapunov_periods = 50;
+        t.study.lyapunov_max_periods = 200;
+        let cfg = RunConfig::from_toml(t).unwrap();
+        let points = PointOptions { history_periods: 2000, ..PointOptions::default() };
+        let plan = Plan::new(PlanKind::Study, &cfg, &dampers, &directions, points).unwrap();
+        let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("real-study-{}.mcap", std::process::id()));
+        let started = std::time::Instant::now();
+        let interrupt = gearsfd::case::Interrupt::never();
+        let result = run_study(StudyRequest {
+            cfg: &cfg,
+            preset: Some("rich".to_owned()),
+            command_line: "gearsfd study --rpm 6000:8000:500 (tools/replay tests, short settings)".to_owned(),
+            plan,
+            out: out.clone(),
+            force: true,
+            resume: None,
+            threads: 2,
+            on_point: &|| {},
+            interrupt: &interrupt,
+        })
+        .unwrap();
+        assert_eq!((result.computed, result.failed), (20, 0));
+        eprintln!("real study: 20 points in {:.1} s", started.elapsed().as_secs_f64());
+        out
+    })
+    .clone()
 }
