@@ -356,17 +356,17 @@ fn study_sweep_level_groups_by_damper_and_direction() {
 
     // The /sweep results on the diagram: bars under it (y below the points, Rerun's y pointing
     // down), events across it, failed points as markers.
-    let (strips, labels) = strips(&items, "sweep/sfd/backward/bifurcation_x1_um_vs_krpm/class_ranges");
+    let (bars, labels) = strips(&items, "sweep/sfd/backward/bifurcation_x1_um_vs_krpm/class_ranges");
     assert_eq!(labels, ["P1 2000–4000 rpm", "QP 6000 rpm"]);
     // Points span ±6 µm: the class row sits 10 % of that below; ranges reach half a grid step
     // (1 krpm) beyond their speeds.
     let y = (6.0 + 12.0 * 0.10) as f32;
-    assert_eq!(strips[0], vec![[1.0, y], [5.0, y]]);
+    assert_eq!(bars[0], vec![[1.0, y], [5.0, y]]);
     let (_, labels) = strips(&items, "sweep/sfd/backward/bifurcation_x1_um_vs_krpm/jumps");
     assert_eq!(labels, ["jump x1 6000→4000 rpm: 61→41 µm"]);
-    let (strips_, labels) = strips(&items, "sweep/sfd/backward/bifurcation_x1_um_vs_krpm/events");
+    let (lines, labels) = strips(&items, "sweep/sfd/backward/bifurcation_x1_um_vs_krpm/events");
     assert_eq!(labels, ["NS gain 3210.4 rpm (refined)"]);
-    assert_eq!(strips_[0][0][0], 3.2104f32);
+    assert_eq!(lines[0][0][0], 3.2104f32);
     let (_, labels) = strips(&items, "sweep/sfd/forward/bifurcation_x1_um_vs_krpm/events");
     assert_eq!(labels, ["PD loss 4000–6000 rpm"]);
     for dir in ["forward", "backward"] {

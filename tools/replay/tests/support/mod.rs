@@ -195,7 +195,7 @@ fn summary(c: &Case) -> CaseSummary {
         "motion_reason": if has_attractor(c) { "stable_orbit" } else { "closed_curve" },
         "clusters": if has_attractor(c) { 1 } else { 2 },
         "support_force": [support(0), support(1), support(2)],
-        "end_state": [0.1; STATE_DIM]
+        "end_state": vec![0.1; STATE_DIM]
     });
     if has_attractor(c) {
         v["period_n"] = json!(1);
@@ -467,7 +467,10 @@ pub fn real_study() -> PathBuf {
         let cfg = RunConfig::from_toml(t).unwrap();
         let points = PointOptions { history_periods: 2000, ..PointOptions::default() };
         let plan = Plan::new(PlanKind::Study, &cfg, &dampers, &directions, points).unwrap();
-        let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("real-study-{}.mcap", std::process::id()));
+        // The tests' scratch folder of the target dir (the examples and benches that share this
+        // module have none: the system's temporary folder).
+        let dir = option_env!("CARGO_TARGET_TMPDIR").map_or_else(std::env::temp_dir, PathBuf::from);
+        let out = dir.join(format!("real-study-{}.mcap", std::process::id()));
         let started = std::time::Instant::now();
         let interrupt = gearsfd::case::Interrupt::never();
         let result = run_study(StudyRequest {
