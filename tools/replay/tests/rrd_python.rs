@@ -79,7 +79,7 @@ fn connect_streams_to_a_running_viewer() {
         panic!("{}", text(&out.stderr));
     }
     assert!(
-        text(&out.stdout).contains(&format!("replayed 1 of 1 cases (65 entities, 5866 rows) to {url}")),
+        text(&out.stdout).contains(&format!("replayed 1 of 1 cases (96 entities, 5927 rows) to {url}")),
         "{}",
         text(&out.stdout)
     );
@@ -137,8 +137,34 @@ fn real_study_rrd_verifies_with_every_entity_and_row_count() {
     if tools::require("GEARSFD_SKIP_RERUN_SDK", tools::rerun_sdk()).is_err() {
         return;
     }
-    let n = replay_and_check(&support::real_study(), "rrd-real-study");
-    assert!(n > 20 * 50, "{n} entities");
+    let path = support::real_study();
+    let n = replay_and_check(&path, "rrd-real-study");
+    // Per case: 16 state series, 3 orbits, 3 sections, the unit circle, 2 Lyapunov histories
+    // (the study's spectrum has 2 exponents), the summary, and one entity per Floquet role the
+    // case recorded; no pressure fields (the study samples none without --pressure-at). The
+    // recording level: config and the two /sweep documents.
+    let reader = Reader::open(&path).unwrap();
+    let mut per_case = 0;
+    for v in case_views(&reader).unwrap() {
+        let floquet: Vec<gearsfd::record::FloquetResult> = reader.read_case(v.info.case_id).unwrap();
+        let mut roles = Vec::new();
+        for f in &floquet {
+            if !roles.contains(&f.role) {
+                roles.push(f.role);
+            }
+        }
+        let lyapunov = reader.lyapunov(v.info.case_id).unwrap().unwrap();
+        assert_eq!(lyapunov.exponents_1_s.len(), 2);
+        assert!(reader.sfd_pressure(v.info.case_id).unwrap().is_empty());
+        per_case += 16 + 3 + 3 + 1 + 2 + 1 + roles.len();
+    }
+    let reader_rows = rows_per_path(&map_recording(&reader, &[]).unwrap());
+    let sweep_level = reader_rows.keys().filter(|p| p.starts_with("sweep/")).count();
+    assert_eq!(reader_rows.len(), sweep_level + 3);
+    assert_eq!(n, per_case + sweep_level + 3, "{n} entities");
+    // 2 dampers × 2 directions, each with at least the diagram, its class bars, λ1 and its
+    // band, max|μ|, 6 PPV, 6 recorded PPV and 18 support forces.
+    assert!(sweep_level >= 4 * (2 + 3 + 1 + 6 + 6 + 18), "{sweep_level}");
 }
 
 /// The schema-1 reference run still replays to a valid .rrd.
