@@ -225,6 +225,9 @@ fn run(cli: &Cli) -> Result<Outcome, Failure> {
     for w in reader.warnings() {
         eprintln!("gearsfd-replay: warning: {w}");
     }
+    if let Some(notice) = mapping::unknown_topics_notice(&reader) {
+        eprintln!("gearsfd-replay: notice: {notice}");
+    }
     let recovered = !reader.warnings().is_empty() || reader.end_status() == Some(EndStatus::Interrupted);
 
     let views = mapping::case_views(&reader).with_context(|| format!("{shown}: cannot read the cases"))?;

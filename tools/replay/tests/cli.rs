@@ -206,3 +206,26 @@ fn connect_without_a_viewer_fails_at_once() {
         )
     );
 }
+
+/// A topic of a newer schema (version 3's `/map`) is ignored with a one-line notice on stderr,
+/// never an error: the replay completes (exit 0) with the entities of the same file without it.
+#[test]
+fn unknown_topics_get_a_notice_and_the_replay_completes() {
+    let (src, _) = support::default_study(&tmp(""), "future-src.mcap");
+    let p = tmp("future.mcap");
+    support::write_future(&src, &p);
+    let rrd = tmp("future.rrd");
+    let out = replay(&[s(&p), "--save", s(&rrd), "--quiet"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert_eq!(
+        text(&out.stderr),
+        format!("gearsfd-replay: notice: {}: ignored 1 topic this replay does not know: /map (2 messages)\n", p.display())
+    );
+    let line = text(&out.stdout);
+    // The study's 532 entities (tests/mapping.rs counts them), all 12 cases.
+    assert!(line.starts_with(&format!("{}: replayed 12 of 12 cases (532 entities, ", p.display())), "{line}");
+    assert!(std::fs::metadata(&rrd).unwrap().len() > 100_000);
+    // The same file without the topic: no notice.
+    let out = replay(&[s(&src), "--save", s(&tmp("future-src.rrd")), "--quiet"]);
+    assert_eq!((out.status.code(), text(&out.stderr)), (Some(0), String::new()));
+}

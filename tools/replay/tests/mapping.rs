@@ -12,7 +12,7 @@ use gearsfd::record::{
     CaseSummary, Direction, FloquetResult, FloquetRole, LyapunovResult, Reader, SweepDirection, SweepResult,
 };
 use gearsfd_replay::items::{Data, Index, Item, SeriesKind, rows_per_path};
-use gearsfd_replay::mapping::{CaseView, case_views, map_recording};
+use gearsfd_replay::mapping::{CaseView, case_views, map_recording, unknown_topics, unknown_topics_notice};
 use gearsfd_replay::select::{Selection, select};
 
 fn find<'a>(items: &'a [Item], path: &str) -> Vec<&'a Item> {
@@ -569,6 +569,43 @@ fn real_study_sweep_level_matches_its_messages() {
     let Data::TextDocument(md) = &find(&items, "recording/config")[0].data else { panic!() };
     assert!(md.contains("* cases: 20\n"), "{md}");
     assert!(md.contains("* preset: rich\n* plan: study\n"), "{md}");
+}
+
+/// A file with a topic of a newer schema (version 3's `/map`) maps as the same file without it:
+/// the unknown topic is named in the notice and in the config document; nothing else changes.
+#[test]
+fn unknown_topics_are_ignored() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let (path, _) = support::default_study(dir, "mapping-future-src.mcap");
+    let future = dir.join("mapping-future.mcap");
+    support::write_future(&path, &future);
+    let (plain, newer) = (Reader::open(&path).unwrap(), Reader::open(&future).unwrap());
+    assert_eq!(newer.warnings(), &[] as &[String]);
+    assert_eq!(newer.message_count(), plain.message_count() + support::FUTURE_MAP_MESSAGES);
+    assert_eq!(unknown_topics(&plain), vec![]);
+    assert_eq!(unknown_topics_notice(&plain), None);
+    assert_eq!(unknown_topics(&newer), vec![("/map".to_owned(), 2)]);
+    assert_eq!(
+        unknown_topics_notice(&newer).unwrap(),
+        format!("{}: ignored 1 topic this replay does not know: /map (2 messages)", future.display())
+    );
+
+    let a = map_recording(&plain, &all_ids(&plain)).unwrap();
+    let b = map_recording(&newer, &all_ids(&newer)).unwrap();
+    assert_eq!(a.len(), b.len());
+    let line = "* ignored topics (not known to this replay): /map (2 messages)\n";
+    for (x, y) in a.iter().zip(&b) {
+        match (&x.data, &y.data) {
+            (Data::TextDocument(old), Data::TextDocument(new)) if x.path == "recording/config" => {
+                assert_eq!(y.path, x.path);
+                // Another file name, and the one added line after the end status.
+                let old = old.replace(&path.display().to_string(), &future.display().to_string());
+                assert!(new.contains(&format!("* end status: complete\n{line}")), "{new}");
+                assert_eq!(new.replacen(line, "", 1), old);
+            }
+            _ => assert_eq!(x, y),
+        }
+    }
 }
 
 #[test]

@@ -12,6 +12,11 @@
 //! where present — from the typed messages or from the messages' JSON — and version-1 files map
 //! as before (damper from the label, Floquet results named by their method).
 //!
+//! Topics outside [`MAPPED_TOPICS`] (a newer schema's, e.g. version 3's `/map`, or another
+//! tool's) are left out: [`unknown_topics`] lists them, the binary says so in one line and the
+//! `recording/config` document names them. Unknown fields of known messages (version 3's
+//! `/case.chain`) are listed in the documents' field lists like every other field.
+//!
 //! A study writes its cases in completion order, their messages interleaved across cases but
 //! contiguous within a point; every lookup here goes by `case_id`, so the order does not matter.
 
@@ -48,6 +53,52 @@ pub enum MapError {
         /// Underlying error.
         source: serde_json::Error,
     },
+}
+
+/// The topics this mapping reads: those of schema versions 1 and 2.
+pub const MAPPED_TOPICS: [&str; 9] = [
+    "/case",
+    "/state",
+    "/poincare",
+    "/sfd/pressure",
+    "/stability/floquet",
+    "/stability/lyapunov",
+    "/summary",
+    "/failure",
+    "/sweep",
+];
+
+/// The topics of the file outside [`MAPPED_TOPICS`], with their message counts, by name.
+pub fn unknown_topics(reader: &Reader) -> Vec<(String, usize)> {
+    reader
+        .topic_counts()
+        .into_iter()
+        .filter(|(topic, _)| !MAPPED_TOPICS.contains(topic))
+        .map(|(topic, n)| (topic.to_owned(), n))
+        .collect()
+}
+
+/// `/map (3 messages), /x (1 message)`: the unknown topics as one line's list.
+pub fn topic_list(topics: &[(String, usize)]) -> String {
+    topics
+        .iter()
+        .map(|(t, n)| format!("{t} ({n} message{})", if *n == 1 { "" } else { "s" }))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The one-line notice for a file with topics this mapping does not know, `None` if it has none.
+pub fn unknown_topics_notice(reader: &Reader) -> Option<String> {
+    let topics = unknown_topics(reader);
+    (!topics.is_empty()).then(|| {
+        format!(
+            "{}: ignored {} topic{} this replay does not know: {}",
+            reader.path().display(),
+            topics.len(),
+            if topics.len() == 1 { "" } else { "s" },
+            topic_list(&topics)
+        )
+    })
 }
 
 /// A case as the selectors and the sweep level see it: its `/case` message plus the damper and
@@ -450,6 +501,18 @@ mod tests {
         );
         assert_eq!(floquet_role(&serde_json::json!({"method": "steady_state"})), "steady_state");
         assert_eq!(floquet_role(&serde_json::json!({"method": "shooting"})), "shooting");
+    }
+
+    #[test]
+    fn mapped_topics_are_the_library_topics() {
+        // Every topic mapped is one of the library's (a topic the library adds later is ignored
+        // with the notice until the mapping reads it).
+        let library: Vec<&str> = gearsfd::record::TOPICS.iter().map(|(t, _, _)| *t).collect();
+        for t in MAPPED_TOPICS {
+            assert!(library.contains(&t), "{t}");
+        }
+        let topics = vec![("/map".to_owned(), 3), ("/z".to_owned(), 1)];
+        assert_eq!(topic_list(&topics), "/map (3 messages), /z (1 message)");
     }
 
     #[test]

@@ -339,6 +339,10 @@ pub fn map_recording_info(reader: &Reader, views: &[CaseView]) -> Result<Vec<Ite
     for w in reader.warnings() {
         md.push_str(&format!("* warning: {w}\n"));
     }
+    let unknown = super::unknown_topics(reader);
+    if !unknown.is_empty() {
+        md.push_str(&format!("* ignored topics (not known to this replay): {}\n", super::topic_list(&unknown)));
+    }
     if let Some(meta) = reader.metadata() {
         md.push_str(&format!(
             "* software version: {}\n* schema version: {}\n",
@@ -577,6 +581,18 @@ mod tests {
                 ("b.c".to_owned(), "x".to_owned()),
                 ("d".to_owned(), "[7 values]".to_owned())
             ]
+        );
+    }
+
+    #[test]
+    fn fields_a_newer_schema_adds_are_listed() {
+        // Version 3's `/case.chain` object, once the library reads it: two dotted rows.
+        let case = serde_json::json!({"case_id": 3, "chain": {"key": "supports.cage_stiffness_n_m[*]", "value": 2.0e7}});
+        let mut rows = Vec::new();
+        json_rows("", &case, &["case_id"], &mut rows);
+        assert_eq!(
+            markdown_fields(&rows),
+            "* `chain.key`: supports.cage_stiffness_n_m[*]\n* `chain.value`: 20000000.0\n"
         );
     }
 
