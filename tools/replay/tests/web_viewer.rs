@@ -103,9 +103,16 @@ const REGIONS: [(&str, [f64; 4], f64); 5] = [
     ("pressure fields", [0.60, 0.48, 0.80, 0.83], 0.10),
 ];
 
-/// Regions of the study layout's sweep plots (the bottom row, first tab: SFD forward) and the
-/// least share of saturated pixels each must have (placeholder until measured).
-const STUDY_REGIONS: [(&str, [f64; 4], f64); 1] = [("bifurcation diagram", [0.0, 0.5, 0.4, 1.0], 0.001)];
+/// Regions of the study layout (the bottom row's first tab, SFD forward, and the first case's
+/// multipliers) and the least share of saturated pixels each must have: about a third of what a
+/// screenshot of the real study had — 0.75 %, 0.98 %, 1.8 %, 1.1 %, 0.62 %.
+const STUDY_REGIONS: [(&str, [f64; 4], f64); 5] = [
+    ("bifurcation diagram with its class bars", [0.0, 0.43, 0.40, 0.85], 0.0025),
+    ("λ1 band and max |μ| against speed", [0.40, 0.43, 0.60, 0.85], 0.003),
+    ("PPV and transmitted force against speed", [0.60, 0.43, 0.80, 0.85], 0.006),
+    ("film force and eccentricity against speed", [0.80, 0.43, 1.0, 0.85], 0.004),
+    ("Floquet multipliers", [0.34, 0.22, 0.78, 0.38], 0.002),
+];
 
 /// Share of pixels in a region near the top of the viridis colormap (yellow, #fde725): the
 /// pressure fields are drawn over their own range, so each reaches it.
