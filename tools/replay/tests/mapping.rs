@@ -195,8 +195,13 @@ fn reference_run_values_and_timelines() {
     // (721 N at t = 0.119775 s).
     let (_, f) = scalars(&items, "sweep/sfd/none/film_force_peak_n/damper1");
     assert_eq!(f, &[881.0766455057081]);
-    let sampled = reader.sfd_pressure(0).unwrap().iter().filter(|p| p.damper_id == gearsfd::record::DamperId::First)
-        .map(|p| p.force_n[0].hypot(p.force_n[1])).fold(0.0, f64::max);
+    let sampled = reader
+        .sfd_pressure(0)
+        .unwrap()
+        .iter()
+        .filter(|p| p.damper_id == gearsfd::record::DamperId::First)
+        .map(|p| p.force_n[0].hypot(p.force_n[1]))
+        .fold(0.0, f64::max);
     assert!((sampled - 721.309).abs() < 1e-3 && sampled < f[0], "{sampled}");
     let (_, e) = scalars(&items, "sweep/sfd/none/film_eccentricity_max/damper2");
     assert_eq!(e, &[0.40927016631508767]);
@@ -247,13 +252,23 @@ fn schema_1_reference_run_still_maps() {
     let (_, ppv) = scalars(&items, "sweep/sfd/none/ppv_um/y4");
     assert_eq!(ppv, &[32.743516663187606]);
     // Film force from the 8 sampled fields (schema 1 has no `/summary.film`).
-    let sampled = reader.sfd_pressure(0).unwrap().iter().filter(|p| p.damper_id == gearsfd::record::DamperId::Second)
-        .map(|p| p.force_n[0].hypot(p.force_n[1])).fold(0.0, f64::max);
+    let sampled = reader
+        .sfd_pressure(0)
+        .unwrap()
+        .iter()
+        .filter(|p| p.damper_id == gearsfd::record::DamperId::Second)
+        .map(|p| p.force_n[0].hypot(p.force_n[1]))
+        .fold(0.0, f64::max);
     let (_, f) = scalars(&items, "sweep/sfd/none/film_force_peak_n/damper2");
     assert_eq!(f, &[sampled]);
     assert_eq!(points(&items, "sweep/sfd/none/bifurcation_x1_um_vs_krpm").len(), 8);
     let Data::TextDocument(md) = &find(&items, "cases/0/summary")[0].data else { panic!() };
-    assert!(md.starts_with("# Case 0: 8000 rpm, damper sfd, direction none\n\n## Motion\n\n* class: P1\n* λ1: -368.18 1/s\n"), "{md}");
+    assert!(
+        md.starts_with(
+            "# Case 0: 8000 rpm, damper sfd, direction none\n\n## Motion\n\n* class: P1\n* λ1: -368.18 1/s\n"
+        ),
+        "{md}"
+    );
     assert!(md.contains("| attractor | shooting | – | 1 |"), "{md}");
 }
 
@@ -293,7 +308,10 @@ fn study_entities_per_case_and_group() {
     // config, failures, two sweep documents.
     let recording: Vec<&String> =
         rows.keys().filter(|p| p.starts_with("recording/") || p.starts_with("sweep_results/")).collect();
-    assert_eq!(recording, ["recording/config", "recording/failures", "sweep_results/with_sfd", "sweep_results/without_sfd"]);
+    assert_eq!(
+        recording,
+        ["recording/config", "recording/failures", "sweep_results/with_sfd", "sweep_results/without_sfd"]
+    );
     assert_eq!(rows.len(), 380 + 148 + 4);
 }
 
@@ -333,7 +351,10 @@ fn study_sweep_level_groups_by_damper_and_direction() {
     assert_eq!((index, m), (&Index::SpeedRpm(vec![2000, 4000]), &[mu, mu][..]));
     let (index, m) = scalars(&items, "sweep/sfd/backward/max_modulus/non_periodic");
     assert_eq!((index, m), (&Index::SpeedRpm(vec![6000]), &[mu + 0.01][..]));
-    assert_eq!(style(&items, "sweep/sfd/backward/max_modulus/non_periodic"), ("non_periodic".to_owned(), SeriesKind::Markers));
+    assert_eq!(
+        style(&items, "sweep/sfd/backward/max_modulus/non_periodic"),
+        ("non_periodic".to_owned(), SeriesKind::Markers)
+    );
     let (_, m) = scalars(&items, "sweep/sfd/backward/max_modulus/family");
     assert_eq!(m, &[0.4, 0.8, 1.2]);
     let (index, m) = scalars(&items, "sweep/sfd/forward/max_modulus/family_end");
@@ -370,7 +391,8 @@ fn study_sweep_level_groups_by_damper_and_direction() {
     let (_, labels) = strips(&items, "sweep/sfd/forward/bifurcation_x1_um_vs_krpm/events");
     assert_eq!(labels, ["PD loss 4000–6000 rpm"]);
     for dir in ["forward", "backward"] {
-        let (_, labels) = strips(&items, &format!("sweep/none/{dir}/bifurcation_x1_um_vs_krpm/bistable_ranges"));
+        let (_, labels) =
+            strips(&items, &format!("sweep/none/{dir}/bifurcation_x1_um_vs_krpm/bistable_ranges"));
         assert_eq!(labels, ["bistable (orbit) 3000–5000 rpm"], "{dir}");
     }
     let (_, labels) = strips(&items, "sweep/none/backward/bifurcation_x1_um_vs_krpm/chaotic_ranges");
@@ -398,7 +420,10 @@ fn study_sweep_level_groups_by_damper_and_direction() {
     let Data::TextDocument(md) = &find(&items, "sweep_results/without_sfd")[0].data else { panic!() };
     assert!(md.contains("* failed cases: 8 (6000 rpm)\n"), "{md}");
     let Data::TextDocument(md) = &find(&items, "recording/failures")[0].data else { panic!() };
-    assert_eq!(md, "# Failed points (1)\n\n| case | speed (rpm) | damper | direction | kind | message |\n|---|---|---|---|---|---|\n| 8 | 6000 | none | forward | film_eccentricity_limit | damper 1: eps = 0.96 exceeds sfd.eps_max = 0.95 at 6000 rpm |\n\n");
+    assert_eq!(
+        md,
+        "# Failed points (1)\n\n| case | speed (rpm) | damper | direction | kind | message |\n|---|---|---|---|---|---|\n| 8 | 6000 | none | forward | film_eccentricity_limit | damper 1: eps = 0.96 exceeds sfd.eps_max = 0.95 at 6000 rpm |\n\n"
+    );
     let Data::TextDocument(md) = &find(&items, "recording/config")[0].data else { panic!() };
     assert!(md.contains("* cases: 12 (1 failed)\n"), "{md}");
 }
@@ -498,17 +523,25 @@ fn real_study_sweep_level_matches_its_messages() {
             assert!(group.iter().all(|v| v.info.label == label));
             group.sort_by(|a, b| a.info.speed_rpm.total_cmp(&b.info.speed_rpm));
             assert_eq!(group.iter().map(|v| v.speed_index()).collect::<Vec<_>>(), speeds);
-            let summaries: Vec<CaseSummary> = group.iter().map(|v| reader.summary(v.info.case_id).unwrap().unwrap()).collect();
+            let summaries: Vec<CaseSummary> =
+                group.iter().map(|v| reader.summary(v.info.case_id).unwrap().unwrap()).collect();
             let (index, ppv) = scalars(&items, &format!("{base}/ppv_um/x2"));
             assert_eq!(index, &Index::SpeedRpm(speeds.clone()));
             assert_eq!(ppv, summaries.iter().map(|s| s.ppv_um["x2_m"]).collect::<Vec<_>>());
             let (_, f) = scalars(&items, &format!("{base}/transmitted_force_n/support_1/max"));
-            assert_eq!(f, summaries.iter().map(|s| s.support_force.as_ref().unwrap()[0].max_n).collect::<Vec<_>>());
-            let lyapunov: Vec<LyapunovResult> = group.iter().map(|v| reader.lyapunov(v.info.case_id).unwrap().unwrap()).collect();
+            assert_eq!(
+                f,
+                summaries.iter().map(|s| s.support_force.as_ref().unwrap()[0].max_n).collect::<Vec<_>>()
+            );
+            let lyapunov: Vec<LyapunovResult> =
+                group.iter().map(|v| reader.lyapunov(v.info.case_id).unwrap().unwrap()).collect();
             let (_, l1) = scalars(&items, &format!("{base}/lambda1_1_s"));
             assert_eq!(l1, lyapunov.iter().map(|l| l.exponents_1_s[0]).collect::<Vec<_>>());
             let (_, band) = scalars(&items, &format!("{base}/lambda1_1_s/plus_two_spread"));
-            assert_eq!(band, lyapunov.iter().map(|l| 2.0 * l.spread_1_s.as_ref().unwrap()[0]).collect::<Vec<_>>());
+            assert_eq!(
+                band,
+                lyapunov.iter().map(|l| 2.0 * l.spread_1_s.as_ref().unwrap()[0]).collect::<Vec<_>>()
+            );
             // max|μ|: the attractor where there is one, else the steady state (non-periodic).
             let mut attractor = Vec::new();
             let mut steady = Vec::new();
@@ -528,16 +561,23 @@ fn real_study_sweep_level_matches_its_messages() {
                 assert_eq!(m, attractor.iter().map(|a| a.1).collect::<Vec<_>>());
             }
             let non_periodic: Vec<_> = steady.iter().filter(|s| s.2 == Some(false)).collect();
-            assert_eq!(rows.contains_key(&format!("{base}/max_modulus/non_periodic")), !non_periodic.is_empty());
+            assert_eq!(
+                rows.contains_key(&format!("{base}/max_modulus/non_periodic")),
+                !non_periodic.is_empty()
+            );
             // The diagram: every stroboscopic point of the group at its speed in krpm.
             let diagram = points(&items, &format!("{base}/bifurcation_x1_um_vs_krpm"));
-            let n: usize = group.iter().map(|v| reader.poincare(v.info.case_id).unwrap().unwrap().points.len()).sum();
+            let n: usize =
+                group.iter().map(|v| reader.poincare(v.info.case_id).unwrap().unwrap().points.len()).sum();
             assert_eq!((diagram.len(), n), (500, 500));
             assert_eq!(diagram[0][0], 6.0);
             assert_eq!(diagram[499][0], 8.0);
             if damper == "sfd" {
                 let (_, f) = scalars(&items, &format!("{base}/film_force_peak_n/damper2"));
-                assert_eq!(f, summaries.iter().map(|s| s.film.as_ref().unwrap()[1].max_force_n).collect::<Vec<_>>());
+                assert_eq!(
+                    f,
+                    summaries.iter().map(|s| s.film.as_ref().unwrap()[1].max_force_n).collect::<Vec<_>>()
+                );
             } else {
                 assert!(!rows.contains_key(&format!("{base}/film_force_peak_n/damper1")));
             }
@@ -560,10 +600,19 @@ fn real_study_sweep_level_matches_its_messages() {
     let b = &none.bistable_ranges[0];
     let (_, labels) = strips(&items, "sweep/none/backward/bifurcation_x1_um_vs_krpm/bistable_ranges");
     let reason = serde_json::to_value(b.reason).unwrap();
-    let range = if b.lo_rpm == b.hi_rpm { format!("{} rpm", b.lo_rpm) } else { format!("{}–{} rpm", b.lo_rpm, b.hi_rpm) };
+    let range = if b.lo_rpm == b.hi_rpm {
+        format!("{} rpm", b.lo_rpm)
+    } else {
+        format!("{}–{} rpm", b.lo_rpm, b.hi_rpm)
+    };
     assert_eq!(labels[0], format!("bistable ({}) {range}", reason.as_str().unwrap()));
     let Data::TextDocument(md) = &find(&items, "sweep_results/without_sfd")[0].data else { panic!() };
-    assert!(md.starts_with("# Sweep without_sfd (damper none)\n\n* speeds: 5 from 6000 to 8000 rpm\n* failed cases: none\n"), "{md}");
+    assert!(
+        md.starts_with(
+            "# Sweep without_sfd (damper none)\n\n* speeds: 5 from 6000 to 8000 rpm\n* failed cases: none\n"
+        ),
+        "{md}"
+    );
     assert!(md.contains(&format!("## Bistable ranges ({})\n", none.bistable_ranges.len())), "{md}");
     assert!(md.contains(&format!("## Jumps ({})\n", none.jumps.len())), "{md}");
     let Data::TextDocument(md) = &find(&items, "recording/config")[0].data else { panic!() };
@@ -648,19 +697,46 @@ fn selectors_choose_cases() {
     support::write_study(&path, &cases);
     let views = case_views(&Reader::open(&path).unwrap()).unwrap();
     assert_eq!(views[0].damper, "linear");
-    assert_eq!(select(&views, &Selection { damper: Some("linear".into()), ..Default::default() }).unwrap(), vec![0]);
-    assert!(select(&views, &Selection { damper: Some("linear_damper".into()), ..Default::default() }).is_err());
+    assert_eq!(
+        select(&views, &Selection { damper: Some("linear".into()), ..Default::default() }).unwrap(),
+        vec![0]
+    );
+    assert!(
+        select(&views, &Selection { damper: Some("linear_damper".into()), ..Default::default() }).is_err()
+    );
     // Schema 1: from the label (`with_sfd` → `sfd`).
     let views = case_views(&Reader::open(support::reference_v1()).unwrap()).unwrap();
-    assert_eq!(select(&views, &Selection { damper: Some("sfd".into()), direction: Some("none".into()), ..Default::default() }).unwrap(), vec![0]);
+    assert_eq!(
+        select(
+            &views,
+            &Selection { damper: Some("sfd".into()), direction: Some("none".into()), ..Default::default() }
+        )
+        .unwrap(),
+        vec![0]
+    );
     assert!(select(&views, &Selection { damper: Some("with_sfd".into()), ..Default::default() }).is_err());
     // A real study: by speed, damper and direction, whatever the file order.
     let views = case_views(&Reader::open(support::real_study()).unwrap()).unwrap();
-    let chosen = select(&views, &Selection { rpm: Some(7000.0), damper: Some("none".into()), direction: Some("backward".into()), ..Default::default() }).unwrap();
+    let chosen = select(
+        &views,
+        &Selection {
+            rpm: Some(7000.0),
+            damper: Some("none".into()),
+            direction: Some("backward".into()),
+            ..Default::default()
+        },
+    )
+    .unwrap();
     assert_eq!(chosen.len(), 1);
     let v = views.iter().find(|v| v.info.case_id == chosen[0]).unwrap();
-    assert_eq!((v.info.speed_rpm, v.info.label.as_str(), v.info.sweep_direction), (7000.0, "without_sfd", SweepDirection::Backward));
-    assert_eq!(select(&views, &Selection { damper: Some("sfd".into()), ..Default::default() }).unwrap().len(), 10);
+    assert_eq!(
+        (v.info.speed_rpm, v.info.label.as_str(), v.info.sweep_direction),
+        (7000.0, "without_sfd", SweepDirection::Backward)
+    );
+    assert_eq!(
+        select(&views, &Selection { damper: Some("sfd".into()), ..Default::default() }).unwrap().len(),
+        10
+    );
 }
 
 #[test]
@@ -730,7 +806,7 @@ fn path_matches(pattern: &str, path: &str) -> bool {
 #[test]
 fn every_entity_path_is_documented_in_the_readme() {
     let patterns = documented_patterns();
-    assert_eq!(patterns.len(), 22, "{patterns:?}");
+    assert_eq!(patterns.len(), 28, "{patterns:?}");
     let reference = Reader::open(support::reference()).unwrap();
     let (study, _) = study("mapping-readme.mcap");
     let mut paths: Vec<String> =
