@@ -184,8 +184,9 @@ impl<'a> Layout<'a> {
         let mut groups: Vec<(String, String)> =
             views.iter().map(|v| (v.damper.clone(), v.direction.clone())).collect();
         groups.sort_by(|a, b| {
-            (rank(&a.0, &["sfd", "linear", "none"]), &a.0, rank(&a.1, &["forward", "backward", "none"]))
-                .cmp(&(rank(&b.0, &["sfd", "linear", "none"]), &b.0, rank(&b.1, &["forward", "backward", "none"])))
+            (rank(&a.0, &["sfd", "linear", "none"]), &a.0, rank(&a.1, &["forward", "backward", "none"])).cmp(
+                &(rank(&b.0, &["sfd", "linear", "none"]), &b.0, rank(&b.1, &["forward", "backward", "none"])),
+            )
         });
         groups.dedup();
         Layout {
@@ -305,7 +306,9 @@ pub fn blueprint(layout: &Layout<'_>) -> Blueprint {
                     .into(),
             ]),
             column([
-                TimeSeriesView::new("film force, max |F| (N)").with_origin(format!("{b}/film_force_peak_n")).into(),
+                TimeSeriesView::new("film force, max |F| (N)")
+                    .with_origin(format!("{b}/film_force_peak_n"))
+                    .into(),
                 TimeSeriesView::new("film eccentricity, max ε")
                     .with_origin(format!("{b}/film_eccentricity_max"))
                     .into(),

@@ -219,7 +219,10 @@ fn unknown_topics_get_a_notice_and_the_replay_completes() {
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     assert_eq!(
         text(&out.stderr),
-        format!("gearsfd-replay: notice: {}: ignored 1 topic this replay does not know: /map (2 messages)\n", p.display())
+        format!(
+            "gearsfd-replay: notice: {}: ignored 1 topic this replay does not know: /map (2 messages)\n",
+            p.display()
+        )
     );
     let line = text(&out.stdout);
     // The study's 532 entities (tests/mapping.rs counts them), all 12 cases.

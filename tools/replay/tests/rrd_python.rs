@@ -110,7 +110,12 @@ fn replay_and_check(mcap: &Path, name: &str) -> usize {
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     let n_rows: usize = rows.values().sum();
     assert!(
-        text(&out.stdout).contains(&format!("replayed {} of {} cases ({} entities, {n_rows} rows)", ids.len(), ids.len(), rows.len())),
+        text(&out.stdout).contains(&format!(
+            "replayed {} of {} cases ({} entities, {n_rows} rows)",
+            ids.len(),
+            ids.len(),
+            rows.len()
+        )),
         "{}",
         text(&out.stdout)
     );

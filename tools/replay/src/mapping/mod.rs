@@ -273,7 +273,14 @@ const SFD_SERIES: [(&str, SfdValue); 4] = [
 /// Points of the unit circle drawn with the Floquet multipliers.
 const UNIT_CIRCLE_SEGMENTS: usize = 128;
 
-fn series(path: String, index: Index, values: Vec<f64>, name: &str, color: Rgba, kind: SeriesKind) -> [Item; 2] {
+fn series(
+    path: String,
+    index: Index,
+    values: Vec<f64>,
+    name: &str,
+    color: Rgba,
+    kind: SeriesKind,
+) -> [Item; 2] {
     [
         Item { path: path.clone(), index, data: Data::Scalars(values) },
         Item { path, index: Index::Static, data: Data::SeriesStyle { name: name.to_owned(), color, kind } },

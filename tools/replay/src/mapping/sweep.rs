@@ -48,7 +48,11 @@ impl CaseData<'_> {
         let Some(Value::Object(map)) = self.summary_field(key) else { return Vec::new() };
         map.iter()
             .filter_map(|(k, v)| {
-                Some(self.value(super::path_part(k.trim_end_matches("_m")), SeriesKind::LinesAndMarkers, v.as_f64()?))
+                Some(self.value(
+                    super::path_part(k.trim_end_matches("_m")),
+                    SeriesKind::LinesAndMarkers,
+                    v.as_f64()?,
+                ))
             })
             .collect()
     }
@@ -59,7 +63,11 @@ impl CaseData<'_> {
         film.iter()
             .enumerate()
             .filter_map(|(i, f)| {
-                Some(self.value(format!("damper{}", i + 1), SeriesKind::LinesAndMarkers, f.get(key)?.as_f64()?))
+                Some(self.value(
+                    format!("damper{}", i + 1),
+                    SeriesKind::LinesAndMarkers,
+                    f.get(key)?.as_f64()?,
+                ))
             })
             .collect()
     }
@@ -111,8 +119,14 @@ const SWEEP_SERIES: [(&str, Extract); 8] = [
         }
         for f in c.floquet.iter().filter(|f| floquet_role_v2(f) == "family_end") {
             if let Some(m) = modulus(f) {
-                let at = f.get("at_speed_rpm").and_then(Value::as_f64).map_or(c.view.speed_index(), rpm_index);
-                out.push(SweepValue { name: "family_end".into(), kind: SeriesKind::Markers, speed_rpm: at, value: m });
+                let at =
+                    f.get("at_speed_rpm").and_then(Value::as_f64).map_or(c.view.speed_index(), rpm_index);
+                out.push(SweepValue {
+                    name: "family_end".into(),
+                    kind: SeriesKind::Markers,
+                    speed_rpm: at,
+                    value: m,
+                });
             }
         }
         out
@@ -135,7 +149,10 @@ const SWEEP_SERIES: [(&str, Extract); 8] = [
             push("rms_dynamic", f.get("rms_dynamic_n").and_then(Value::as_f64));
             for (key, name) in [("mean_n", "mean"), ("ppv_n", "ppv")] {
                 for (i, axis) in ["x", "y"].iter().enumerate() {
-                    push(&format!("{name}_{axis}"), f.get(key).and_then(|a| a.get(i)).and_then(Value::as_f64));
+                    push(
+                        &format!("{name}_{axis}"),
+                        f.get(key).and_then(|a| a.get(i)).and_then(Value::as_f64),
+                    );
                 }
             }
         }
@@ -216,7 +233,8 @@ impl Frame {
     fn new(speeds_rpm: &[f64], ys: impl Iterator<Item = f64>) -> Self {
         let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), y| (lo.min(y), hi.max(y)));
         let (y_lo, y_hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 0.0) };
-        let step = speeds_rpm.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).fold(f64::INFINITY, f64::min);
+        let step =
+            speeds_rpm.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).fold(f64::INFINITY, f64::min);
         let half_step_krpm = if step.is_finite() { step / 2e3 } else { 0.05 };
         Frame { y_lo, y_hi, half_step_krpm }
     }
@@ -235,7 +253,10 @@ impl Frame {
     /// A bar from the cell of speed `lo_rpm` to that of `hi_rpm`.
     fn bar(&self, row: &str, lo_rpm: f64, hi_rpm: f64) -> Vec<[f32; 2]> {
         let y = self.row_y(row);
-        vec![[(lo_rpm / 1e3 - self.half_step_krpm) as f32, y], [(hi_rpm / 1e3 + self.half_step_krpm) as f32, y]]
+        vec![
+            [(lo_rpm / 1e3 - self.half_step_krpm) as f32, y],
+            [(hi_rpm / 1e3 + self.half_step_krpm) as f32, y],
+        ]
     }
 
     /// A vertical line over the diagram at `rpm`.
@@ -262,10 +283,15 @@ impl Marks {
     }
 
     fn item(self, path: String, radius_ui: f32) -> Option<Item> {
-        (!self.strips.is_empty()).then(|| Item {
+        (!self.strips.is_empty()).then_some(Item {
             path,
             index: Index::Static,
-            data: Data::LineStrips2D { strips: self.strips, colors: self.colors, labels: self.labels, radius_ui },
+            data: Data::LineStrips2D {
+                strips: self.strips,
+                colors: self.colors,
+                labels: self.labels,
+                radius_ui,
+            },
         })
     }
 }
@@ -290,7 +316,13 @@ fn event_speed_rpm(e: &Value) -> Option<f64> {
 
 /// The `/sweep` results of one damper and direction drawn in the diagram's plane:
 /// `{base}/{mark}` for the [`MARK_ROWS`] and `events`.
-fn sweep_marks(base: &str, sweep: Option<&Value>, direction: &str, frame: &Frame, failed: &[&CaseView]) -> Vec<Item> {
+fn sweep_marks(
+    base: &str,
+    sweep: Option<&Value>,
+    direction: &str,
+    frame: &Frame,
+    failed: &[&CaseView],
+) -> Vec<Item> {
     let list = |key: &str| -> Vec<&Value> {
         match sweep.and_then(|s| s.get(key)) {
             Some(Value::Array(a)) => a
@@ -306,7 +338,11 @@ fn sweep_marks(base: &str, sweep: Option<&Value>, direction: &str, frame: &Frame
     for r in list("class_ranges") {
         let (Some(lo), Some(hi)) = (f(r, "lo_rpm"), f(r, "hi_rpm")) else { continue };
         let class = s(r, "class");
-        let label = format!("{} {}", class_short(class, r.get("period_n").and_then(Value::as_u64)), range_label(lo, hi));
+        let label = format!(
+            "{} {}",
+            class_short(class, r.get("period_n").and_then(Value::as_u64)),
+            range_label(lo, hi)
+        );
         m.push(frame.bar("class_ranges", lo, hi), class_color(class), label);
     }
     items.extend(m.item(format!("{base}/class_ranges"), 3.0));
@@ -352,7 +388,10 @@ fn sweep_marks(base: &str, sweep: Option<&Value>, direction: &str, frame: &Frame
         }
         label.push_str(&match f(e, "refined_speed_rpm") {
             Some(r) => format!(" {} rpm (refined)", sig(r)),
-            None => format!(" {}", range_label(f(e, "speed_lo_rpm").unwrap_or(at), f(e, "speed_hi_rpm").unwrap_or(at))),
+            None => format!(
+                " {}",
+                range_label(f(e, "speed_lo_rpm").unwrap_or(at), f(e, "speed_hi_rpm").unwrap_or(at))
+            ),
         });
         m.push(frame.vertical(at), event_color(kind), label);
     }
@@ -380,7 +419,9 @@ fn sweep_marks(base: &str, sweep: Option<&Value>, direction: &str, frame: &Frame
 /// The events of one direction on the max|μ| plot: the critical multiplier's modulus (the refined
 /// one where refined) at the event's speed, `max_modulus/events`.
 fn event_values(sweep: Option<&Value>, direction: &str) -> Vec<SweepValue> {
-    let Some(Value::Array(events)) = sweep.and_then(|s| s.get("bifurcation_events")) else { return Vec::new() };
+    let Some(Value::Array(events)) = sweep.and_then(|s| s.get("bifurcation_events")) else {
+        return Vec::new();
+    };
     events
         .iter()
         .filter(|e| e.get("direction").and_then(Value::as_str) == Some(direction))
@@ -420,8 +461,10 @@ pub fn map_sweep_level(reader: &Reader, views: &[CaseView]) -> Result<Vec<Item>,
         let mut speeds: Vec<f64> = cases.iter().map(|c| c.info.speed_rpm).collect();
         speeds.dedup();
         let failed: Vec<&CaseView> = cases.iter().copied().filter(|c| c.failure.is_some()).collect();
-        let sections =
-            cases.iter().map(|c| Ok((c, reader.poincare(c.info.case_id)?))).collect::<Result<Vec<_>, MapError>>()?;
+        let sections = cases
+            .iter()
+            .map(|c| Ok((c, reader.poincare(c.info.case_id)?)))
+            .collect::<Result<Vec<_>, MapError>>()?;
         for (k, (ix, name)) in BIFURCATION_COORDS.iter().enumerate() {
             let mut positions = Vec::new();
             for (c, section) in &sections {
@@ -523,16 +566,27 @@ mod tests {
         // No attractor: the steady state, marked non-periodic.
         assert_eq!(
             got["max_modulus"],
-            vec![("non_periodic".to_owned(), 0.97), ("family".to_owned(), 1.02), ("family_end".to_owned(), 1.0)]
+            vec![
+                ("non_periodic".to_owned(), 0.97),
+                ("family".to_owned(), 1.02),
+                ("family_end".to_owned(), 1.0)
+            ]
         );
         let end = SWEEP_SERIES[1].1(&data).pop().unwrap();
         assert_eq!((end.speed_rpm, end.kind), (1234, SeriesKind::Markers));
         assert_eq!(
             got["lambda1_1_s"],
-            vec![("".to_owned(), -3.0), ("plus_two_spread".to_owned(), 1.0), ("minus_two_spread".to_owned(), -1.0)]
+            vec![
+                ("".to_owned(), -3.0),
+                ("plus_two_spread".to_owned(), 1.0),
+                ("minus_two_spread".to_owned(), -1.0)
+            ]
         );
         // The film from the summary, not from the sampled fields.
-        assert_eq!(got["film_force_peak_n"], vec![("damper1".to_owned(), 800.0), ("damper2".to_owned(), 700.0)]);
+        assert_eq!(
+            got["film_force_peak_n"],
+            vec![("damper1".to_owned(), 800.0), ("damper2".to_owned(), 700.0)]
+        );
         assert_eq!(got["film_eccentricity_max"], vec![("damper1".to_owned(), 0.4)]);
         assert_eq!(got["film_power_w"], vec![("damper1".to_owned(), 20.0), ("damper2".to_owned(), 21.0)]);
     }
@@ -564,7 +618,10 @@ mod tests {
         assert_eq!(frame.span(), 20.0);
         assert_eq!(frame.row_y("class_ranges"), 12.0);
         assert_eq!(frame.row_y("failed"), (10.0 + 20.0 * (0.10 + 0.07 * 4.0)) as f32);
-        assert_eq!(frame.bar("jumps", 6500.0, 6500.0), vec![[6.25, frame.row_y("jumps")], [6.75, frame.row_y("jumps")]]);
+        assert_eq!(
+            frame.bar("jumps", 6500.0, 6500.0),
+            vec![[6.25, frame.row_y("jumps")], [6.75, frame.row_y("jumps")]]
+        );
         assert_eq!(frame.vertical(6250.0), vec![[6.25, -10.8], [6.25, 10.8]]);
         let sweep = serde_json::json!({
             "class_ranges": [{"direction": "forward", "class": "periodic", "period_n": 1, "lo_rpm": 6000.0, "hi_rpm": 7000.0},
@@ -591,7 +648,12 @@ mod tests {
         );
         assert_eq!(
             event_values(Some(&sweep), "forward"),
-            vec![SweepValue { name: "events".into(), kind: SeriesKind::Markers, speed_rpm: 6250, value: 1.1 }]
+            vec![SweepValue {
+                name: "events".into(),
+                kind: SeriesKind::Markers,
+                speed_rpm: 6250,
+                value: 1.1
+            }]
         );
     }
 }

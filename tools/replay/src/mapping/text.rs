@@ -149,7 +149,10 @@ pub(super) fn case_markdown(
         place.push(format!("point {p}"));
     }
     if let Some(s) = info.start {
-        place.push(format!("start {}", serde_json::to_value(s).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default()));
+        place.push(format!(
+            "start {}",
+            serde_json::to_value(s).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default()
+        ));
     }
     if let Some(w) = info.window_periods {
         place.push(format!("window {w} periods"));
@@ -197,7 +200,11 @@ pub(super) fn case_markdown(
                 num(t.get("periods")),
                 num(t.get("duration_s")),
                 num(t.get("ended_by")),
-                if t.get("settled").and_then(Value::as_bool) == Some(true) { "settled" } else { "not settled" },
+                if t.get("settled").and_then(Value::as_bool) == Some(true) {
+                    "settled"
+                } else {
+                    "not settled"
+                },
                 match t.get("extended_periods").and_then(Value::as_u64) {
                     Some(n) if n > 0 => format!(", extended by {n} periods"),
                     _ => String::new(),
@@ -289,7 +296,8 @@ pub(super) fn case_markdown(
     if let Some(l) = lyapunov {
         md.push_str("## Lyapunov exponents (1/s)\n\n| i | λ_i | spread |\n|---|---|---|\n");
         for (i, v) in l.exponents_1_s.iter().enumerate() {
-            let spread = l.spread_1_s.as_ref().and_then(|s| s.get(i)).map_or_else(|| "–".to_owned(), |s| sig(*s));
+            let spread =
+                l.spread_1_s.as_ref().and_then(|s| s.get(i)).map_or_else(|| "–".to_owned(), |s| sig(*s));
             md.push_str(&format!("| {} | {v:.6} | {spread} |\n", i + 1));
         }
         md.push_str(&format!(
@@ -327,7 +335,11 @@ pub fn map_recording_info(reader: &Reader, views: &[CaseView]) -> Result<Vec<Ite
     let mut md = String::from("# Recording\n\n");
     md.push_str(&format!("* file: `{}`\n", reader.path().display()));
     let failed = views.iter().filter(|v| v.failure.is_some()).count();
-    md.push_str(&format!("* cases: {}{}\n", views.len(), if failed > 0 { format!(" ({failed} failed)") } else { String::new() }));
+    md.push_str(&format!(
+        "* cases: {}{}\n",
+        views.len(),
+        if failed > 0 { format!(" ({failed} failed)") } else { String::new() }
+    ));
     md.push_str(&format!(
         "* end status: {}\n",
         match reader.end_status() {
@@ -341,7 +353,10 @@ pub fn map_recording_info(reader: &Reader, views: &[CaseView]) -> Result<Vec<Ite
     }
     let unknown = super::unknown_topics(reader);
     if !unknown.is_empty() {
-        md.push_str(&format!("* ignored topics (not known to this replay): {}\n", super::topic_list(&unknown)));
+        md.push_str(&format!(
+            "* ignored topics (not known to this replay): {}\n",
+            super::topic_list(&unknown)
+        ));
     }
     if let Some(meta) = reader.metadata() {
         md.push_str(&format!(
@@ -419,16 +434,33 @@ pub(super) fn sweep_damper(json: &Value) -> String {
     }
 }
 
+/// A list's key in the message, its section title and its (key, header) columns.
+type SweepList = (&'static str, &'static str, &'static [(&'static str, &'static str)]);
+
 /// Columns of the known `/sweep` lists (schema 2), in order, with their headers. Keys an entry
 /// has beyond these (schema 1, or a newer schema) are appended as further columns.
-const SWEEP_LISTS: [(&str, &str, &[(&str, &str)]); 6] = [
+const SWEEP_LISTS: [SweepList; 6] = [
     (
         "class_ranges",
         "Motion classes",
-        &[("direction", "direction"), ("class", "class"), ("period_n", "n"), ("lo_rpm", "from (rpm)"), ("hi_rpm", "to (rpm)")],
+        &[
+            ("direction", "direction"),
+            ("class", "class"),
+            ("period_n", "n"),
+            ("lo_rpm", "from (rpm)"),
+            ("hi_rpm", "to (rpm)"),
+        ],
     ),
-    ("chaotic_ranges", "Chaotic ranges", &[("direction", "direction"), ("lo_rpm", "from (rpm)"), ("hi_rpm", "to (rpm)")]),
-    ("bistable_ranges", "Bistable ranges", &[("lo_rpm", "from (rpm)"), ("hi_rpm", "to (rpm)"), ("reason", "reason")]),
+    (
+        "chaotic_ranges",
+        "Chaotic ranges",
+        &[("direction", "direction"), ("lo_rpm", "from (rpm)"), ("hi_rpm", "to (rpm)")],
+    ),
+    (
+        "bistable_ranges",
+        "Bistable ranges",
+        &[("lo_rpm", "from (rpm)"), ("hi_rpm", "to (rpm)"), ("reason", "reason")],
+    ),
     (
         "jumps",
         "Jumps",
@@ -459,12 +491,18 @@ const SWEEP_LISTS: [(&str, &str, &[(&str, &str)]); 6] = [
     (
         "maxima",
         "Maxima",
-        &[("quantity", "quantity"), ("direction", "direction"), ("speed_rpm", "speed (rpm)"), ("value", "value (µm or N)")],
+        &[
+            ("quantity", "quantity"),
+            ("direction", "direction"),
+            ("speed_rpm", "speed (rpm)"),
+            ("value", "value (µm or N)"),
+        ],
     ),
 ];
 
 fn list_table(entries: &[Value], columns: &[(&str, &str)]) -> String {
-    let mut keys: Vec<(String, String)> = columns.iter().map(|(k, h)| ((*k).to_owned(), (*h).to_owned())).collect();
+    let mut keys: Vec<(String, String)> =
+        columns.iter().map(|(k, h)| ((*k).to_owned(), (*h).to_owned())).collect();
     for e in entries {
         if let Value::Object(o) = e {
             for key in o.keys() {
@@ -516,7 +554,10 @@ pub(super) fn sweep_markdown(json: &Value, views: &[CaseView]) -> String {
     }
     for key in ["forward_case_ids", "backward_case_ids"] {
         if let Some(Value::Array(ids)) = map.get(key) {
-            md.push_str(&format!("* `{key}`: {}\n", if ids.is_empty() { "none".to_owned() } else { num(map.get(key)) }));
+            md.push_str(&format!(
+                "* `{key}`: {}\n",
+                if ids.is_empty() { "none".to_owned() } else { num(map.get(key)) }
+            ));
             done.push(key);
         }
     }
@@ -606,8 +647,16 @@ mod tests {
             "bifurcation_events": []
         });
         let md = sweep_markdown(&v1, &[]);
-        assert!(md.starts_with("# Sweep with_sfd (damper sfd)\n\n* speeds: 2 from 1000 to 2000 rpm\n"), "{md}");
-        assert!(md.contains("## Jumps (1)\n\n| direction | coordinate | PPV before (µm) | PPV after (µm) | speed_rpm |\n"), "{md}");
+        assert!(
+            md.starts_with("# Sweep with_sfd (damper sfd)\n\n* speeds: 2 from 1000 to 2000 rpm\n"),
+            "{md}"
+        );
+        assert!(
+            md.contains(
+                "## Jumps (1)\n\n| direction | coordinate | PPV before (µm) | PPV after (µm) | speed_rpm |\n"
+            ),
+            "{md}"
+        );
         assert!(md.contains("| forward | x1_m | 5 | 25 | 2000 |\n"), "{md}");
         assert!(md.contains("## Bifurcation events: none\n"), "{md}");
         assert!(md.contains("* `bistable_ranges_rpm`: [1500.0,2500.0]\n"), "{md}");

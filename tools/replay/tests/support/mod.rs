@@ -363,16 +363,38 @@ pub fn write_study_full(path: &Path, cases: &[Case], size: Size, failed: &[u32])
             backward_case_ids: ids(SweepDirection::Backward),
             failed_case_ids: of.iter().map(|c| c.id).filter(|id| failed.contains(id)).collect(),
             class_ranges: vec![
-                ClassRange { direction: fwd, class: MotionClass::Periodic, period_n: Some(1), lo_rpm: 2000.0, hi_rpm: 6000.0 },
-                ClassRange { direction: bwd, class: MotionClass::Periodic, period_n: Some(1), lo_rpm: 2000.0, hi_rpm: 4000.0 },
-                ClassRange { direction: bwd, class: MotionClass::QuasiPeriodic, period_n: None, lo_rpm: 6000.0, hi_rpm: 6000.0 },
+                ClassRange {
+                    direction: fwd,
+                    class: MotionClass::Periodic,
+                    period_n: Some(1),
+                    lo_rpm: 2000.0,
+                    hi_rpm: 6000.0,
+                },
+                ClassRange {
+                    direction: bwd,
+                    class: MotionClass::Periodic,
+                    period_n: Some(1),
+                    lo_rpm: 2000.0,
+                    hi_rpm: 4000.0,
+                },
+                ClassRange {
+                    direction: bwd,
+                    class: MotionClass::QuasiPeriodic,
+                    period_n: None,
+                    lo_rpm: 6000.0,
+                    hi_rpm: 6000.0,
+                },
             ],
             chaotic_ranges: if label == "with_sfd" {
                 vec![]
             } else {
                 vec![SpeedRange { direction: bwd, lo_rpm: 6000.0, hi_rpm: 6000.0 }]
             },
-            bistable_ranges: vec![BistableRange { lo_rpm: 3000.0, hi_rpm: 5000.0, reason: BistableReason::Orbit }],
+            bistable_ranges: vec![BistableRange {
+                lo_rpm: 3000.0,
+                hi_rpm: 5000.0,
+                reason: BistableReason::Orbit,
+            }],
             jumps: vec![Jump {
                 direction: bwd,
                 from_rpm: 6000.0,
@@ -405,7 +427,12 @@ pub fn write_study_full(path: &Path, cases: &[Case], size: Size, failed: &[u32])
                     refined_multiplier: Some([0.6, 0.8]),
                 },
             ],
-            maxima: vec![SweepMax { quantity: "x1_m".to_owned(), direction: bwd, speed_rpm: 6000.0, value: 61.0 }],
+            maxima: vec![SweepMax {
+                quantity: "x1_m".to_owned(),
+                direction: bwd,
+                speed_rpm: 6000.0,
+                value: 61.0,
+            }],
         })
         .unwrap();
     }
