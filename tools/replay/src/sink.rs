@@ -182,11 +182,20 @@ impl<'a> Layout<'a> {
     pub fn new(first_case: Option<&'a CaseView>, views: &[CaseView], sweep_documents: Vec<String>) -> Self {
         let rank = |s: &str, order: &[&str]| order.iter().position(|o| *o == s).unwrap_or(order.len());
         let mut groups: Vec<(String, String)> =
-            views.iter().map(|v| (v.damper.clone(), v.direction.clone())).collect();
+            views.iter().map(|v| (v.group(), v.direction.clone())).collect();
+        // a map chain's group is `damper/tag`: ranked by its damper
+        let damper = |g: &str| g.split('/').next().unwrap_or("").to_owned();
         groups.sort_by(|a, b| {
-            (rank(&a.0, &["sfd", "linear", "none"]), &a.0, rank(&a.1, &["forward", "backward", "none"])).cmp(
-                &(rank(&b.0, &["sfd", "linear", "none"]), &b.0, rank(&b.1, &["forward", "backward", "none"])),
+            (
+                rank(&damper(&a.0), &["sfd", "linear", "none"]),
+                &a.0,
+                rank(&a.1, &["forward", "backward", "none"]),
             )
+                .cmp(&(
+                    rank(&damper(&b.0), &["sfd", "linear", "none"]),
+                    &b.0,
+                    rank(&b.1, &["forward", "backward", "none"]),
+                ))
         });
         groups.dedup();
         Layout {

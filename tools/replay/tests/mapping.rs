@@ -821,3 +821,80 @@ fn every_entity_path_is_documented_in_the_readme() {
         }
     }
 }
+
+/// Copy `src` to `dst` as a map of `sfd.clearance_m` would write it (schema 3): every `/case`
+/// gets `chain` = {key, value(chain_index)}, every `/sweep` the chain of its first forward case.
+fn as_map(src: &Path, dst: &Path, value: impl Fn(u64) -> f64) {
+    use std::borrow::Cow;
+    let bytes = std::fs::read(src).unwrap();
+    let mut library = String::new();
+    let mut metadata = Vec::new();
+    for record in mcap::read::LinearReader::new(&bytes).unwrap() {
+        match record.unwrap() {
+            mcap::records::Record::Header(h) => library = h.library,
+            mcap::records::Record::Metadata(m) => metadata.push(m),
+            _ => {}
+        }
+    }
+    let (start, end): (Vec<_>, Vec<_>) = metadata.into_iter().partition(|m| m.name != "gearsfd.end");
+    let file = std::io::BufWriter::new(std::fs::File::create(dst).unwrap());
+    let mut w = mcap::WriteOptions::new().library(library).create(file).unwrap();
+    for m in &start {
+        w.write_metadata(m).unwrap();
+    }
+    let mut chain_of_case: BTreeMap<u64, u64> = BTreeMap::new();
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let mut message = message.unwrap();
+        let topic = message.channel.topic.clone();
+        if topic == "/case" || topic == "/sweep" {
+            let mut doc: serde_json::Value = serde_json::from_slice(&message.data).unwrap();
+            let chain = if topic == "/case" {
+                let c = doc["chain_index"].as_u64().unwrap();
+                chain_of_case.insert(doc["case_id"].as_u64().unwrap(), c);
+                c
+            } else {
+                chain_of_case[&doc["forward_case_ids"][0].as_u64().unwrap()]
+            };
+            doc["chain"] = serde_json::json!({"key": "sfd.clearance_m", "value": value(chain)});
+            message.data = Cow::Owned(serde_json::to_vec(&doc).unwrap());
+        }
+        w.write(&message).unwrap();
+    }
+    for m in &end {
+        w.write_metadata(m).unwrap();
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn map_chains_get_a_sweep_group_each() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    // two sfd chain pairs (ids 0–5 and 6–11), as two clearances of a map
+    let cases = support::plan(
+        &["with_sfd", "with_sfd_2"],
+        &[SweepDirection::Forward, SweepDirection::Backward],
+        &[2000.0, 4000.0, 6000.0],
+    );
+    let (plain, map) = (dir.join("mapping-map-src.mcap"), dir.join("mapping-map.mcap"));
+    support::write_study_full(&plain, &cases, support::SMALL, &[]);
+    as_map(&plain, &map, |chain| if chain < 2 { 1e-4 } else { 2e-4 });
+    let reader = Reader::open(&map).unwrap();
+    assert_eq!(reader.warnings(), &[] as &[String]);
+    let items = map_recording(&reader, &[]).unwrap();
+    let rows = rows_per_path(&items);
+    for (tag, first) in [("sfd_clearance_m_1e-4", 0u32), ("sfd_clearance_m_2e-4", 6)] {
+        let diagram = points(&items, &format!("sweep/sfd/{tag}/forward/bifurcation_x1_um_vs_krpm"));
+        // the 3 speeds of this chain only (the 2-point orbits of the synthetic cases): ±krpm µm
+        assert_eq!(
+            diagram,
+            &[[2.0, 2.0], [2.0, -2.0], [4.0, 4.0], [4.0, -4.0], [6.0, 6.0], [6.0, -6.0]],
+            "{tag}"
+        );
+        let (index, ppv) = scalars(&items, &format!("sweep/sfd/{tag}/forward/ppv_um/x1"));
+        assert_eq!(index, &Index::SpeedRpm(vec![2000, 4000, 6000]), "{tag}");
+        let want: Vec<f64> = cases[first as usize..first as usize + 3].iter().map(support::ppv_x1).collect();
+        assert_eq!(ppv, want.as_slice(), "{tag}");
+        assert!(rows.contains_key(&format!("sweep/sfd/{tag}/backward/ppv_um/x1")), "{tag}");
+    }
+    assert!(rows.keys().all(|p| !p.starts_with("sweep/sfd/forward")), "a map chain drawn without its value");
+}

@@ -119,10 +119,28 @@ pub struct CaseView {
 }
 
 impl CaseView {
+    /// The sweep group's path under `sweep/`: the damper, and for a map chain (schema 3,
+    /// `/case.chain`) the varied key and value below it ([`chain_tag`]), so that the chains of
+    /// a map get one diagram each instead of all drawn over each other.
+    pub fn group(&self) -> String {
+        match &self.info.chain {
+            Some(c) => format!("{}/{}", self.damper, chain_tag(&c.key, c.value)),
+            None => self.damper.clone(),
+        }
+    }
+
     /// Speed on the `speed_rpm` timeline: rounded to the nearest rpm.
     pub fn speed_index(&self) -> i64 {
         rpm_index(self.info.speed_rpm)
     }
+}
+
+/// The entity-path part of a map chain's configuration value: the key (sanitised) and the
+/// value in exponent notation with `p` for the decimal point, e.g. `sfd_clearance_m_1p25e-4`
+/// for `sfd.clearance_m` = 1.25e-4 m.
+pub fn chain_tag(key: &str, value: f64) -> String {
+    let v = format!("{value:e}").replace('.', "p");
+    format!("{}_{}", path_part(key).trim_end_matches('_'), path_part(&v))
 }
 
 /// A speed on the `speed_rpm` timeline: rounded to the nearest rpm (Rerun has no float
@@ -498,6 +516,8 @@ mod tests {
         assert_eq!(damper_from_label("without_sfd"), "none");
         assert_eq!(rpm_index(7234.5), 7235);
         assert_eq!(rpm_index(7234.49), 7234);
+        assert_eq!(chain_tag("sfd.clearance_m", 1.25e-4), "sfd_clearance_m_1p25e-4");
+        assert_eq!(chain_tag("supports.cage_stiffness_n_m[*]", 2e7), "supports_cage_stiffness_n_m_2e7");
     }
 
     #[test]

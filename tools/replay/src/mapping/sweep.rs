@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use gearsfd::record::Reader;
 use serde_json::Value;
 
-use super::text::{bifurcation_short, class_short, floquet_role_v2, sig, sweep_damper};
+use super::text::{bifurcation_short, class_short, floquet_role_v2, sig, sweep_group};
 use super::{CaseView, MapError, UM, color, damper_number, json_of, of_case, points, rpm_index, series};
 use crate::items::{Data, Index, Item, Rgba, SeriesKind};
 
@@ -444,12 +444,12 @@ fn event_values(sweep: Option<&Value>, direction: &str) -> Vec<SweepValue> {
 pub fn map_sweep_level(reader: &Reader, views: &[CaseView]) -> Result<Vec<Item>, MapError> {
     let mut groups: BTreeMap<(String, String), Vec<&CaseView>> = BTreeMap::new();
     for v in views {
-        groups.entry((v.damper.clone(), v.direction.clone())).or_default().push(v);
+        groups.entry((v.group(), v.direction.clone())).or_default().push(v);
     }
     let mut sweeps: BTreeMap<String, Value> = BTreeMap::new();
     for raw in reader.messages("/sweep") {
         let json = json_of(raw)?;
-        sweeps.insert(sweep_damper(&json), json);
+        sweeps.insert(sweep_group(&json), json);
     }
     let mut items = Vec::new();
     for ((damper, direction), mut cases) in groups {

@@ -426,6 +426,19 @@ pub fn map_recording_info(reader: &Reader, views: &[CaseView]) -> Result<Vec<Ite
     Ok(items)
 }
 
+/// The sweep group of a `/sweep` message: [`sweep_damper`], and below it the map chain's
+/// configuration value when the message has one (schema 3), as [`super::CaseView::group`].
+pub(super) fn sweep_group(json: &Value) -> String {
+    let damper = sweep_damper(json);
+    let chain = json.get("chain");
+    let key = chain.and_then(|c| c.get("key")).and_then(Value::as_str);
+    let value = chain.and_then(|c| c.get("value")).and_then(Value::as_f64);
+    match (key, value) {
+        (Some(k), Some(v)) => format!("{damper}/{}", super::chain_tag(k, v)),
+        _ => damper,
+    }
+}
+
 /// The damper of a `/sweep` message: its `damper` (schema 2), else from its label.
 pub(super) fn sweep_damper(json: &Value) -> String {
     match json.get("damper").and_then(Value::as_str) {

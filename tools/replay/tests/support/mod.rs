@@ -86,10 +86,11 @@ fn from_json<T: serde::de::DeserializeOwned>(v: serde_json::Value) -> T {
     serde_json::from_value(v).unwrap()
 }
 
-/// The damper of a label, as the producer names it.
+/// The damper of a label, as the producer names it (`with_sfd_2`: a second SFD chain pair, as
+/// a map's second value has).
 pub fn damper_of(label: &str) -> &'static str {
     match label {
-        "with_sfd" => "sfd",
+        l if l.starts_with("with_sfd") => "sfd",
         "linear_damper" => "linear",
         _ => "none",
     }
@@ -433,6 +434,7 @@ pub fn write_study_full(path: &Path, cases: &[Case], size: Size, failed: &[u32])
                 speed_rpm: 6000.0,
                 value: 61.0,
             }],
+            chain: None,
         })
         .unwrap();
     }
@@ -497,7 +499,8 @@ pub fn real_study() -> PathBuf {
         // The tests' scratch folder of the target dir (the examples and benches that share this
         // module have none: the system's temporary folder).
         let dir = option_env!("CARGO_TARGET_TMPDIR").map_or_else(std::env::temp_dir, PathBuf::from);
-        let out = dir.join(format!("real-study-{}.mcap", std::process::id()));
+        // one name for every run: the next run replaces it instead of leaving another file behind
+        let out = dir.join("real-study.mcap");
         let started = std::time::Instant::now();
         let interrupt = gearsfd::case::Interrupt::never();
         let result = run_study(StudyRequest {
@@ -511,6 +514,8 @@ pub fn real_study() -> PathBuf {
             threads: 2,
             on_point: &|| {},
             interrupt: &interrupt,
+            shard: None,
+            shard_args: vec![],
         })
         .unwrap();
         assert_eq!((result.computed, result.failed), (20, 0));
