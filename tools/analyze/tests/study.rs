@@ -169,7 +169,8 @@ fn both_validators_and_the_python_example_read_it() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let out = stdout(&o);
     assert!(
-        out.contains("schema version 2, preset default") && out.contains("20 cases in 4 chains"),
+        out.contains(&format!("schema version {}, preset default", gearsfd::record::SCHEMA_VERSION))
+            && out.contains("20 cases in 4 chains"),
         "{out}"
     );
 }
