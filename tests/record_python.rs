@@ -53,3 +53,27 @@ fn python_validator_accepts_the_sample_and_rejects_a_truncated_copy() {
     let out = Command::new(&py).arg(&script).arg(&cut).output().unwrap();
     assert!(!out.status.success(), "a truncated file must fail validation");
 }
+
+/// `tools/python/read_example.py` on a single run's recording (its plan is of kind `run`: one case, no
+/// speed grid, no chains) prints the plan line, the case and its history, with the speed and sample count
+/// of the run.
+#[test]
+fn python_reading_example_reads_a_single_run() {
+    let Some(py) = python() else { return };
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let path = dir.join("python-example-run.mcap");
+    let o = Command::new(env!("CARGO_BIN_EXE_gearsfd"))
+        .args(["run", "--rpm", "8000", "--periods", "4", "--no-sfd", "--force", "--out"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/python/read_example.py");
+    let out = Command::new(&py).arg(&script).arg(&path).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("plan: run, 1 case\n"), "{stdout}");
+    assert!(stdout.contains("  8000.0 rpm"), "{stdout}");
+    // 4 recorded periods × 32 samples per period, plus the closing sample
+    assert!(stdout.contains("case 0: 129 samples"), "{stdout}");
+}

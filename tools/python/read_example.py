@@ -80,8 +80,12 @@ def main(argv: list[str]) -> int:
           f"preset {meta.get('preset', '(none recorded)')}")
     if "plan" in meta:
         plan = json.loads(meta["plan"])
-        print(f"plan: {plan['kind']}, {len(plan['speeds_rpm'])} speeds, {len(plan['cases'])} cases in "
-              f"{len(plan['chains'])} chains")
+        if "chains" in plan:
+            print(f"plan: {plan['kind']}, {len(plan['speeds_rpm'])} speeds, {len(plan['cases'])} cases in "
+                  f"{len(plan['chains'])} chains")
+        else:
+            # a single run's plan: its one case (kind "run"), no speed grid or chains
+            print(f"plan: {plan['kind']}, {len(plan['cases'])} case")
     failures = {f["case_id"]: f for f in messages["/failure"]}
     cases = messages["/case"]
     print("cases:")
