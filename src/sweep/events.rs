@@ -14,7 +14,10 @@
 //!   largest relative PPV change |Δ|/max(a, b) jumps when that change exceeds `jump_relative` **and** |Δ|
 //!   exceeds `jump_trend_factor` × the larger of the neighbouring steps' changes (a discontinuity against
 //!   the local trend), unless b's attractor is a's stable periodic orbit continued by Newton (the same
-//!   branch: a steep resonance flank between grid speeds, not a jump).
+//!   branch: a steep resonance flank between grid speeds, not a jump). When both directions ran, a jump
+//!   must also touch a bistable range (a or b inside one): the jump phenomenon is the end of one branch of
+//!   a multi-valued response (Kahraman & Singh 1990), so where both directions agree at a and at b the
+//!   change is a resonance peak between grid speeds, even if Newton lost the orbit on its flank.
 //! - **Events**: between adjacent points whose family orbit is continued (`continued` at the second), a
 //!   change between stable (all |μ| < 1) and unstable is an event, typed by the critical multiplier on
 //!   the unstable side: real > 0 saddle-node (fold), real < 0 period doubling, complex pair Neimark–Sacker.
@@ -453,6 +456,15 @@ pub fn sweep_events(
     o: &EventOptions,
 ) -> SweepEvents {
     let mut ev = SweepEvents::default();
+    if let (Some(f), Some(b)) = (forward, backward) {
+        ev.bistable_ranges = bistable_ranges(f, b, o);
+    }
+    // with both directions, a jump touches a bistable range (module docs)
+    let touches_bistable = |j: &Jump| {
+        forward.is_none()
+            || backward.is_none()
+            || ev.bistable_ranges.iter().any(|r| [j.from, j.to].iter().any(|&p| r.lo <= p && p <= r.hi))
+    };
     for (dir, pts) in [(Dir::Forward, forward), (Dir::Backward, backward)] {
         let Some(pts) = pts else { continue };
         let mut inc: Vec<&PointSummary> = pts.iter().collect();
@@ -468,33 +480,37 @@ pub fn sweep_events(
         for (lo, hi, _) in dir_ranges(&chaotic) {
             ev.chaotic_ranges.push(Range { dir, lo, hi });
         }
-        let jumps = jumps_of(dir, pts, o);
+        let jumps: Vec<Jump> = jumps_of(dir, pts, o).into_iter().filter(|j| touches_bistable(j)).collect();
         ev.events.extend(events_of(dir, pts, &jumps, o));
         ev.jumps.extend(jumps);
         ev.maxima.extend(maxima_of(dir, pts));
     }
-    if let (Some(f), Some(b)) = (forward, backward) {
-        let mut per_param: Vec<(f64, Option<Differ>)> = f
-            .iter()
-            .filter(|p| !p.failed)
-            .filter_map(|p| {
-                b.iter()
-                    .find(|q| !q.failed && (q.param - p.param).abs() <= 1e-9 * p.param.abs().max(1.0))
-                    .map(|q| (p.param, differ(p, q, o)))
-            })
-            .collect();
-        per_param.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let mut open: Option<Bistable> = None;
-        for (p, d) in per_param {
-            match (d, open.as_mut()) {
-                (Some(_), Some(r)) => r.hi = p,
-                (Some(reason), None) => open = Some(Bistable { lo: p, hi: p, reason }),
-                (None, _) => ev.bistable_ranges.extend(open.take()),
-            }
-        }
-        ev.bistable_ranges.extend(open);
-    }
     ev
+}
+
+/// The bistable ranges of a forward and a backward chain (module docs).
+fn bistable_ranges(f: &[PointSummary], b: &[PointSummary], o: &EventOptions) -> Vec<Bistable> {
+    let mut per_param: Vec<(f64, Option<Differ>)> = f
+        .iter()
+        .filter(|p| !p.failed)
+        .filter_map(|p| {
+            b.iter()
+                .find(|q| !q.failed && (q.param - p.param).abs() <= 1e-9 * p.param.abs().max(1.0))
+                .map(|q| (p.param, differ(p, q, o)))
+        })
+        .collect();
+    per_param.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out = Vec::new();
+    let mut open: Option<Bistable> = None;
+    for (p, d) in per_param {
+        match (d, open.as_mut()) {
+            (Some(_), Some(r)) => r.hi = p,
+            (Some(reason), None) => open = Some(Bistable { lo: p, hi: p, reason }),
+            (None, _) => out.extend(open.take()),
+        }
+    }
+    out.extend(open);
+    out
 }
 
 /// Bisect between a converged family orbit (`seed`, at `seed.param`) and a parameter `to` where Newton
@@ -580,4 +596,63 @@ pub fn refine<S: FamilyShooter>(
         e.refined = Some((at, critical));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Period-1 points at parameters 1…5 with the PPVs `ppv` and one-point orbits `orbit`, no family.
+    fn chain(ppv: &[f64], orbit: &[f64], backward: bool) -> Vec<PointSummary> {
+        let mut pts: Vec<PointSummary> = ppv
+            .iter()
+            .zip(orbit)
+            .enumerate()
+            .map(|(i, (&p, &x))| PointSummary {
+                param: (i + 1) as f64,
+                id: i as u32,
+                failed: false,
+                class: Class::Periodic,
+                period_n: Some(1),
+                ppv: vec![p],
+                orbit_points: vec![vec![x]],
+                size: 1.0,
+                family: None,
+                extra: vec![],
+                settled: true,
+                family_end: None,
+            })
+            .collect();
+        if backward {
+            pts.reverse();
+        }
+        pts
+    }
+
+    #[test]
+    fn a_steep_step_is_a_jump_only_next_to_a_bistable_range() {
+        // PPV 1.05 → 4.0 between parameters 2 and 3: 74 % and 29 × the neighbouring changes
+        let ppv = [1.0, 1.05, 4.0, 4.1, 4.15];
+        let o = EventOptions::default();
+        // both directions on the same attractors: a resonance flank, no jump
+        let f = chain(&ppv, &ppv, false);
+        let b = chain(&ppv, &ppv, true);
+        let ev = sweep_events(Some(&f), Some(&b), &o);
+        assert!(ev.bistable_ranges.is_empty());
+        assert!(ev.jumps.is_empty(), "{:?}", ev.jumps);
+        // one direction only: nothing to compare with, the step is a jump
+        let ev = sweep_events(Some(&f), None, &o);
+        assert_eq!(ev.jumps.len(), 1);
+        assert_eq!((ev.jumps[0].from, ev.jumps[0].to), (2.0, 3.0));
+        // the backward attractor differs at 2 (orbit 1.05 against 3.0): bistable there, the forward step
+        // from 2 to 3 is the end of a branch
+        let mut orbit = ppv;
+        orbit[1] = 3.0;
+        let b = chain(&ppv, &orbit, true);
+        let ev = sweep_events(Some(&f), Some(&b), &o);
+        assert_eq!(ev.bistable_ranges.iter().map(|r| (r.lo, r.hi)).collect::<Vec<_>>(), [(2.0, 2.0)]);
+        let fj: Vec<(f64, f64)> =
+            ev.jumps.iter().filter(|j| j.dir == Dir::Forward).map(|j| (j.from, j.to)).collect();
+        assert_eq!(fj, [(2.0, 3.0)]);
+    }
 }
