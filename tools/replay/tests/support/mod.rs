@@ -460,10 +460,10 @@ pub fn reference() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../recordings/reference/run-8000rpm.mcap")
 }
 
-/// The reference recording as the schema-1 producer wrote it (committed as a fixture: old runs
-/// stay readable).
+/// The reference recording as the schema-1 producer wrote it: the repository's version-1 fixture,
+/// shared with gearsfd-analyze (`tools/analyze/tests/data/README.md`; old runs stay readable).
 pub fn reference_v1() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/run-8000rpm-schema1.mcap")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../analyze/tests/data/run-8000rpm-schema1.mcap")
 }
 
 /// Speeds of [`real_study`]: 6000 … 8000 rpm in steps of 500.
