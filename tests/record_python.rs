@@ -2,8 +2,7 @@
 //! `tools/python/validate_recording.py` (mcap + jsonschema), and a truncated copy fails it.
 //!
 //! Needs the interpreter named by `GEARSFD_PYTHON` (default `python3`) with `mcap` and `jsonschema`
-//! (`tools/python/requirements.txt`); without them the test fails, unless `GEARSFD_SKIP_PYTHON=1` asks to
-//! skip it (CI never sets it).
+//! (`tools/python/requirements.txt`); without them the test fails (`tools/test.sh` installs them).
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
 
 mod record_support;
@@ -12,24 +11,21 @@ use std::process::Command;
 
 use gearsfd::record::{Writer, WriterOptions};
 
-fn python() -> Option<String> {
+fn python() -> String {
     let py = std::env::var("GEARSFD_PYTHON").unwrap_or_else(|_| "python3".to_owned());
     let ok =
         Command::new(&py).args(["-c", "import mcap, jsonschema"]).output().is_ok_and(|o| o.status.success());
-    if ok {
-        return Some(py);
-    }
     assert!(
-        std::env::var("GEARSFD_SKIP_PYTHON").is_ok_and(|v| v == "1"),
-        "this test needs Python {py:?} with mcap and jsonschema (tools/python/requirements.txt; set \
-         GEARSFD_PYTHON), or GEARSFD_SKIP_PYTHON=1 to skip it"
+        ok,
+        "this test needs Python {py:?} with mcap and jsonschema (tools/python/requirements.txt, set \
+         GEARSFD_PYTHON; tools/test.sh does both)"
     );
-    None
+    py
 }
 
 #[test]
 fn python_validator_accepts_the_sample_and_rejects_a_truncated_copy() {
-    let Some(py) = python() else { return };
+    let py = python();
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
     let path = dir.join("python-sample.mcap");
     let mut w = Writer::create(
@@ -59,7 +55,7 @@ fn python_validator_accepts_the_sample_and_rejects_a_truncated_copy() {
 /// of the run.
 #[test]
 fn python_reading_example_reads_a_single_run() {
-    let Some(py) = python() else { return };
+    let py = python();
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
     let path = dir.join("python-example-run.mcap");
     let o = Command::new(env!("CARGO_BIN_EXE_gearsfd"))

@@ -217,21 +217,15 @@ fn a_closed_stdout_pipe_exits_0_and_a_full_device_is_an_error() {
 struct Tmpfs(PathBuf);
 
 impl Tmpfs {
-    fn mount(name: &str, kib: u32) -> Option<Self> {
+    fn mount(name: &str, kib: u32) -> Self {
         let p = dir(name).join("mnt");
         std::fs::create_dir_all(&p).unwrap();
         let ok = Command::new("mount")
             .args(["-t", "tmpfs", "-o", &format!("size={kib}k"), "tmpfs", p.to_str().unwrap()])
             .status()
             .is_ok_and(|s| s.success());
-        if ok {
-            return Some(Self(p));
-        }
-        assert!(
-            std::env::var("GEARSFD_SKIP_TMPFS").is_ok_and(|v| v == "1"),
-            "this test mounts a small tmpfs to fill a disk (needs root); set GEARSFD_SKIP_TMPFS=1 to skip"
-        );
-        None
+        assert!(ok, "this test mounts a small tmpfs to fill a disk: it needs root");
+        Self(p)
     }
 }
 
@@ -243,7 +237,7 @@ impl Drop for Tmpfs {
 
 #[test]
 fn a_full_disk_keeps_the_results_and_says_what_the_file_kept() {
-    let Some(fs) = Tmpfs::mount("full", 96) else { return };
+    let fs = Tmpfs::mount("full", 96);
     let out = fs.0.join("r.mcap");
     let o = gearsfd(&["run", "--rpm", "8000", "--periods", "64", "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));

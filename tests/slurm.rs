@@ -1,8 +1,7 @@
 //! A map on a real Slurm cluster, as a user runs it: `tools/slurm/map.sbatch` as a job array (one shard
 //! per task), `tools/slurm/merge.sbatch` submitted with `--dependency=afterok:<array job>`, waited for with
 //! `sbatch --wait`; the merged recording equals the unsharded run. Needs the daemons
-//! (`tools/slurm/local-cluster.sh up`, which `.ci/run` starts): without them the test fails, unless
-//! `GEARSFD_SKIP_SLURM=1`.
+//! (`tools/slurm/local-cluster.sh up`, which `tools/test.sh` starts): without them the test fails.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 use gearsfd::record::Reader;
 use gearsfd::record::equal::compare;
@@ -52,12 +51,8 @@ fn small_config(d: &Path) -> PathBuf {
 #[test]
 fn a_map_sharded_on_slurm_and_merged_equals_the_unsharded_run() {
     if let Err(why) = cluster() {
-        if std::env::var("GEARSFD_SKIP_SLURM").as_deref() == Ok("1") {
-            eprintln!("skipped (GEARSFD_SKIP_SLURM=1): {why}");
-            return;
-        }
         panic!(
-            "{why}: start the local cluster with `tools/slurm/local-cluster.sh up` (as root), or set GEARSFD_SKIP_SLURM=1"
+            "{why}: start the local cluster with `tools/slurm/local-cluster.sh up` (as root; tools/test.sh does)"
         );
     }
     let d = std::env::temp_dir().join(format!("gearsfd-slurm-{}", std::process::id()));

@@ -102,7 +102,7 @@ print(json.dumps({"le": float(le), "ks": [int(k) for k in ks], "div": [float(d) 
 
 #[test]
 fn rosenstein_curve_matches_nolds() {
-    let Some(py) = support::python_with(NOLDS_IMPORT, "nolds 0.6.3 and numpy") else { return };
+    let py = support::python_with(NOLDS_IMPORT, "nolds 0.6.3 and numpy");
     // 5000 samples (nolds holds the N² distance matrix); parameters chosen by this code, given to nolds
     let raw = lorenz_x(5000, 0.01, 50.0);
     let mean = raw.iter().sum::<f64>() / raw.len() as f64;

@@ -2,7 +2,7 @@
 //! shows the figures: the report of the committed reference recording, loaded from a `file://` URL with
 //! every outside request impossible, must draw its inlined SVG figures — coloured curve pixels in the
 //! figure area, which a blank page, an error page or a report with broken figures lacks.
-//! Fails without Chromium or the npm harness unless `GEARSFD_SKIP_CHROMIUM=1`.
+//! Fails without Chromium or the npm harness (`tools/test.sh` installs them).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::{Path, PathBuf};
@@ -13,25 +13,21 @@ fn root() -> PathBuf {
 }
 
 /// `node tools/browser/screenshot.mjs` is usable: Chromium and playwright-core are installed.
-fn harness() -> Option<PathBuf> {
-    let script = root().join("tools/browser/screenshot.mjs");
+fn harness() -> PathBuf {
     let ready = Path::new("/usr/bin/chromium").exists()
         && root().join("tools/browser/node_modules/playwright-core").exists()
         && Command::new("node").arg("--version").output().is_ok_and(|o| o.status.success());
-    if ready {
-        return Some(script);
-    }
     assert!(
-        std::env::var("GEARSFD_SKIP_CHROMIUM").is_ok_and(|v| v == "1"),
-        "this test needs Debian's chromium, node and `npm ci` in tools/browser (see tools/browser/README.md), \
-         or GEARSFD_SKIP_CHROMIUM=1 to skip it"
+        ready,
+        "this test needs Debian's chromium, node and `npm ci` in tools/browser (see tools/browser/README.md; \
+         tools/test.sh installs them)"
     );
-    None
+    root().join("tools/browser/screenshot.mjs")
 }
 
 #[test]
 fn the_report_opens_offline_in_chromium_and_shows_its_figures() {
-    let Some(script) = harness() else { return };
+    let script = harness();
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("report-browser");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();

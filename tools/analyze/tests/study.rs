@@ -161,7 +161,7 @@ fn both_validators_and_the_python_example_read_it() {
     let o = analyze(&["verify", study().to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(stdout(&o).trim_end().ends_with(": complete"));
-    let Some(py) = python("mcap, jsonschema, zstandard") else { return };
+    let py = python("mcap, jsonschema, zstandard");
     let o = Command::new(&py).arg(python_script("validate_recording.py")).arg(study()).output().unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(stdout(&o).trim_end().ends_with(": complete"));

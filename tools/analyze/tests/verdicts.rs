@@ -56,7 +56,7 @@ fn flip(bytes: &[u8], at: usize) -> Vec<u8> {
 
 #[test]
 fn rust_and_python_verdicts_agree_on_damaged_recordings() {
-    let Some(py) = python("mcap, jsonschema, zstandard") else { return };
+    let py = python("mcap, jsonschema, zstandard");
     let dir = tmp("verdicts");
     let mut files: Vec<(PathBuf, String)> = Vec::new();
     let mut add = |name: &str, bytes: &[u8], expected: &str| {

@@ -1,7 +1,7 @@
 //! The .rrd files written by `gearsfd-replay --save` checked by Rerun's own reader (Python
 //! rerun-sdk 0.36.3, the interpreter named by `GEARSFD_PYTHON`): `rerun rrd verify`, then every
 //! expected entity path with its row count (`tools/replay/check_rrd.py` over `RrdReader`).
-//! Fails without rerun-sdk unless `GEARSFD_SKIP_RERUN_SDK=1`.
+//! Fails without rerun-sdk (`tools/test.sh` installs it).
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
 
 mod support;
@@ -32,9 +32,7 @@ fn verify_and_check(rrd: &Path, expected_tsv: &Path) -> String {
 
 #[test]
 fn reference_rrd_verifies_with_every_entity_and_row_count() {
-    if tools::require("GEARSFD_SKIP_RERUN_SDK", tools::rerun_sdk()).is_err() {
-        return;
-    }
+    tools::require(tools::rerun_sdk());
     let rrd = Path::new(env!("CARGO_TARGET_TMPDIR")).join("reference.rrd");
     let out = replay(&[support::reference().to_str().unwrap(), "--save", rrd.to_str().unwrap(), "--quiet"]);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
@@ -46,9 +44,7 @@ fn reference_rrd_verifies_with_every_entity_and_row_count() {
 /// the messages and exits 0 once the client has gone.
 #[test]
 fn connect_streams_to_a_running_viewer() {
-    if tools::require("GEARSFD_SKIP_RERUN_SDK", tools::rerun_sdk()).is_err() {
-        return;
-    }
+    tools::require(tools::rerun_sdk());
     let out = Command::new(python())
         .args([
             "-c",
@@ -126,9 +122,7 @@ fn replay_and_check(mcap: &Path, name: &str) -> usize {
 
 #[test]
 fn study_rrd_verifies_with_every_entity_and_row_count() {
-    if tools::require("GEARSFD_SKIP_RERUN_SDK", tools::rerun_sdk()).is_err() {
-        return;
-    }
+    tools::require(tools::rerun_sdk());
     let (mcap, cases) = support::default_study(Path::new(env!("CARGO_TARGET_TMPDIR")), "rrd-study.mcap");
     assert_eq!(cases.len(), 12);
     // 380 case entities (one failed point), 148 sweep-level, 4 recording-level (tests/mapping.rs
@@ -139,9 +133,7 @@ fn study_rrd_verifies_with_every_entity_and_row_count() {
 /// A real small study (20 points computed by the library), in completion order in the file.
 #[test]
 fn real_study_rrd_verifies_with_every_entity_and_row_count() {
-    if tools::require("GEARSFD_SKIP_RERUN_SDK", tools::rerun_sdk()).is_err() {
-        return;
-    }
+    tools::require(tools::rerun_sdk());
     let path = support::real_study();
     let n = replay_and_check(&path, "rrd-real-study");
     // Per case: 16 state series, 3 orbits, 3 sections, the unit circle, 2 Lyapunov histories
@@ -175,8 +167,6 @@ fn real_study_rrd_verifies_with_every_entity_and_row_count() {
 /// The schema-1 reference run still replays to a valid .rrd.
 #[test]
 fn schema_1_reference_rrd_verifies() {
-    if tools::require("GEARSFD_SKIP_RERUN_SDK", tools::rerun_sdk()).is_err() {
-        return;
-    }
+    tools::require(tools::rerun_sdk());
     assert_eq!(replay_and_check(&support::reference_v1(), "rrd-reference-v1"), 64);
 }

@@ -3,8 +3,7 @@
 //! viewer in headless Chromium (tools/browser/screenshot.mjs). The screenshots must show the
 //! plots: coloured series, orbit, pressure and bifurcation-diagram pixels in the regions of their
 //! views, which a blank or error page lacks.
-//! Fails without rerun-sdk, Chromium or the npm harness unless `GEARSFD_SKIP_RERUN_SDK=1` /
-//! `GEARSFD_SKIP_CHROMIUM=1`.
+//! Fails without rerun-sdk, Chromium or the npm harness (`tools/test.sh` installs them).
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
 
 mod support;
@@ -130,12 +129,12 @@ fn viridis_top_share(img: &Image, region: [f64; 4]) -> f64 {
     hit as f64 / n as f64
 }
 
-/// The tools, or `None` when one is missing and its skip variable is set.
-fn tools_present() -> Option<(String, PathBuf)> {
-    tools::require("GEARSFD_SKIP_RERUN_SDK", tools::rerun_sdk()).ok()?;
-    let chromium = tools::require_value("GEARSFD_SKIP_CHROMIUM", tools::chromium()).ok()?;
-    let harness = tools::require_value("GEARSFD_SKIP_CHROMIUM", tools::browser_harness()).ok()?;
-    Some((chromium, harness))
+/// The tools (rerun-sdk, Chromium, the npm harness); a missing one fails the test.
+fn tools_present() -> (String, PathBuf) {
+    tools::require(tools::rerun_sdk());
+    let chromium = tools::require(tools::chromium());
+    let harness = tools::require(tools::browser_harness());
+    (chromium, harness)
 }
 
 /// One browser at a time: the two screenshots would share the 2 cores' software rendering.
@@ -215,7 +214,7 @@ fn check_regions(img: &Image, png: &Path, regions: &[(&str, [f64; 4], f64)]) {
 
 #[test]
 fn web_viewer_draws_the_replayed_reference_run() {
-    let Some((chromium, harness)) = tools_present() else { return };
+    let (chromium, harness) = tools_present();
     let (png, img) = screenshot(&support::reference(), "web-reference", &chromium, &harness);
     let yellow = viridis_top_share(&img, REGIONS[4].1);
     eprintln!("pressure fields: {:.2} % pixels at the top of the colormap", 100.0 * yellow);
@@ -225,7 +224,7 @@ fn web_viewer_draws_the_replayed_reference_run() {
 
 #[test]
 fn web_viewer_draws_the_sweep_plots_of_a_study() {
-    let Some((chromium, harness)) = tools_present() else { return };
+    let (chromium, harness) = tools_present();
     let (png, img) = screenshot(&support::real_study(), "web-study", &chromium, &harness);
     check_regions(&img, &png, &STUDY_REGIONS);
 }

@@ -477,26 +477,21 @@ pub fn stderr(o: &Output) -> String {
 }
 
 /// The Python interpreter with `modules` importable (`GEARSFD_PYTHON`, default `python3`). Missing: the
-/// test fails, unless `GEARSFD_SKIP_PYTHON=1` (then `None`: the caller returns). CI never sets it.
-pub fn python(modules: &str) -> Option<String> {
+/// test fails (`tools/test.sh` installs tools/python/requirements.txt into a venv and points at it).
+pub fn python(modules: &str) -> String {
     python_with(&format!("import {modules}"), modules)
 }
 
 /// As [`python`], with the check given as a Python statement.
-pub fn python_with(check: &str, modules: &str) -> Option<String> {
+pub fn python_with(check: &str, modules: &str) -> String {
     let py = std::env::var("GEARSFD_PYTHON").unwrap_or_else(|_| "python3".to_owned());
     let ok = Command::new(&py).args(["-c", check]).output().is_ok_and(|o| o.status.success());
-    if ok {
-        return Some(py);
-    }
-    if std::env::var("GEARSFD_SKIP_PYTHON").is_ok_and(|v| v == "1") {
-        eprintln!("skipped on request (GEARSFD_SKIP_PYTHON=1): no Python {py:?} with {modules}");
-        return None;
-    }
-    panic!(
+    assert!(
+        ok,
         "this test needs Python with {modules} (`GEARSFD_PYTHON`={py:?}); install tools/python/requirements.txt \
-         or set GEARSFD_SKIP_PYTHON=1 to skip"
+         (tools/test.sh does)"
     );
+    py
 }
 
 /// Path of a script under tools/python.

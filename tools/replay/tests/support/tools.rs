@@ -1,21 +1,13 @@
-//! Outside tools of the tests (Python rerun-sdk, Chromium, the npm harness) and the skip policy:
-//! a missing tool fails the test unless `GEARSFD_SKIP_<NAME>=1` is set (CI never sets it).
+//! Outside tools of the tests (Python rerun-sdk, Chromium, the npm harness): a missing tool fails the
+//! test (`tools/test.sh` installs them all).
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-/// `Ok(())` if the tool is there; `Err(())` if it is missing and its skip variable is set (the
-/// test then returns early, saying so); panics if it is missing without the skip variable.
-pub fn require(skip_var: &str, present: Result<(), String>) -> Result<(), ()> {
-    match present {
-        Ok(()) => Ok(()),
-        Err(why) if std::env::var(skip_var).as_deref() == Ok("1") => {
-            eprintln!("skipped ({skip_var}=1): {why}");
-            Err(())
-        }
-        Err(why) => panic!("{why}; install it (see tools/replay/README.md) or set {skip_var}=1 to skip"),
-    }
+/// The tool's value; panics, naming what is missing, when it is not there.
+pub fn require<T>(present: Result<T, String>) -> T {
+    present.unwrap_or_else(|why| panic!("{why}; install it (see tools/replay/README.md; tools/test.sh does)"))
 }
 
 /// The Python interpreter of the checks: `GEARSFD_PYTHON`, default `python3`.
@@ -67,12 +59,4 @@ pub fn replay(args: &[&str]) -> Output {
 
 pub fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()
-}
-
-/// [`require`] for a check that yields a value.
-pub fn require_value<T>(skip_var: &str, present: Result<T, String>) -> Result<T, ()> {
-    match present {
-        Ok(v) => Ok(v),
-        Err(why) => require(skip_var, Err(why)).map(|()| unreachable!()),
-    }
 }
