@@ -3,7 +3,7 @@
 use crate::case_args::{ConfigArgs, command_line};
 use crate::output::{print_json, print_text};
 use crate::progress::Progress;
-use crate::study::{DamperArg, DirectionArg, parse_grid};
+use crate::study::{DamperArg, DirectionArg, output_path, parse_grid, worker_threads};
 use crate::{Outcome, Usage};
 use gearsfd::case::Interrupt;
 use gearsfd::config::{DamperKind, SweepDirectionToml, presets};
@@ -159,26 +159,13 @@ pub fn main_map(a: MapArgs) -> anyhow::Result<Outcome> {
     let (cfg, plan) = map_plan(&t, key.trim(), grid.trim(), &dampers, &directions, PointOptions::default())
         .map_err(|e| Usage(e.to_string()))?;
     let shard = a.shard.as_deref().map(Shard::parse).transpose().map_err(|e| Usage(e.to_string()))?;
-    let out = match (&a.resume, &a.out) {
-        (Some(r), _) => r.clone(),
-        (None, explicit) => gearsfd::produce::Recording::choose_path(
-            explicit.as_deref(),
-            &PathBuf::from("recordings/map.mcap"),
-        ),
-    };
-    if let Some(config) = &a.config.config
-        && (out.canonicalize().ok() == config.canonicalize().ok() && out.exists() || out == *config)
-    {
-        return Err(Usage(format!(
-            "--out {}: that is the configuration file; choose another output",
-            out.display()
-        ))
-        .into());
-    }
-    let threads = a.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    if threads == 0 || threads > 1024 {
-        return Err(Usage(format!("--threads = {threads}: must be in 1…1024")).into());
-    }
+    let out = output_path(
+        a.resume.as_deref(),
+        a.out.as_deref(),
+        a.config.config.as_deref(),
+        std::path::Path::new("recordings/map.mcap"),
+    )?;
+    let threads = worker_threads(a.threads)?;
     let todo: usize = match shard {
         Some(s) => plan.shard(s).iter().map(|&c| plan.chains[c as usize].case_ids.len()).sum(),
         None => plan.cases.len(),

@@ -188,6 +188,38 @@ pub struct Convergence {
     lambda_1_s: [Option<f64>; 2],
 }
 
+/// The recording to write: the `--resume` file, else `--out` (or `default` with a numeric suffix when
+/// taken); never the configuration file.
+pub fn output_path(
+    resume: Option<&std::path::Path>,
+    out: Option<&std::path::Path>,
+    config: Option<&std::path::Path>,
+    default: &std::path::Path,
+) -> Result<PathBuf, Usage> {
+    let out = match resume {
+        Some(r) => r.to_path_buf(),
+        None => gearsfd::produce::Recording::choose_path(out, default),
+    };
+    if let Some(config) = config
+        && (out.canonicalize().ok() == config.canonicalize().ok() && out.exists() || out == config)
+    {
+        return Err(Usage(format!(
+            "--out {}: that is the configuration file; choose another output",
+            out.display()
+        )));
+    }
+    Ok(out)
+}
+
+/// `--threads`, default the available parallelism; 1…1024.
+pub fn worker_threads(threads: Option<usize>) -> Result<usize, Usage> {
+    let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if threads == 0 || threads > 1024 {
+        return Err(Usage(format!("--threads = {threads}: must be in 1…1024")));
+    }
+    Ok(threads)
+}
+
 fn run(mode: PlanKind, s: &SweepArgs, dampers: Vec<DamperKind>) -> anyhow::Result<Outcome> {
     let default_preset = if mode == PlanKind::Study { presets::STUDY_DEFAULT } else { "default" };
     let (mut t, preset) = s.config.load(default_preset)?;
@@ -242,23 +274,8 @@ fn run(mode: PlanKind, s: &SweepArgs, dampers: Vec<DamperKind>) -> anyhow::Resul
     } else {
         "recordings/sweep.mcap"
     });
-    let out = match (&s.resume, &s.out) {
-        (Some(r), _) => r.clone(),
-        (None, explicit) => gearsfd::produce::Recording::choose_path(explicit.as_deref(), &default),
-    };
-    if let Some(config) = &s.config.config
-        && (out.canonicalize().ok() == config.canonicalize().ok() && out.exists() || out == *config)
-    {
-        return Err(Usage(format!(
-            "--out {}: that is the configuration file; choose another output",
-            out.display()
-        ))
-        .into());
-    }
-    let threads = s.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    if threads == 0 || threads > 1024 {
-        return Err(Usage(format!("--threads = {threads}: must be in 1…1024")).into());
-    }
+    let out = output_path(s.resume.as_deref(), s.out.as_deref(), s.config.config.as_deref(), &default)?;
+    let threads = worker_threads(s.threads)?;
     let interrupt = Interrupt::from_flag(install_ctrl_c()?);
     let progress = Progress::new(plan.cases.len(), 0, "points", s.quiet);
     let tick = || progress.tick();

@@ -825,28 +825,15 @@ fn every_entity_path_is_documented_in_the_readme() {
 /// Copy `src` to `dst` as a map of `sfd.clearance_m` would write it (schema 3): every `/case`
 /// gets `chain` = {key, value(chain_index)}, every `/sweep` the chain of its first forward case.
 fn as_map(src: &Path, dst: &Path, value: impl Fn(u64) -> f64) {
-    use std::borrow::Cow;
-    let bytes = std::fs::read(src).unwrap();
-    let mut library = String::new();
-    let mut metadata = Vec::new();
-    for record in mcap::read::LinearReader::new(&bytes).unwrap() {
-        match record.unwrap() {
-            mcap::records::Record::Header(h) => library = h.library,
-            mcap::records::Record::Metadata(m) => metadata.push(m),
-            _ => {}
-        }
-    }
-    let (start, end): (Vec<_>, Vec<_>) = metadata.into_iter().partition(|m| m.name != "gearsfd.end");
-    let file = std::io::BufWriter::new(std::fs::File::create(dst).unwrap());
-    let mut w = mcap::WriteOptions::new().library(library).create(file).unwrap();
-    for m in &start {
-        w.write_metadata(m).unwrap();
-    }
     let mut chain_of_case: BTreeMap<u64, u64> = BTreeMap::new();
-    for message in mcap::MessageStream::new(&bytes).unwrap() {
-        let mut message = message.unwrap();
-        let topic = message.channel.topic.clone();
-        if topic == "/case" || topic == "/sweep" {
+    support::rewrite(
+        src,
+        dst,
+        |message| {
+            let topic = message.channel.topic.clone();
+            if topic != "/case" && topic != "/sweep" {
+                return;
+            }
             let mut doc: serde_json::Value = serde_json::from_slice(&message.data).unwrap();
             let chain = if topic == "/case" {
                 let c = doc["chain_index"].as_u64().unwrap();
@@ -856,14 +843,10 @@ fn as_map(src: &Path, dst: &Path, value: impl Fn(u64) -> f64) {
                 chain_of_case[&doc["forward_case_ids"][0].as_u64().unwrap()]
             };
             doc["chain"] = serde_json::json!({"key": "sfd.clearance_m", "value": value(chain)});
-            message.data = Cow::Owned(serde_json::to_vec(&doc).unwrap());
-        }
-        w.write(&message).unwrap();
-    }
-    for m in &end {
-        w.write_metadata(m).unwrap();
-    }
-    w.finish().unwrap();
+            message.data = std::borrow::Cow::Owned(serde_json::to_vec(&doc).unwrap());
+        },
+        |_, _| {},
+    );
 }
 
 #[test]

@@ -528,15 +528,15 @@ pub fn real_study() -> PathBuf {
 /// Messages on the topic that schema version 3 adds, `/map`, in [`write_future`].
 pub const FUTURE_MAP_MESSAGES: usize = 2;
 
-/// Copy the recording `src` to `dst` with a topic this replay does not know: after the last
-/// message, [`FUTURE_MAP_MESSAGES`] messages of schema version 3's `/map` (a sweep-level message,
-/// no `case_id`) on a channel of their own. Everything else (metadata, end record, messages,
-/// log_time) is copied unchanged. (Version 3's other addition, the `/case.chain` object, is a
-/// field the library refuses in a file of version 2: its structs read with
-/// `deny_unknown_fields`.)
-pub fn write_future(src: &Path, dst: &Path) {
-    use std::borrow::Cow;
-    use std::sync::Arc;
+/// Copy the recording `src` to `dst` record by record: metadata, then every message after `edit`
+/// has seen it, then what `append` writes (given the largest sequence and log time so far), then the
+/// end record. Nothing else changes.
+pub fn rewrite(
+    src: &Path,
+    dst: &Path,
+    mut edit: impl FnMut(&mut mcap::Message<'_>),
+    append: impl FnOnce(&mut mcap::Writer<std::io::BufWriter<std::fs::File>>, (u32, u64)),
+) {
     let bytes = std::fs::read(src).unwrap();
     let mut library = String::new();
     let mut metadata = Vec::new();
@@ -555,41 +555,59 @@ pub fn write_future(src: &Path, dst: &Path) {
     }
     let mut last = (0u32, 0u64);
     for message in mcap::MessageStream::new(&bytes).unwrap() {
-        let message = message.unwrap();
+        let mut message = message.unwrap();
         last = (last.0.max(message.sequence), last.1.max(message.log_time));
+        edit(&mut message);
         w.write(&message).unwrap();
     }
-    let schema = Arc::new(mcap::Schema {
-        id: 100,
-        name: "gearsfd.MapResult".to_owned(),
-        encoding: "jsonschema".to_owned(),
-        data: Cow::Borrowed(br#"{"type": "object"}"#),
-    });
-    let channel = Arc::new(mcap::Channel {
-        id: 100,
-        topic: "/map".to_owned(),
-        schema: Some(schema),
-        message_encoding: "json".to_owned(),
-        metadata: BTreeMap::new(),
-    });
-    for k in 0..FUTURE_MAP_MESSAGES {
-        let map = json!({
-            "damper": if k == 0 { "sfd" } else { "none" }, "label": if k == 0 { "with_sfd" } else { "without_sfd" },
-            "key": "supports.cage_stiffness_n_m[*]", "scale": "log", "values": [1.0e7, 2.0e7],
-            "depends_on_key": true, "speeds_rpm": [2000.0, 4000.0, 6000.0], "directions": [], "bistable": []
-        });
-        let n = k as u32 + 1;
-        w.write(&mcap::Message {
-            channel: Arc::clone(&channel),
-            sequence: last.0 + n,
-            log_time: last.1 + u64::from(n),
-            publish_time: last.1 + u64::from(n),
-            data: Cow::Owned(serde_json::to_vec(&map).unwrap()),
-        })
-        .unwrap();
-    }
+    append(&mut w, last);
     for m in &end {
         w.write_metadata(m).unwrap();
     }
     w.finish().unwrap();
+}
+
+/// Copy the recording `src` to `dst` with a topic this replay does not know: after the last
+/// message, [`FUTURE_MAP_MESSAGES`] messages of schema version 3's `/map` (a sweep-level message,
+/// no `case_id`) on a channel of their own. Everything else (metadata, end record, messages,
+/// log_time) is copied unchanged.
+pub fn write_future(src: &Path, dst: &Path) {
+    use std::borrow::Cow;
+    use std::sync::Arc;
+    rewrite(
+        src,
+        dst,
+        |_| {},
+        |w, last| {
+            let schema = Arc::new(mcap::Schema {
+                id: 100,
+                name: "gearsfd.MapResult".to_owned(),
+                encoding: "jsonschema".to_owned(),
+                data: Cow::Borrowed(br#"{"type": "object"}"#),
+            });
+            let channel = Arc::new(mcap::Channel {
+                id: 100,
+                topic: "/map".to_owned(),
+                schema: Some(schema),
+                message_encoding: "json".to_owned(),
+                metadata: BTreeMap::new(),
+            });
+            for k in 0..FUTURE_MAP_MESSAGES {
+                let map = json!({
+                    "damper": if k == 0 { "sfd" } else { "none" }, "label": if k == 0 { "with_sfd" } else { "without_sfd" },
+                    "key": "supports.cage_stiffness_n_m[*]", "scale": "log", "values": [1.0e7, 2.0e7],
+                    "depends_on_key": true, "speeds_rpm": [2000.0, 4000.0, 6000.0], "directions": [], "bistable": []
+                });
+                let n = k as u32 + 1;
+                w.write(&mcap::Message {
+                    channel: Arc::clone(&channel),
+                    sequence: last.0 + n,
+                    log_time: last.1 + u64::from(n),
+                    publish_time: last.1 + u64::from(n),
+                    data: Cow::Owned(serde_json::to_vec(&map).unwrap()),
+                })
+                .unwrap();
+            }
+        },
+    );
 }
