@@ -13,9 +13,10 @@ use gearsfd::case::stability::{StabilityOptions, analyse_case, gear_settings};
 use gearsfd::case::{
     CaseResult, CaseSpec, Completion, Interrupt, NoSink, Setup, Start, TransientSpec, WindowSpec, run_case,
 };
-use gearsfd::config::{DamperKind, RunConfig};
+use gearsfd::config::RunConfig;
 use gearsfd::produce::{CasePlace, Grouping, RecordedCase, run_recorded_case};
 use gearsfd::record::{RunInfo, Writer, WriterOptions};
+use gearsfd::vocab::DamperKind;
 
 fn main() {
     divan::main();

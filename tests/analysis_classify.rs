@@ -4,7 +4,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use gearsfd::analysis::reference::{Henon, Logistic};
-use gearsfd::analysis::{ClassifySettings, DiscreteMap, LambdaEstimate, MotionClass, classify_motion};
+use gearsfd::analysis::{ClassifySettings, DiscreteMap, LambdaEstimate, classify_motion};
+use gearsfd::vocab::MotionClass;
 
 fn lcg(seed: &mut u64) -> f64 {
     *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
@@ -44,7 +45,7 @@ fn period_one_and_period_three() {
         (0..200).map(|_| vec![0.4 + 1e-10 * lcg(&mut seed), -1.2 + 1e-10 * lcg(&mut seed)]).collect();
     let r = classify_motion(&p1, None, &s).unwrap();
     println!("period-1: {r:?}");
-    assert_eq!(r.class, MotionClass::Periodic { n: 1 });
+    assert_eq!((r.class, r.period_n), (MotionClass::Periodic, Some(1)));
     assert_eq!(r.clusters, 1);
 
     let base = [[0.1, 0.7, -0.3], [0.9, -0.2, 0.4], [-0.5, 0.3, 0.8]];
@@ -52,7 +53,7 @@ fn period_one_and_period_three() {
         (0..300).map(|i| base[i % 3].iter().map(|v| v + 1e-10 * lcg(&mut seed)).collect()).collect();
     let r = classify_motion(&p3, Some(LambdaEstimate { value: -0.02, confidence: 1e-3 }), &s).unwrap();
     println!("period-3: {r:?}");
-    assert_eq!(r.class, MotionClass::Periodic { n: 3 });
+    assert_eq!((r.class, r.period_n), (MotionClass::Periodic, Some(3)));
     assert_eq!(r.clusters, 3);
 }
 

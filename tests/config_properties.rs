@@ -6,8 +6,9 @@
 mod common;
 use common::SplitMix64;
 use gearsfd::case::{CaseError, CaseResult, CaseSpec, Completion, Interrupt, NoSink, Setup, run_case};
-use gearsfd::config::{Auto, ConfigToml, DamperKind, Method, RunConfig};
+use gearsfd::config::{Auto, ConfigToml, Method, RunConfig};
 use gearsfd::sfd::EvaluatorMode;
+use gearsfd::vocab::DamperKind;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::time::Instant;
 use toml::Value;

@@ -3,12 +3,15 @@
 //! shards equal to the unsharded recording, refused merges (other map, missing or cut shard, output =
 //! input), and a cage-stiffness map whose PPV peak follows the linearised natural frequency.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
-use gearsfd::config::{ConfigToml, DamperKind, RunConfig, SweepDirectionToml, vary};
-use gearsfd::model::modes::{critical_speeds, damped_modes};
+use gearsfd::config::{ConfigToml, RunConfig, vary};
+use gearsfd::model::modes::damped_modes;
+use gearsfd::record::CaseChain;
 use gearsfd::record::equal::compare;
 use gearsfd::record::{MapResult, Reader};
+use gearsfd::results::modes::{critical_speeds, modes_for};
+use gearsfd::results::plan::{Plan, PlanKind, PointOptions, Shard};
 use gearsfd::sweep::map::map_plan;
-use gearsfd::sweep::plan::{Plan, PlanKind, PointOptions, Shard};
+use gearsfd::vocab::{DamperKind, Direction};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
@@ -68,7 +71,7 @@ fn plan_of(key: &str, grid: &str, dampers: &[DamperKind], speeds: &str) -> Plan 
     let [lo, hi, step]: [f64; 3] =
         speeds.split(':').map(|s| s.parse().unwrap()).collect::<Vec<_>>().try_into().unwrap();
     (t.sweep.speed_min_rpm, t.sweep.speed_max_rpm, t.sweep.speed_step_rpm) = (lo, hi, step);
-    let dirs = [SweepDirectionToml::Forward, SweepDirectionToml::Backward];
+    let dirs = [Direction::Forward, Direction::Backward];
     map_plan(&t, key, grid, dampers, &dirs, PointOptions::default()).unwrap().1
 }
 
@@ -109,7 +112,7 @@ fn shards_partition_the_chains_keep_twins_together_and_balance_the_cost() {
             PlanKind::Study,
             &RunConfig::default(),
             &[Sfd, None],
-            &[SweepDirectionToml::Forward, SweepDirectionToml::Backward],
+            &[Direction::Forward, Direction::Backward],
             PointOptions::default(),
         )
         .unwrap(),
@@ -403,15 +406,22 @@ fn the_ppv_peak_of_a_cage_stiffness_map_follows_the_linearised_natural_frequency
     let r = Reader::open(&out).unwrap();
     let m = &r.maps().unwrap()[0];
     assert!(m.depends_on_key);
-    // the linearised modes of each configuration (`gearsfd modes`)
+    // the linearised modes of each configuration, as recorded in /modes (one per value), equal those of
+    // the model on the configuration with that value
     let base = gearsfd::config::presets::toml("default").unwrap();
+    let all = r.modes().unwrap();
+    assert_eq!(all.len(), m.values.len(), "one /modes per value");
     let modes: Vec<_> = m
         .values
         .iter()
         .map(|&k| {
             let cfg = RunConfig::from_toml(vary(&base, &m.key, k).unwrap()).unwrap();
-            let modes = damped_modes(&cfg.gears).unwrap();
-            (cfg, modes)
+            let chain = CaseChain { key: m.key.clone(), value: k };
+            let recorded = modes_for(&all, Some(&chain)).unwrap().clone();
+            assert_eq!(recorded.chain.as_ref(), Some(&chain));
+            let f: Vec<f64> = damped_modes(&cfg.gears).unwrap().iter().map(|m| m.frequency_hz).collect();
+            assert_eq!(recorded.modes.iter().map(|m| m.frequency_hz).collect::<Vec<_>>(), f);
+            recorded
         })
         .collect();
     // the PPV(y1) peak of each row and direction
@@ -429,13 +439,12 @@ fn the_ppv_peak_of_a_cage_stiffness_map_follows_the_linearised_natural_frequency
     }
     // the modes that move with the cages (f ∝ √k: ≈ 1.63 over 3e7 … 8e7 N/m), and where each crosses the
     // stage-2 mesh frequency at each stiffness
-    let (first, last) = (&modes[0].1, &modes[modes.len() - 1].1);
+    let (first, last) = (&modes[0].modes, &modes[modes.len() - 1].modes);
     let cage_modes: Vec<usize> =
         (0..first.len()).filter(|&i| last[i].frequency_hz / first[i].frequency_hz > 1.5).collect();
     assert!(!cage_modes.is_empty());
     let crossing = |mode: usize, row: usize| {
-        let (cfg, modes) = &modes[row];
-        critical_speeds(&cfg.gears, modes, 1, 1000.0, 10000.0)
+        critical_speeds(&modes[row], 1, 1000.0, 10000.0)
             .iter()
             .find(|c| c.mode == mode && c.stage == 2)
             .map(|c| c.speed_rpm)

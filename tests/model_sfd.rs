@@ -1,12 +1,13 @@
 //! The gear model with the finite-element squeeze-film dampers plugged in through `SupportForce`.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
-use gearsfd::config::{DamperKind, RunConfig};
+use gearsfd::config::RunConfig;
 use gearsfd::integrate::{DenseOutput, Limits, Rk4, State, StepInfo, integrate};
 use gearsfd::model::{DIM, GearRotor, Journal};
 mod common;
 use common::simulate;
 use gearsfd::case::{NoSink, Setup};
 
+use gearsfd::vocab::DamperKind;
 use std::ops::ControlFlow;
 
 #[test]

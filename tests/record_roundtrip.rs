@@ -213,9 +213,11 @@ fn topics_and_schema_names_are_the_documented_ones() {
             "/summary",
             "/failure",
             "/sweep",
-            "/map"
+            "/map",
+            "/modes"
         ]
     );
     assert_eq!(gearsfd::record::StateBlock::SCHEMA_NAME, "gearsfd.StateBlock");
     assert_eq!(gearsfd::record::MapResult::SCHEMA_NAME, "gearsfd.MapResult");
+    assert_eq!(gearsfd::record::ModesResult::SCHEMA_NAME, "gearsfd.ModesResult");
 }

@@ -69,7 +69,12 @@ fn check_type<M: RecordMessage>(full: &M) -> Value {
     assert!(jsonschema::meta::is_valid(&schema), "{} is not a valid JSON Schema", M::SCHEMA_NAME);
     assert_eq!(schema["$schema"], "https://json-schema.org/draft/2020-12/schema");
     assert_eq!(schema["title"], M::SCHEMA_NAME);
-    assert!(schema["$id"].as_str().unwrap().starts_with("urn:gearsfd:schema:3:"));
+    assert!(
+        schema["$id"]
+            .as_str()
+            .unwrap()
+            .starts_with(&format!("urn:gearsfd:schema:{}:", gearsfd::record::SCHEMA_VERSION))
+    );
     assert_eq!(schema["additionalProperties"], false);
 
     let value = assert_valid(full);
@@ -271,4 +276,32 @@ fn schema_files_are_the_embedded_schemas() {
     on_disk.sort();
     embedded.sort();
     assert_eq!(on_disk, embedded, "every schema file is embedded, and only those");
+}
+
+#[test]
+fn modes_validates_and_breaks() {
+    use gearsfd::record::{CaseChain, ModeInfo, ModesResult};
+    let full = ModesResult {
+        chain: Some(CaseChain { key: "sfd.clearance_m".into(), value: 1.2e-4 }),
+        mesh_frequency_per_rpm_hz: [0.4, 0.15],
+        modes: vec![ModeInfo { frequency_hz: 310.5, damping_ratio: 0.02 }],
+    };
+    let v = check_type(&full);
+    let mut b = v.clone();
+    b["mesh_frequency_per_rpm_hz"] = json!([0.4]);
+    assert_invalid::<ModesResult>(b, "one mesh frequency");
+    let mut b = v.clone();
+    b["mesh_frequency_per_rpm_hz"] = json!([0.4, 0.0]);
+    assert_invalid::<ModesResult>(b, "a zero mesh frequency");
+    let mut b = v.clone();
+    b["modes"][0]["frequency_hz"] = json!(-1.0);
+    assert_invalid::<ModesResult>(b, "a negative frequency");
+    let mut b = v;
+    b["modes"][0].as_object_mut().unwrap().remove("damping_ratio");
+    assert_invalid::<ModesResult>(b, "a mode without damping ratio");
+    // the invariant: never more modes than states
+    let mut m = full;
+    m.modes = vec![ModeInfo { frequency_hz: 1.0, damping_ratio: 0.1 }; 17];
+    let why = gearsfd::record::RecordMessage::invariant_violation(&m).unwrap();
+    assert_eq!(why, "modes has 17 entries, at most 16");
 }

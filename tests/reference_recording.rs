@@ -4,9 +4,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 use gearsfd::config::RunConfig;
 use gearsfd::model::DIM;
-use gearsfd::record::{EndStatus, MotionClass, Reader};
+use gearsfd::record::{EndStatus, Reader};
 mod common;
 use gearsfd::case::{CaseSink, Setup, SinkError};
+use gearsfd::vocab::MotionClass;
 
 #[derive(Default)]
 struct Collect(Vec<[f64; DIM]>);

@@ -4,7 +4,8 @@
 use gearsfd::case::{
     CaseSpec, Completion, Interrupt, MAX_AUTO_TRANSIENT_S, NoSink, Setup, TransientEnd, run_case,
 };
-use gearsfd::config::{DamperKind, RunConfig};
+use gearsfd::config::RunConfig;
+use gearsfd::vocab::DamperKind;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

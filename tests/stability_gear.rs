@@ -6,9 +6,9 @@ use gearsfd::config::RunConfig;
 use gearsfd::model::GearRotor;
 mod common;
 use common::{analyse, simulate};
-use gearsfd::case::stability::Class;
 use gearsfd::case::{NoSink, Setup};
-use gearsfd::config::DamperKind;
+use gearsfd::vocab::DamperKind;
+use gearsfd::vocab::MotionClass;
 
 #[test]
 fn shooting_converges_fast_in_the_linear_regime_and_all_multipliers_are_inside_the_unit_circle() {
@@ -83,7 +83,7 @@ fn lyapunov_exponents_equal_floquet_exponents_by_pairs_without_sfd() {
     let cfg = RunConfig::default();
     let setup = Setup::new(&cfg).unwrap();
     let r = analyse(&cfg, &setup, 8000.0, DamperKind::None, 2000);
-    assert_eq!(r.motion.class, Class::Periodic);
+    assert_eq!(r.motion.class, MotionClass::Periodic);
     assert_eq!(r.motion.period_n, Some(1));
     let f = r.floquet.as_ref().expect("a stable periodic orbit");
     assert_eq!(f.bifurcation, Stability::Stable);

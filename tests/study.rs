@@ -5,9 +5,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 use gearsfd::record::equal::compare;
 use gearsfd::record::{
-    Bifurcation, CaseFailure, CaseInfo, FailureKind, FloquetResult, FloquetRole, LyapunovResult, MotionClass,
-    Reader, SweepResult, partial_path,
+    Bifurcation, CaseFailure, CaseInfo, FailureKind, FloquetResult, FloquetRole, LyapunovResult, Reader,
+    SweepResult, partial_path,
 };
+use gearsfd::vocab::MotionClass;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::Duration;
@@ -188,7 +189,7 @@ fn a_study_killed_after_k_points_resumes_to_the_uninterrupted_recording() {
     let k = {
         let r = Reader::open(&partial).unwrap();
         let cfg_text = r.metadata().unwrap().config_toml.clone();
-        let plan: gearsfd::sweep::plan::Plan =
+        let plan: gearsfd::results::plan::Plan =
             serde_json::from_str(r.metadata().unwrap().plan_json.as_ref().unwrap()).unwrap();
         let _ = cfg_text;
         gearsfd::sweep::study::complete_points(&r, &plan).unwrap().2.len()

@@ -4,11 +4,16 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 use gearsfd::analysis::reference::Duffing;
 use gearsfd::analysis::{ClassifySettings, Integrator, MultiplierOptions, Multipliers, monodromy};
-use gearsfd::case::Interrupt;
 use gearsfd::case::stability::{LyapunovOptions, StabilityOptions};
+use gearsfd::case::{Interrupt, TransientSpec};
 use gearsfd::integrate::{EvalError, Jacobian, Limits, OdeSystem};
+use gearsfd::record::BifurcationKind;
+use gearsfd::results::class::ClassRule;
+use gearsfd::results::point::PointSummary;
+use gearsfd::results::rules::{EventOptions, sweep_events};
 use gearsfd::sweep::continuation::{ChainSettings, ChainStart, Parametrised, ParametrisedChain, run_chain};
-use gearsfd::sweep::events::{Dir, EventKind, EventOptions, PointSummary, refine, sweep_events};
+use gearsfd::sweep::refine::refine;
+use gearsfd::vocab::Direction;
 
 /// x'' + 0.1x' + x + x³ = γ cos Ωt, parameter Ω.
 struct DuffingFamily {
@@ -38,10 +43,22 @@ fn settings(lyapunov: bool) -> ChainSettings {
     ChainSettings {
         // 5 time constants 1/ζ of the linear oscillator = 100 time units ≈ 30 periods; the continuation cap
         // is the same, extended up to 8 times (the state lingers near a vanished branch)
-        fresh_transient_periods: 30,
-        cap_periods: 30,
-        extension: 8,
-        settle_tolerance: 1e-9,
+        fresh: TransientSpec {
+            cap_periods: 30,
+            min_periods: 2,
+            extension: 1,
+            settle_tolerance: 1e-9,
+            max_settle_n: 8,
+            fresh: true,
+        },
+        continued: TransientSpec {
+            cap_periods: 30,
+            min_periods: 2,
+            extension: 8,
+            settle_tolerance: 1e-9,
+            max_settle_n: 8,
+            fresh: false,
+        },
         window_periods: 50,
         stability: StabilityOptions {
             lyapunov: lyapunov.then_some(LyapunovOptions {
@@ -53,9 +70,11 @@ fn settings(lyapunov: bool) -> ChainSettings {
                 history_points: 50,
             }),
             max_period: 8,
-            chaos_floor: 1e-3,
-            min_correlation_dimension: 1.2,
-            classify: ClassifySettings { min_points: 40, ..ClassifySettings::default() },
+            rule: ClassRule {
+                chaos_floor: 1e-3,
+                min_correlation_dimension: 1.2,
+                classify: ClassifySettings { min_points: 40, ..ClassifySettings::default() },
+            },
             newton_iterations: 12,
             newton_backtracks: 6,
         },
@@ -90,8 +109,8 @@ fn duffing_jumps_and_folds_are_found_where_the_frequency_response_bends() {
     let jumps: Vec<_> = ev.jumps.iter().map(|j| (j.dir, j.from, j.to)).collect();
     println!("jumps {jumps:?}");
     let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
-    let fj: Vec<_> = ev.jumps.iter().filter(|j| j.dir == Dir::Forward).collect();
-    let bj: Vec<_> = ev.jumps.iter().filter(|j| j.dir == Dir::Backward).collect();
+    let fj: Vec<_> = ev.jumps.iter().filter(|j| j.dir == Direction::Forward).collect();
+    let bj: Vec<_> = ev.jumps.iter().filter(|j| j.dir == Direction::Backward).collect();
     assert_eq!(fj.len(), 1, "{jumps:?}");
     assert_eq!(bj.len(), 1, "{jumps:?}");
     assert!(close(fj[0].from, 1.77) && close(fj[0].to, 1.78), "forward jump {:?}", fj[0]);
@@ -108,7 +127,8 @@ fn duffing_jumps_and_folds_are_found_where_the_frequency_response_bends() {
     assert!(after_f.summary.settled && after_b.summary.settled);
     assert!(after_f.transient_periods > 60, "the state lingers near the vanished branch");
     // both folds, typed saddle-node
-    let folds: Vec<_> = ev.events.iter().filter(|e| e.kind == EventKind::SaddleNode && e.loss).collect();
+    let folds: Vec<_> =
+        ev.events.iter().filter(|e| e.kind == BifurcationKind::SaddleNode && e.loss).collect();
     println!(
         "events {:?}",
         ev.events
@@ -116,10 +136,10 @@ fn duffing_jumps_and_folds_are_found_where_the_frequency_response_bends() {
             .map(|e| (e.dir, e.lo, e.hi, e.kind, e.loss, e.family_lost, e.critical))
             .collect::<Vec<_>>()
     );
-    assert!(folds.iter().any(|e| e.dir == Dir::Forward && close(e.lo, 1.77) && close(e.hi, 1.78)));
-    assert!(folds.iter().any(|e| e.dir == Dir::Backward && close(e.lo, 1.32) && close(e.hi, 1.33)));
+    assert!(folds.iter().any(|e| e.dir == Direction::Forward && close(e.lo, 1.77) && close(e.hi, 1.78)));
+    assert!(folds.iter().any(|e| e.dir == Direction::Backward && close(e.lo, 1.32) && close(e.hi, 1.33)));
     assert!(
-        ev.events.iter().all(|e| e.kind == EventKind::SaddleNode),
+        ev.events.iter().all(|e| e.kind == BifurcationKind::SaddleNode),
         "no other bifurcation of a Duffing oscillator"
     );
     // bistable between the folds
@@ -131,7 +151,7 @@ fn duffing_jumps_and_folds_are_found_where_the_frequency_response_bends() {
     for e in ev.events.iter().filter(|e| e.family_lost) {
         let (at, (re, im)) = e.refined.unwrap();
         println!("refined fold {:?}: {at:.5} μ = {re:.4} + {im:.4}i", e.dir);
-        let expected = if e.dir == Dir::Forward { 1.7795 } else { 1.3245 };
+        let expected = if e.dir == Direction::Forward { 1.7795 } else { 1.3245 };
         assert!((at - expected).abs() < 0.002, "{:?} fold at {at}, expected {expected} ± 0.002", e.dir);
         assert!(im == 0.0 && re > 0.95, "critical multiplier {re} + {im}i");
     }
@@ -255,7 +275,8 @@ fn period_doubling_of_the_mathieu_duffing_oscillator_at_the_tongue_boundary() {
         "events {:?}",
         ev.events.iter().map(|e| (e.lo, e.hi, e.kind, e.loss, e.critical)).collect::<Vec<_>>()
     );
-    let pd: Vec<_> = ev.events.iter().filter(|e| e.kind == EventKind::PeriodDoubling && e.loss).collect();
+    let pd: Vec<_> =
+        ev.events.iter().filter(|e| e.kind == BifurcationKind::PeriodDoubling && e.loss).collect();
     assert_eq!(pd.len(), 1, "one period doubling along the trivial family");
     let e = pd[0];
     assert!(
@@ -318,7 +339,7 @@ fn inside_a_bistable_range_both_attractors_persist_and_outside_they_merge() {
         let (pf, pb) = (at(&fwd, omega), at(&bwd, omega));
         let (sf, ppv_f) = rerun(omega, &pf.end_state, 2 * window);
         let (sb, ppv_b) = rerun(omega, &pb.end_state, 2 * window);
-        let h = gearsfd::sweep::events::hausdorff(&sf[sf.len() - 1..], &sb[sb.len() - 1..]);
+        let h = gearsfd::results::rules::hausdorff(&sf[sf.len() - 1..], &sb[sb.len() - 1..]);
         let size = pf.summary.size.max(pb.summary.size);
         println!("Ω = {omega}: PPV {ppv_f:.4} vs {ppv_b:.4}, Hausdorff {h:.4} (size {size:.3})");
         assert!(h > 1e-3 * size, "Ω = {omega}: the two attractors merged");
@@ -329,7 +350,7 @@ fn inside_a_bistable_range_both_attractors_persist_and_outside_they_merge() {
     for omega in [1.00, 2.00] {
         let (pf, pb) = (at(&fwd, omega), at(&bwd, omega));
         let (sf, _) = rerun(omega, &pb.end_state, 4 * window);
-        let d = gearsfd::sweep::events::hausdorff(&sf[sf.len() - 1..], std::slice::from_ref(&pf.end_state));
+        let d = gearsfd::results::rules::hausdorff(&sf[sf.len() - 1..], std::slice::from_ref(&pf.end_state));
         println!("Ω = {omega}: from the backward state, distance {d:.2e} to the forward attractor");
         assert!(d < 1e-6 * pf.summary.size.max(1e-9) + 1e-9, "Ω = {omega}: {d}");
     }

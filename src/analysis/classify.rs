@@ -19,6 +19,7 @@
 //!    with the reason.
 
 use super::AnalysisError;
+use crate::vocab::MotionClass;
 
 /// `λmax` with its confidence (same units, e.g. per period; `confidence` e.g. the spread of
 /// [`super::LyapunovSpectrum`]).
@@ -66,27 +67,13 @@ impl Default for ClassifySettings {
     }
 }
 
-/// The class of a motion.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub enum MotionClass {
-    /// Period-n motion (n section points repeat).
-    Periodic {
-        /// Period multiple.
-        n: usize,
-    },
-    /// Quasi-periodic motion (points on a closed curve, no divergence).
-    QuasiPeriodic,
-    /// Chaotic motion.
-    Chaotic,
-    /// Not decidable from the data (see `reason`).
-    Unresolved,
-}
-
 /// A classification with the evidence.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MotionReport {
     /// The class.
     pub class: MotionClass,
+    /// Period multiple n of periodic motion (n section points repeat).
+    pub period_n: Option<usize>,
     /// Why.
     pub reason: &'static str,
     /// Number of points used.
@@ -147,6 +134,7 @@ pub fn classify_motion<P: AsRef<[f64]>>(
     let clusters = count_clusters(points, tolerance);
     let report = |class, reason, divergence_rate, correlation_dimension| MotionReport {
         class,
+        period_n: None,
         reason,
         points: k,
         spread,
@@ -159,12 +147,8 @@ pub fn classify_motion<P: AsRef<[f64]>>(
     // 1. Period-n.
     for n in 1..=settings.max_period.min(k - 1) {
         if (0..k - n).all(|i| dist(points[i].as_ref(), points[i + n].as_ref()) <= tolerance) {
-            return Ok(report(
-                MotionClass::Periodic { n },
-                "section points repeat with period n",
-                None,
-                None,
-            ));
+            let periodic = report(MotionClass::Periodic, "section points repeat with period n", None, None);
+            return Ok(MotionReport { period_n: Some(n), ..periodic });
         }
     }
     if k < settings.min_points {

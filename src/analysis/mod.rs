@@ -27,7 +27,7 @@ pub mod shooting;
 pub mod spectrum;
 pub mod tangent;
 
-pub use classify::{ClassifySettings, LambdaEstimate, MotionClass, MotionReport, classify_motion};
+pub use classify::{ClassifySettings, LambdaEstimate, MotionReport, classify_motion};
 pub use floquet::{Monodromy, MultiplierOptions, Multipliers, Stability, classify_multipliers, monodromy};
 pub use lyapunov::{
     DiscreteMap, LyapunovRun, LyapunovSample, LyapunovSettings, LyapunovSpectrum, MapLyapunovSettings,
@@ -52,6 +52,7 @@ use crate::integrate::{
 
 /// Errors of the analysis layer. Each variant carries the numbers needed to diagnose it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum AnalysisError {
     /// The integration failed.
     #[error("integration failed: {0}")]

@@ -5,20 +5,22 @@
 //! its transient and then a span of whole system periods T = (z2/gcd(z2, z3)) Tm1, so it always ends at
 //! phase 0. Its end state is where the next speed of a continuation chain starts (the hand-over).
 
+pub mod core;
 pub mod sink;
 pub mod stability;
 mod window;
 
 pub use sink::{CaseSink, NoSink, SinkError};
 
-use crate::analysis::{AnalysisError, TransientEnd as StrobeEnd, TransientSettings, run_transient};
-use crate::config::{DamperKind, InitialState, Method, RunConfig};
+use crate::analysis::AnalysisError;
+use crate::config::{InitialState, Method, RunConfig};
 use crate::integrate::{
     DenseOutput, Dopri5, EvalKind, IntegrateError, Limits, OdeSystem, Rk4, State, StepInfo, Stepper,
-    Tolerances, integrate,
+    Tolerances,
 };
 use crate::model::{DIM, GearRotor, LinearDamper, SupportForce, modes};
 use crate::sfd::{SfdError, SfdForceModel};
+use crate::vocab::DamperKind;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -123,6 +125,7 @@ pub enum CasePart {
 /// Errors of a case run. Each message is one line that already holds its cause (so `source()` is empty
 /// and a printed chain never repeats it), with times in seconds.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum CaseError {
     /// The integration failed.
     Integrate {
@@ -904,46 +907,23 @@ pub fn run_case(
     let mut steps = StepSummary::default();
     let mut st = State::new(0.0, y0.to_vec());
 
-    // Transient: whichever comes first of the cap and repeating stroboscopic points; report which.
+    // Transient: whichever comes first of the cap and repeating stroboscopic points; report which (the
+    // generic core every point runs, `core::run_point_transient`).
     let tr = &spec.transient;
     let stop = || interrupt.is_set();
-    let mut settings = TransientSettings::new(period, tr.cap_periods.max(tr.min_periods));
-    settings.min_periods = tr.min_periods;
-    settings.rel_tol = tr.settle_tolerance;
-    settings.abs_tol = tr.settle_tolerance;
-    settings.max_n = tr.max_settle_n;
     let analysis_fail = |source| match source {
         // an integration error of the transient is reported with the case's time scale
         AnalysisError::Integrate(e) => fail_in(CasePart::Transient)(e),
         source => CaseError::Analysis { speed_rpm, source },
     };
-    let mut transient_periods = 0u64;
-    let mut extended_periods = 0u64;
-    let mut settle_n = None;
-    loop {
-        let report =
-            run_transient(&mut m, &mut stepper, &mut st, &settings, &limits, &stop).map_err(analysis_fail)?;
-        transient_periods += report.periods;
-        steps.add(&report.stats);
-        match report.end {
-            StrobeEnd::Settled { n } => {
-                settle_n = Some(n as u32);
-                break;
-            }
-            StrobeEnd::Stopped => return Ok(Completion::Interrupted),
-            StrobeEnd::MaxDuration => {
-                let limit = tr.cap_periods.saturating_mul(u64::from(tr.extension));
-                if transient_periods >= limit {
-                    break;
-                }
-                // Extend: another run of the settle test, up to the extension limit.
-                let more = (limit - transient_periods).min(tr.cap_periods.max(1));
-                extended_periods += more;
-                settings.max_periods = more;
-                settings.min_periods = tr.min_periods.min(more);
-            }
-        }
-    }
+    let run = match core::run_point_transient(&mut m, &mut stepper, &mut st, period, tr, &limits, &stop)
+        .map_err(analysis_fail)?
+    {
+        Completion::Done(r) => r,
+        Completion::Interrupted => return Ok(Completion::Interrupted),
+    };
+    steps.add(&run.stats);
+    let (transient_periods, extended_periods, settle_n) = (run.periods, run.extended_periods, run.settle_n);
     // The transient ends at a whole number of periods: restart the clock at τ = 0 (phase 0), so the span and
     // everything after it do not depend on the transient's length.
     st.t = 0.0;
@@ -980,17 +960,18 @@ pub fn run_case(
     obs.start(&st.y).map_err(sink_fail)?;
     let ws = obs.window_start();
     let t_end = f64::from(layout.span) * period;
-    for t in [ws, t_end] {
-        if st.t < t {
-            let out = integrate(&mut m, &mut stepper, &mut st, t, &limits, &mut obs).map_err(fail)?;
-            steps.add(&out.stats);
-        }
-        if let Some(e) = obs.sink_error.take() {
-            return Err(sink_fail(e));
-        }
-        if obs.interrupted {
-            return Ok(Completion::Interrupted);
-        }
+    let (span_stats, _) =
+        match core::run_point_span(&mut m, &mut stepper, &mut st, &[ws, t_end], &limits, &mut obs) {
+            Ok(r) => r,
+            Err(core::CoreError::Span(e)) => return Err(fail(e)),
+            Err(core::CoreError::Transient(e)) => return Err(CaseError::Analysis { speed_rpm, source: e }),
+        };
+    steps.add(&span_stats);
+    if let Some(e) = obs.sink_error.take() {
+        return Err(sink_fail(e));
+    }
+    if obs.interrupted {
+        return Ok(Completion::Interrupted);
     }
     let b1 = m.c.b1;
     let ppv_um = LATERAL.iter().zip(&obs.lateral).map(|(n, r)| (*n, r.ppv() * b1 * 1e6)).collect();

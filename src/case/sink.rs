@@ -5,6 +5,7 @@ use crate::model::DIM;
 
 /// Why a sink refused a sample. The case stops and reports it as [`super::CaseError::Sink`].
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
 pub enum SinkError {
     /// The recording behind the sink stopped (its own error is reported when the recording is finished).
     #[error("the recording stopped; its error is reported when the file is finished")]

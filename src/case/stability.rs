@@ -17,19 +17,21 @@
 //!    Whenever the first estimate gives λ1 > 0 the accumulation doubles until two successive estimates
 //!    agree within `agreement` or `max_periods` are reached (a strongly non-normal tangent map needs long
 //!    runs before a positive estimate can be trusted).
-//! 5. Chaotic only if λ1 > max(2 × spread, floor) **and** the section is a continuum whose nearest
-//!    neighbours diverge with a correlation dimension above `min_correlation_dimension` (Grassberger &
-//!    Procaccia 1983); quasi-periodic when the section is a continuum and λ1 ≈ 0 within the same bound.
+//! 5. The class follows from this evidence by the rule that readers share
+//!    ([`crate::results::class::decide`]): chaotic only if λ1 > max(2 × spread, floor) **and** the section
+//!    is a strange set; quasi-periodic when it is a continuum and λ1 ≈ 0 within the same bound.
 
 use super::{CaseError, CaseResult, Completion, Interrupt, Setup};
 use crate::analysis::{
-    AnalysisError, ClassifySettings, FloquetResult as Shot, Integrator, LyapunovRun, LyapunovSettings,
-    MotionClass, MultiplierOptions, Multipliers, ShootingSettings, Stability, classify_motion,
-    find_periodic_orbit, monodromy, shoot_period,
+    AnalysisError, FloquetResult as Shot, Integrator, LyapunovRun, LyapunovSettings, MultiplierOptions,
+    Multipliers, ShootingSettings, Stability, classify_motion, find_periodic_orbit, monodromy, shoot_period,
 };
-use crate::config::{DamperKind, RunConfig};
+use crate::config::RunConfig;
 use crate::integrate::{Jacobian, Limits};
 use crate::model::DIM;
+use crate::results::class::{ClassRule, Motion, classify_evidence, decide};
+use crate::results::point::FamilySeed;
+use crate::vocab::{DamperKind, MotionClass};
 use serde::Serialize;
 
 /// Lyapunov settings of a point.
@@ -56,12 +58,8 @@ pub struct StabilityOptions {
     pub lyapunov: Option<LyapunovOptions>,
     /// Largest period multiple n tried by shooting.
     pub max_period: u32,
-    /// Chaos floor for λ1, in 1/(the system's time unit).
-    pub chaos_floor: f64,
-    /// Smallest correlation dimension of a chaotic section.
-    pub min_correlation_dimension: f64,
-    /// Thresholds of the section classification.
-    pub classify: ClassifySettings,
+    /// The class decision's thresholds (chaos floor in 1/(the system's time unit)).
+    pub rule: ClassRule,
     /// Newton settings (period, integrator and limits are filled in per case).
     pub newton_iterations: u32,
     /// Step halvings of Newton's line search.
@@ -83,9 +81,7 @@ impl StabilityOptions {
                 history_points: 100,
             }),
             max_period,
-            chaos_floor: 0.0,
-            min_correlation_dimension: 1.2,
-            classify: ClassifySettings::default(),
+            rule: ClassRule::single(),
             newton_iterations: 12,
             newton_backtracks: 10,
         }
@@ -105,102 +101,11 @@ impl StabilityOptions {
                 history_points: 100,
             }),
             max_period: s.max_period,
-            chaos_floor: s.chaos_floor_1_s * time_scale_s,
-            min_correlation_dimension: s.chaos_min_correlation_dimension,
-            classify: ClassifySettings::default(),
+            rule: ClassRule::study(cfg, time_scale_s),
             newton_iterations: 12,
             newton_backtracks: 6,
         }
     }
-}
-
-impl Class {
-    /// The name printed in reports (as serialised).
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Periodic => "periodic",
-            Self::QuasiPeriodic => "quasi_periodic",
-            Self::Chaotic => "chaotic",
-            Self::Unresolved => "unresolved",
-        }
-    }
-}
-
-/// Why a point's section is classified as it is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum MotionReason {
-    /// Shooting converged on the attractor's orbit and all |μ| < 1.
-    StableOrbit,
-    /// The stroboscopic points repeat with period n (shooting did not confirm a stable orbit).
-    PointsRepeat,
-    /// Few distinct clusters: a period above `max_period`, or not settled.
-    FiniteSet,
-    /// λ1 > max(2 × spread, floor), neighbours diverge and the correlation dimension is above the bound.
-    PositiveExponentAndStrangeSet,
-    /// No Lyapunov exponents: neighbours diverge and the correlation dimension is above the bound.
-    StrangeSet,
-    /// A continuum with λ1 ≈ 0 (or without exponents, no divergence): a torus.
-    ClosedCurve,
-    /// λ1 > 0 but the section is a closed curve or its neighbours do not diverge.
-    PositiveExponentRegularSet,
-    /// λ1 < 0 but the points do not repeat: not settled.
-    NegativeExponentNotPeriodic,
-    /// Neighbours diverge but λ1 ≈ 0.
-    DivergingWithoutExponent,
-    /// Too few points for the geometric tests.
-    TooFewPoints,
-}
-
-/// Motion classes: period-n, quasi-periodic, chaotic; unresolved when the evidence conflicts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Class {
-    /// Period-n motion.
-    Periodic,
-    /// Quasi-periodic motion (a torus: the section is a closed curve).
-    QuasiPeriodic,
-    /// Chaotic motion.
-    Chaotic,
-    /// Not decidable from the evidence (see the reason).
-    Unresolved,
-}
-
-impl MotionReason {
-    /// The name written to files (snake case, as serialised).
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::StableOrbit => "stable_orbit",
-            Self::PointsRepeat => "points_repeat",
-            Self::FiniteSet => "finite_set",
-            Self::PositiveExponentAndStrangeSet => "positive_exponent_and_strange_set",
-            Self::StrangeSet => "strange_set",
-            Self::ClosedCurve => "closed_curve",
-            Self::PositiveExponentRegularSet => "positive_exponent_regular_set",
-            Self::NegativeExponentNotPeriodic => "negative_exponent_not_periodic",
-            Self::DivergingWithoutExponent => "diverging_without_exponent",
-            Self::TooFewPoints => "too_few_points",
-        }
-    }
-}
-
-/// The motion class of a point with its evidence.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Motion {
-    /// Class.
-    pub class: Class,
-    /// Period multiple n of periodic motion.
-    pub period_n: Option<u32>,
-    /// Why.
-    pub reason: MotionReason,
-    /// Distinct clusters of the stroboscopic points.
-    pub clusters: usize,
-    /// Points used.
-    pub points: usize,
-    /// Nearest-neighbour divergence rate per point (continuum only).
-    pub divergence_rate: Option<f64>,
-    /// Correlation dimension (continuum only).
-    pub correlation_dimension: Option<f64>,
 }
 
 /// A converged periodic orbit with its multipliers.
@@ -218,17 +123,6 @@ pub struct Orbit {
     pub relative_residual: f64,
     /// Newton iterations.
     pub iterations: u32,
-}
-
-/// Where a family continues from: the previous point's family orbit.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FamilySeed {
-    /// Parameter value (speed in rpm for the gear model) at which the orbit was found.
-    pub param: f64,
-    /// Period multiple.
-    pub n: u32,
-    /// Point on the orbit at phase 0.
-    pub y0: Vec<f64>,
 }
 
 impl Orbit {
@@ -426,10 +320,10 @@ pub fn point_stability<S: Jacobian + ?Sized>(
 ) -> Result<Completion<PointStability>, AnalysisError> {
     let period = settings.period;
     let ss = shooting(settings, opts);
-    let section = classify_motion(points, None, &opts.classify)?;
+    let section = classify_motion(points, None, &opts.rule.classify)?;
     let finite = section.clusters <= section.points / 2;
     let periodic_points = match section.class {
-        MotionClass::Periodic { n } => Some(n as u32),
+        MotionClass::Periodic => section.period_n.map(|n| n as u32),
         _ => None,
     };
 
@@ -547,7 +441,8 @@ pub fn point_stability<S: Jacobian + ?Sized>(
         }
     };
 
-    let motion = decide(&section, stable_attractor.as_ref().map(|(n, _)| *n), lyapunov.as_ref(), opts);
+    let lambda = lyapunov.as_ref().map(Exponents::leading);
+    let motion = decide(&section, stable_attractor.as_ref().map(|(n, _)| *n), lambda, &opts.rule);
 
     // The seed's method: Φ(nT) from the end state.
     let n_ss = motion.period_n.unwrap_or(1);
@@ -574,91 +469,7 @@ pub fn point_stability<S: Jacobian + ?Sized>(
 /// The motion class of a stroboscopic set alone (no shooting, no exponents): periodic when the points
 /// repeat, else chaotic only if neighbours diverge with a correlation dimension above the bound.
 pub fn classify_section(points: &[Vec<f64>], opts: &StabilityOptions) -> Result<Motion, AnalysisError> {
-    let section = classify_motion(points, None, &opts.classify)?;
-    Ok(decide(&section, None, None, opts))
-}
-
-/// The motion class from recorded evidence, with the rules the producer applies: the stroboscopic points
-/// (dimensionless, as the producer classified them), the period of the attractor's orbit when shooting
-/// converged on it stable, and λ1 with its spread (in 1/(the model's time unit)). A reader of a recording
-/// reproduces the producer's class with it.
-pub fn classify_evidence(
-    points: &[Vec<f64>],
-    stable_attractor: Option<u32>,
-    lambda: Option<(f64, f64)>,
-    opts: &StabilityOptions,
-) -> Result<Motion, AnalysisError> {
-    let section = classify_motion(points, None, &opts.classify)?;
-    let lyapunov = lambda.map(|(l1, spread)| Exponents {
-        values: vec![l1],
-        spread: vec![spread],
-        pair_spread: None,
-        sum: l1,
-        mean_trace: f64::NAN,
-        settle_periods: 0,
-        periods: 0,
-        extensions: 0,
-        history: Vec::new(),
-        from_orbit: false,
-    });
-    Ok(decide(&section, stable_attractor, lyapunov.as_ref(), opts))
-}
-
-/// The decision rules of the module docs.
-fn decide(
-    section: &crate::analysis::MotionReport,
-    stable_attractor: Option<u32>,
-    lyapunov: Option<&Exponents>,
-    opts: &StabilityOptions,
-) -> Motion {
-    let evidence = |class, period_n, reason| Motion {
-        class,
-        period_n,
-        reason,
-        clusters: section.clusters,
-        points: section.points,
-        divergence_rate: section.divergence_rate,
-        correlation_dimension: section.correlation_dimension,
-    };
-    let periodic_points = match section.class {
-        MotionClass::Periodic { n } => Some(n as u32),
-        _ => None,
-    };
-    if let Some(n) = stable_attractor {
-        return evidence(Class::Periodic, Some(n), MotionReason::StableOrbit);
-    }
-    if let Some(n) = periodic_points {
-        return evidence(Class::Periodic, Some(n), MotionReason::PointsRepeat);
-    }
-    if section.clusters <= section.points / 2 {
-        return evidence(Class::Unresolved, None, MotionReason::FiniteSet);
-    }
-    if section.points < opts.classify.min_points {
-        return evidence(Class::Unresolved, None, MotionReason::TooFewPoints);
-    }
-    let diverging = section.divergence_rate.is_some_and(|r| r > opts.classify.divergence_threshold);
-    let strange =
-        diverging && section.correlation_dimension.is_some_and(|d| d > opts.min_correlation_dimension);
-    match lyapunov {
-        Some(l) => {
-            let (l1, spread) = l.leading();
-            let bound = (2.0 * spread).max(opts.chaos_floor);
-            if l1 > bound && strange {
-                evidence(Class::Chaotic, None, MotionReason::PositiveExponentAndStrangeSet)
-            } else if l1 > bound {
-                evidence(Class::Unresolved, None, MotionReason::PositiveExponentRegularSet)
-            } else if l1 < -bound {
-                evidence(Class::Unresolved, None, MotionReason::NegativeExponentNotPeriodic)
-            } else if diverging {
-                evidence(Class::Unresolved, None, MotionReason::DivergingWithoutExponent)
-            } else {
-                evidence(Class::QuasiPeriodic, None, MotionReason::ClosedCurve)
-            }
-        }
-        None if strange => evidence(Class::Chaotic, None, MotionReason::StrangeSet),
-        None if diverging => evidence(Class::Unresolved, None, MotionReason::DivergingWithoutExponent),
-        None => evidence(Class::QuasiPeriodic, None, MotionReason::ClosedCurve),
-    }
+    classify_evidence(points, None, None, &opts.rule)
 }
 
 /// The numerical settings of the gear model at a case's speed: RK4 at the case's step count for every

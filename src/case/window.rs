@@ -235,6 +235,12 @@ impl<'a> WindowObserver<'a> {
     }
 }
 
+impl super::core::SpanObserver for WindowObserver<'_> {
+    fn keep_going(&self) -> bool {
+        self.sink_error.is_none() && !self.interrupted
+    }
+}
+
 impl Observer for WindowObserver<'_> {
     fn on_step(&mut self, info: &StepInfo, state: &State, dense: &dyn DenseOutput) -> ControlFlow<()> {
         let h = info.t_new - info.t_old;

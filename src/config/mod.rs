@@ -16,6 +16,7 @@ pub use keys::{MAX_HARMONICS, MAX_PERIODS, MAX_RECORDED_SAMPLES, MAX_SWEEP_SPEED
 
 use crate::model::{Equations, GearParams, Harmonics};
 use crate::sfd::{Cavitation, EndCondition, EvaluatorMode, SfdError, SfdParams};
+use crate::vocab::{DamperKind, Direction};
 use serde::{Deserialize, Serialize};
 
 /// The configuration format version this build writes. Version 1 files (one `output.periods` for the
@@ -28,6 +29,7 @@ pub const READABLE_SCHEMA_VERSIONS: [u32; 2] = [1, 2];
 /// A configuration error. The text always names the key (or, for text that is not TOML, the line and
 /// column), the value and the allowed range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ConfigError {
     /// The text is not TOML at all (no key can be named): line, column and what the parser expected.
     #[error("configuration is not valid TOML: {0}")]
@@ -93,18 +95,6 @@ impl<T: Copy> Auto<T> {
             Auto::Word(_) => None,
         }
     }
-}
-
-/// The damper model at the two damper locations.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum DamperKind {
-    /// No film force (the squirrel cages remain).
-    None,
-    /// Linear viscous damper F = −c v with `supports.linear_damping_n_s_m`.
-    Linear,
-    /// The finite-element squeeze-film damper of `[sfd]` (the default).
-    Sfd,
 }
 
 /// Integration method.
@@ -326,16 +316,6 @@ pub struct OutputSettings {
     pub samples_per_period: u32,
 }
 
-/// Sweep direction of a continuation chain.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SweepDirectionToml {
-    /// Increasing speed.
-    Forward,
-    /// Decreasing speed.
-    Backward,
-}
-
 /// `[study]` (config version 2; absent in version 1 files, which get these defaults): the forward and
 /// backward speed sweeps of `gearsfd study` and `gearsfd sweep`. Command-line flags override each key.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -344,7 +324,7 @@ pub struct StudyToml {
     /// Damper variants run side by side (distinct `"sfd"`, `"none"`, `"linear"`; at least one).
     pub dampers: Vec<DamperKind>,
     /// Sweep directions (distinct `"forward"`, `"backward"`; at least one).
-    pub directions: Vec<SweepDirectionToml>,
+    pub directions: Vec<Direction>,
     /// Statistics window per speed (system periods), in [2, 1e5].
     pub window_periods: u32,
     /// State history recorded per speed (system periods), in [0, 1e5].
@@ -394,7 +374,7 @@ impl Default for StudyToml {
     fn default() -> Self {
         Self {
             dampers: vec![DamperKind::Sfd, DamperKind::None],
-            directions: vec![SweepDirectionToml::Forward, SweepDirectionToml::Backward],
+            directions: vec![Direction::Forward, Direction::Backward],
             window_periods: 200,
             recorded_periods: 64,
             poincare_points: 200,

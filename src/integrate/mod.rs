@@ -93,6 +93,7 @@ impl State {
 
 /// Errors of the driver and steppers. Each variant carries the numbers needed to diagnose it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum IntegrateError {
     /// The system could not be evaluated.
     #[error("right-hand side failed: {0}")]

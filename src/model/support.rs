@@ -16,6 +16,7 @@ pub struct Journal {
 
 /// Why a support force could not be evaluated.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum SupportError {
     /// The squeeze film failed (eccentricity limit, non-finite input, solver failure).
     #[error(transparent)]

@@ -1,51 +1,19 @@
-//! Typed conversions from case and stability results to recording messages (schema version 2). Every
+//! Typed conversions from case and stability results to recording messages and to the plan-level
+//! results' point facts. Every
 //! enum is converted by an exhaustive `match`, so a new variant on either side fails to compile here.
 
 use crate::analysis::Stability;
-use crate::case::stability::{Class, Exponents, Family, Orbit, PointStability, SteadyState};
+use crate::case::stability::{Exponents, Family, Orbit, PointStability, SteadyState};
 use crate::case::{CaseResult, FailureKind as CaseFailureKind, ImpactRegime as CaseImpact, TransientEnd};
-use crate::config::{DamperKind, InitialState, Method, RunConfig, SweepDirectionToml};
+use crate::config::{InitialState, Method, RunConfig};
 use crate::record::{
-    Bifurcation, CaseFailure, CaseInfo, CaseStart, CaseSummary as SummaryMsg, Damper, FailureKind, FilmStats,
-    FloquetMethod, FloquetResult, FloquetRole, ImpactRegime, LyapunovHistory, LyapunovResult, MeshForceStats,
-    MotionClass, STATE_DIM, SupportForceStats, SweepDirection, TransientEndedBy, TransientInfo,
+    Bifurcation, CaseChain, CaseFailure, CaseInfo, CaseStart, CaseSummary as SummaryMsg, FailureKind,
+    FilmStats, FloquetMethod, FloquetResult, FloquetRole, ImpactRegime, LyapunovHistory, LyapunovResult,
+    MeshForceStats, ModeInfo, ModesResult, MultiplierRole, STATE_DIM, StateRow, SupportForceStats,
+    TransientEndedBy, TransientInfo,
 };
-
-/// The record's name of a damper model.
-pub fn damper(d: DamperKind) -> Damper {
-    match d {
-        DamperKind::Sfd => Damper::Sfd,
-        DamperKind::None => Damper::None,
-        DamperKind::Linear => Damper::Linear,
-    }
-}
-
-/// The damper model of a record name.
-pub fn damper_kind(d: Damper) -> DamperKind {
-    match d {
-        Damper::Sfd => DamperKind::Sfd,
-        Damper::None => DamperKind::None,
-        Damper::Linear => DamperKind::Linear,
-    }
-}
-
-/// The `/case` label of a damper model.
-pub fn label(d: DamperKind) -> &'static str {
-    match d {
-        DamperKind::Sfd => "with_sfd",
-        DamperKind::None => "without_sfd",
-        DamperKind::Linear => "linear_damper",
-    }
-}
-
-/// The record's sweep direction.
-pub fn direction(d: Option<SweepDirectionToml>) -> SweepDirection {
-    match d {
-        Some(SweepDirectionToml::Forward) => SweepDirection::Forward,
-        Some(SweepDirectionToml::Backward) => SweepDirection::Backward,
-        None => SweepDirection::None,
-    }
-}
+use crate::results::point::{FamilyPoint, LATERAL, PointFacts, Scales, StateRange};
+use crate::vocab::{Direction, MotionClass};
 
 /// The record's bifurcation type of a multiplier classification.
 pub fn bifurcation(s: Stability) -> Bifurcation {
@@ -55,16 +23,6 @@ pub fn bifurcation(s: Stability) -> Bifurcation {
         Stability::SaddleNode => Bifurcation::SaddleNode,
         Stability::PeriodDoubling => Bifurcation::PeriodDoubling,
         Stability::NeimarkSacker => Bifurcation::NeimarkSacker,
-    }
-}
-
-/// The record's motion class.
-pub fn motion_class(c: Class) -> MotionClass {
-    match c {
-        Class::Periodic => MotionClass::Periodic,
-        Class::QuasiPeriodic => MotionClass::QuasiPeriodic,
-        Class::Chaotic => MotionClass::Chaotic,
-        Class::Unresolved => MotionClass::Unclassified,
     }
 }
 
@@ -106,7 +64,7 @@ pub struct CasePlace {
     /// Index along the chain.
     pub point_index: Option<u32>,
     /// Sweep direction of the chain.
-    pub direction: Option<SweepDirectionToml>,
+    pub direction: Option<Direction>,
     /// The case started from a hand-over state.
     pub handover: bool,
 }
@@ -127,8 +85,8 @@ pub fn case_info(
     };
     CaseInfo {
         case_id: place.case_id,
-        label: label(spec.damper).into(),
-        sweep_direction: direction(place.direction),
+        label: spec.damper.label().into(),
+        sweep_direction: place.direction,
         speed_rpm,
         mesh_frequency_stage1_hz: wm[0] / std::f64::consts::TAU,
         mesh_frequency_stage2_hz: wm[1] / std::f64::consts::TAU,
@@ -139,7 +97,7 @@ pub fn case_info(
         steps_per_period: if cfg.integrator.method == Method::Rk4 { steps_per_period } else { 0 },
         state_samples_per_period: spec.window.samples_per_period,
         state_recorded_periods: spec.window.recorded_periods,
-        damper: Some(damper(spec.damper)),
+        damper: Some(spec.damper),
         chain_index: place.chain,
         chain: None,
         point_index: place.point_index,
@@ -161,7 +119,7 @@ pub fn case_info(
 pub fn summary(
     case_id: u32,
     r: &CaseResult,
-    motion: &crate::case::stability::Motion,
+    motion: &crate::results::class::Motion,
     lambda_max_1_s: Option<f64>,
 ) -> SummaryMsg {
     let s = &r.summary;
@@ -180,7 +138,7 @@ pub fn summary(
             impact_regime: Some(impact(st.impact_regime)),
         }
     };
-    let class = motion_class(motion.class);
+    let class = motion.class;
     let t = &s.transient;
     SummaryMsg {
         case_id,
@@ -366,4 +324,71 @@ pub fn stability_messages(
 /// The `/failure` message of a failed point.
 pub fn failure(case_id: u32, e: &crate::case::CaseError) -> CaseFailure {
     CaseFailure { case_id, kind: failure_kind(e.kind()), message: e.to_string() }
+}
+
+/// The `/modes` message of a configuration (`chain`: the map chain value it belongs to): the linearised
+/// model's modes (`model::modes::damped_modes`) and the mesh frequencies per rpm.
+pub fn modes(cfg: &RunConfig, chain: Option<CaseChain>) -> Result<ModesResult, crate::integrate::EvalError> {
+    let modes = crate::model::modes::damped_modes(&cfg.gears)?
+        .into_iter()
+        .map(|m| ModeInfo { frequency_hz: m.frequency_hz, damping_ratio: m.damping_ratio })
+        .collect();
+    let per_rpm = cfg.gears.mesh_frequencies_rad_s(1.0).map(|w| w / std::f64::consts::TAU);
+    Ok(ModesResult { chain, mesh_frequency_per_rpm_hz: per_rpm, modes })
+}
+
+/// What a finished case computed, for [`point_facts`].
+#[derive(Debug, Clone, Copy)]
+pub struct PointInputs<'a> {
+    /// The case.
+    pub result: &'a CaseResult,
+    /// Its motion class (as recorded in its `/summary`).
+    pub motion: &'a crate::results::class::Motion,
+    /// Its stability, when analysed.
+    pub stability: Option<&'a PointStability>,
+}
+
+/// The typed facts of a finished point for the plan-level results ([`PointFacts`]): the values its
+/// `/summary`, `/poincare`, `/state` and `/stability/floquet` messages are written from, handed on
+/// without reading a message back. `section` and `history` are the recorded (physical) stroboscopic
+/// points and the range of the recorded history; `family_end` where the previous family ended.
+pub fn point_facts<'a>(
+    case_id: u32,
+    cfg: &RunConfig,
+    inputs: &PointInputs<'_>,
+    section: &'a [StateRow],
+    history: StateRange,
+    family_end: Option<(f64, (f64, f64))>,
+) -> PointFacts<'a> {
+    let s = &inputs.result.summary;
+    let (motion, p) = (inputs.motion, inputs.stability);
+    let wn = cfg.gears.omega_n_rad_s();
+    let critical = |m: &crate::analysis::Multipliers| (m.critical.re, m.critical.im);
+    let family = p.and_then(|p| p.family.as_ref()).map(|f| FamilyPoint {
+        stability: f.orbit.multipliers.stability,
+        critical: critical(&f.orbit.multipliers),
+        continued: f.continued,
+        seed: f.orbit.seed(s.speed_rpm),
+    });
+    let max_multiplier = p.map(|p| match &p.attractor {
+        Some(o) => (o.multipliers.max_modulus(), MultiplierRole::Attractor),
+        None => (p.steady_state.multipliers.max_modulus(), MultiplierRole::SteadyState),
+    });
+    let class = motion.class;
+    PointFacts {
+        speed_rpm: s.speed_rpm,
+        case_id,
+        scales: Scales { length_m: cfg.gears.half_backlash_m[0], time_s: 1.0 / wn },
+        class,
+        period_n: if class == MotionClass::Periodic { motion.period_n } else { None },
+        lambda_1_s: p.and_then(|p| p.lyapunov.as_ref()).map(|l| l.leading().0 * wn),
+        ppv_um: LATERAL.map(|k| s.ppv_um.get(k).copied().unwrap_or(0.0)),
+        support_force_max_n: Some(s.support_force.clone().map(|f| f.max_n)),
+        section,
+        history,
+        family,
+        family_end,
+        settled: s.transient.settled,
+        max_multiplier,
+    }
 }

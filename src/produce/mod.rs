@@ -5,19 +5,22 @@
 pub mod convert;
 mod recording;
 
-pub use recording::{Recording, RecordingReport, RecordingStatus};
+pub use recording::{Recording, RecordingReport, RecordingStatus, StartError};
 
-use crate::case::stability::{FamilySeed, PointStability, StabilityOptions, analyse_case, classify_section};
+use crate::case::stability::{PointStability, StabilityOptions, analyse_case, classify_section};
 use crate::case::{
     CaseError, CaseResult, CaseSink, CaseSpec, Completion, Interrupt, Setup, SinkError, run_case,
 };
-use crate::config::{DamperKind, RunConfig};
+use crate::config::RunConfig;
 use crate::model::DIM;
 use crate::record::thread::WriterStopped;
 use crate::record::{
     AnyMessage, CavitationModel, DamperId, PoincareSet, SfdPressure, StateBlock, StateNames, StateRow,
 };
+use crate::results::class::Motion;
+use crate::results::point::{FamilySeed, StateRange};
 use crate::sfd::{Cavitation, EvaluatorMode, SfdError, SfdForceModel, SfdParams};
+use crate::vocab::DamperKind;
 pub use convert::CasePlace;
 
 /// Rows per `/state` message.
@@ -37,6 +40,7 @@ pub enum Grouping {
 
 /// Errors of a recorded case (failures of the case itself are outcomes: [`CaseOutcome::Failed`]).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ProduceError {
     /// The recording stopped (its own error is reported when the file is finished).
     #[error(transparent)]
@@ -82,6 +86,12 @@ pub enum CaseOutcome {
         result: Box<CaseResult>,
         /// Its stability.
         stability: Option<Box<PointStability>>,
+        /// Its motion class (of the stability analysis, or of the stroboscopic points alone).
+        motion: Motion,
+        /// Its stroboscopic points as recorded (physical).
+        section: Vec<StateRow>,
+        /// The range of its recorded history (physical; empty without one).
+        history: StateRange,
     },
     /// The case failed (recorded as `/failure`).
     Failed(CaseError),
@@ -100,6 +110,8 @@ struct GroupSink<'e, 'f> {
     pressure_states: Vec<(f64, StateRow)>,
     poincare_t: Vec<f64>,
     poincare: Vec<StateRow>,
+    /// Range of the recorded rows.
+    range: StateRange,
     /// `PerAnalysis`: hand each block over as it fills (bounded memory for long runs).
     stream: Option<&'e mut (dyn FnMut(Vec<AnyMessage>) -> Result<(), WriterStopped> + 'f)>,
 }
@@ -136,6 +148,7 @@ impl<'e, 'f> GroupSink<'e, 'f> {
             pressure_states: Vec::new(),
             poincare_t: Vec::new(),
             poincare: Vec::new(),
+            range: StateRange::default(),
             stream,
         }
     }
@@ -161,6 +174,7 @@ impl CaseSink for GroupSink<'_, '_> {
             self.block_t0 = t_s;
         }
         self.block.push(*x);
+        self.range.add(x);
         if self.pressure_at.binary_search(&self.index).is_ok() {
             self.pressure_states.push((t_s, *x));
         }
@@ -249,7 +263,7 @@ pub fn run_recorded_case(
     let mut sink = GroupSink::new(case_id, spec, period_s, with_pressure, stream);
     let run = run_case(cfg, setup, spec, &mut sink, interrupt);
     sink.close_block();
-    let GroupSink { mut blocks, pressure_states, poincare_t, poincare, .. } = sink;
+    let GroupSink { mut blocks, pressure_states, poincare_t, poincare, range, .. } = sink;
     let result = match run {
         Ok(Completion::Done(r)) => r,
         Ok(Completion::Interrupted) => return Ok(Completion::Interrupted),
@@ -267,7 +281,7 @@ pub fn run_recorded_case(
         strobe_period_s: period_s,
         state_names: StateNames,
         t_s: poincare_t,
-        points: poincare,
+        points: poincare.clone(),
     }));
     group.extend(pressure_fields(case_id, &cfg.sfd, &pressure_states)?);
     if grouping == Grouping::PerAnalysis {
@@ -317,5 +331,11 @@ pub fn run_recorded_case(
     let lambda = stability.as_ref().and_then(|p| p.lyapunov.as_ref()).map(|l| l.leading().0 * wn);
     group.push(AnyMessage::Summary(convert::summary(case_id, &result, &motion, lambda)));
     emit(group)?;
-    Ok(Completion::Done(CaseOutcome::Done { result: Box::new(result), stability }))
+    Ok(Completion::Done(CaseOutcome::Done {
+        result: Box::new(result),
+        stability,
+        motion,
+        section: poincare,
+        history: range,
+    }))
 }

@@ -40,6 +40,18 @@ pub struct RecordingReport {
     pub writer_busy_s: f64,
 }
 
+/// Why a recording could not be started.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum StartError {
+    /// The file could not be created or its header written.
+    #[error(transparent)]
+    Record(#[from] RecordError),
+    /// The linearised modes of the configuration could not be computed.
+    #[error(transparent)]
+    Modes(crate::case::CaseError),
+}
+
 /// An open recording.
 #[derive(Debug)]
 pub struct Recording {
@@ -77,6 +89,41 @@ impl Recording {
             path: path.to_path_buf(),
             interrupt: interrupt.clone(),
         })
+    }
+
+    /// The recording of `gearsfd run`: one case at `speed_rpm` (plan kind `run`), its metadata written,
+    /// and the configuration's `/modes` as its first sweep-level message.
+    pub fn start_run(
+        path: &Path,
+        cfg: &crate::config::RunConfig,
+        preset: Option<String>,
+        command_line: String,
+        speed_rpm: f64,
+        force: bool,
+        interrupt: &Interrupt,
+    ) -> Result<Self, StartError> {
+        let plan = serde_json::json!({
+            "kind": "run",
+            "cases": [{"case_id": 0, "speed_rpm": speed_rpm, "damper": cfg.damper}],
+        });
+        let run = RunInfo {
+            command_line,
+            config_toml: cfg.to_toml(),
+            preset,
+            plan_json: Some(plan.to_string()),
+            case_slots: 1,
+            ..RunInfo::default()
+        };
+        let rec = Self::start(path, &run, force, interrupt)?;
+        match super::convert::modes(cfg, None) {
+            // a stopped writer reports its own error when the file is finished
+            Ok(m) => drop(rec.emit(vec![AnyMessage::Modes(m)])),
+            Err(e) => {
+                drop(rec.finish());
+                return Err(StartError::Modes(crate::case::CaseError::Modes(e)));
+            }
+        }
+        Ok(rec)
     }
 
     /// The final path.

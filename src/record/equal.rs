@@ -38,10 +38,11 @@ pub enum Difference {
     },
 }
 
-fn ordered(r: &Reader) -> Vec<(u64, &str, &str, &[u8])> {
+fn ordered<'a>(r: &'a Reader, skip: &[&str]) -> Vec<(u64, &'a str, &'a str, &'a [u8])> {
     let mut v: Vec<_> = r
         .all_messages()
         .iter()
+        .filter(|m| !skip.contains(&m.topic.as_str()))
         .map(|m| (m.log_time_ns, m.topic.as_str(), m.schema_name.as_str(), m.data.as_slice()))
         .collect();
     v.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
@@ -50,6 +51,21 @@ fn ordered(r: &Reader) -> Vec<(u64, &str, &str, &[u8])> {
 
 /// Compare two recordings under the equality above.
 pub fn compare(a: &Reader, b: &Reader) -> Result<(), Difference> {
+    compare_except(a, b, &Except::default())
+}
+
+/// What [`compare_except`] leaves out.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Except<'a> {
+    /// Topics whose messages are not compared (e.g. those a newer schema version adds).
+    pub topics: &'a [&'a str],
+    /// Metadata keys not compared (e.g. `schema_version`).
+    pub metadata: &'a [&'a str],
+}
+
+/// [`compare`] without the topics and metadata keys of `except`: a recording of an older schema version
+/// against the same command re-run by this build.
+pub fn compare_except(a: &Reader, b: &Reader, except: &Except<'_>) -> Result<(), Difference> {
     let (ma, mb) = (a.metadata(), b.metadata());
     let field = |m: Option<&super::RecordingMetadata>, k: &str| -> String {
         match (m, k) {
@@ -64,13 +80,15 @@ pub fn compare(a: &Reader, b: &Reader) -> Result<(), Difference> {
         }
     };
     for key in ["software_version", "schema_version", "config_toml", "preset", "plan", "plan_digest", "shard"]
+        .into_iter()
+        .filter(|k| !except.metadata.contains(k))
     {
         let (x, y) = (field(ma, key), field(mb, key));
         if x != y {
             return Err(Difference::Metadata { key, a: x, b: y });
         }
     }
-    let (x, y) = (ordered(a), ordered(b));
+    let (x, y) = (ordered(a, except.topics), ordered(b, except.topics));
     if x.len() != y.len() {
         return Err(Difference::Count { a: x.len(), b: y.len() });
     }

@@ -11,6 +11,7 @@
 
 use std::collections::BTreeMap;
 
+use crate::vocab::{DamperKind, Direction, MotionClass};
 use serde::de::{self, DeserializeOwned, Deserializer, SeqAccess, Visitor};
 use serde::ser::{SerializeSeq, Serializer};
 use serde::{Deserialize, Serialize};
@@ -92,28 +93,6 @@ impl<'de> Deserialize<'de> for StateNames {
     }
 }
 
-/// Sweep direction of a case (`/case.sweep_direction`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SweepDirection {
-    /// Increasing speed, each case starting from the previous end state.
-    Forward,
-    /// Decreasing speed.
-    Backward,
-    /// A single-speed run.
-    None,
-}
-
-/// Direction in which a sweep-level event is seen (`/sweep` jumps and events).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Direction {
-    /// Increasing speed.
-    Forward,
-    /// Decreasing speed.
-    Backward,
-}
-
 /// `/case`: one simulated case. Written before every other message of the case.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -122,8 +101,9 @@ pub struct CaseInfo {
     pub case_id: u32,
     /// Support variant, e.g. `"with_sfd"` / `"without_sfd"`.
     pub label: String,
-    /// Sweep direction the case belongs to.
-    pub sweep_direction: SweepDirection,
+    /// Sweep direction the case belongs to (`"none"` for a single run).
+    #[serde(with = "crate::vocab::direction_or_none")]
+    pub sweep_direction: Option<Direction>,
     /// Input shaft speed in rpm.
     pub speed_rpm: f64,
     /// Stage-1 mesh frequency in Hz.
@@ -146,7 +126,7 @@ pub struct CaseInfo {
     pub state_recorded_periods: u32,
     /// v2: damper model at both locations.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub damper: Option<Damper>,
+    pub damper: Option<DamperKind>,
     /// v2: index of the continuation chain in the plan (absent for a single run).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chain_index: Option<u32>,
@@ -175,29 +155,6 @@ pub struct CaseChain {
     pub key: String,
     /// Its value in the unit of the key.
     pub value: f64,
-}
-
-/// Damper model of a case (`/case.damper`, `/sweep.damper`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Damper {
-    /// The finite-element squeeze-film damper.
-    Sfd,
-    /// No film force (squirrel cages only).
-    None,
-    /// The equivalent linear viscous damper.
-    Linear,
-}
-
-impl Damper {
-    /// The name used in files and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Sfd => "sfd",
-            Self::None => "none",
-            Self::Linear => "linear",
-        }
-    }
 }
 
 /// Where a case started (`/case.start`).
@@ -468,20 +425,6 @@ pub struct LyapunovResult {
     /// v2: started on the attractor's converged periodic orbit (else from the end state).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub from_orbit: Option<bool>,
-}
-
-/// Motion class of a case (docs/outputs.md).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum MotionClass {
-    /// Period-n motion (see `period_n`).
-    Periodic,
-    /// Quasi-periodic motion.
-    QuasiPeriodic,
-    /// Chaotic motion.
-    Chaotic,
-    /// Could not be classified.
-    Unclassified,
 }
 
 /// Dynamic mesh force statistics of one stage.
@@ -805,7 +748,7 @@ pub struct SweepMax {
 #[serde(deny_unknown_fields)]
 pub struct SweepResult {
     /// Damper variant.
-    pub damper: Damper,
+    pub damper: DamperKind,
     /// Support label (matches the `/case` label).
     pub label: String,
     /// Speeds in rpm, increasing.
@@ -901,7 +844,7 @@ pub struct MapLayer {
 #[serde(deny_unknown_fields)]
 pub struct MapResult {
     /// Damper variant.
-    pub damper: Damper,
+    pub damper: DamperKind,
     /// Support label (as `/case`).
     pub label: String,
     /// The varied key with its index path.
@@ -918,6 +861,30 @@ pub struct MapResult {
     pub directions: Vec<MapLayer>,
     /// Bistable flag per cell, `[value][speed]` (empty unless both directions ran).
     pub bistable: Vec<Vec<bool>>,
+}
+
+/// One mode of `/modes` (v4).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModeInfo {
+    /// Natural frequency |s|/2π in Hz of an eigenvalue pair s of the linearised system.
+    pub frequency_hz: f64,
+    /// Damping ratio −Re(s)/|s|.
+    pub damping_ratio: f64,
+}
+
+/// `/modes` (v4): the linearised model's modes of one configuration of the recording (mean mesh
+/// stiffness, no film force), for a Campbell diagram without the model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModesResult {
+    /// The map chain value these modes belong to (absent outside maps and for chains planned once).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chain: Option<CaseChain>,
+    /// Stage-1 and stage-2 mesh frequency per rpm of the input shaft (Hz/rpm).
+    pub mesh_frequency_per_rpm_hz: [f64; 2],
+    /// The modes by increasing frequency.
+    pub modes: Vec<ModeInfo>,
 }
 
 macro_rules! record_message {
@@ -1015,6 +982,14 @@ record_message!(
     time = |_m| None
 );
 record_message!(MapResult, "/map", "gearsfd.MapResult", "map.json", case = |_m| None, time = |_m| None);
+record_message!(
+    ModesResult,
+    "/modes",
+    "gearsfd.ModesResult",
+    "modes.json",
+    case = |_m| None,
+    time = |_m| None
+);
 
 /// Cross-field checks per message type (lengths the schemas cannot tie together).
 trait Invariants {
@@ -1089,6 +1064,12 @@ impl Invariants for LyapunovResult {
 }
 impl Invariants for CaseSummary {}
 impl Invariants for CaseFailure {}
+impl Invariants for ModesResult {
+    fn violation(&self) -> Option<String> {
+        (self.modes.len() > STATE_DIM)
+            .then(|| format!("modes has {} entries, at most {STATE_DIM}", self.modes.len()))
+    }
+}
 impl Invariants for MapResult {
     fn violation(&self) -> Option<String> {
         let (nv, ns) = (self.values.len(), self.speeds_rpm.len());

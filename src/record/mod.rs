@@ -21,7 +21,7 @@
 //! where t_s is the message's own simulated time: 0 for `/case`, `t0_s` for `/state`, `t_s` for
 //! `/sfd/pressure`, the last point's time for `/poincare`. Messages that describe a whole case
 //! (`/stability/*`, `/summary`, `/failure`) carry no time of their own and take the next nanosecond
-//! after the case's previous message. Sweep-level messages (`/sweep`, then `/map`) take the slot after all planned
+//! after the case's previous message. Sweep-level messages (`/sweep`, then `/map`, then `/modes`) take the slot after all planned
 //! cases. Within a case (and within the sweep level) log_time is strictly increasing:
 //! `log_time = max(candidate, previous of the same case + 1)`; across the file it is not, because
 //! points are written in completion order (MCAP readers order by log_time through the chunk indexes).
@@ -43,12 +43,12 @@ pub mod thread;
 
 pub use messages::{
     Bifurcation, BifurcationEvent, BifurcationKind, BistableRange, BistableReason, CaseChain, CaseFailure,
-    CaseInfo, CaseStart, CaseSummary, CavitationModel, ClassRange, Damper, DamperId, Direction, EventSource,
-    FailureKind, FilmStats, FloquetMethod, FloquetResult, FloquetRole, ImpactRegime, Jump, LyapunovHistory,
-    LyapunovResult, MapCell, MapLayer, MapResult, MapScale, MeshForceStats, MotionClass, MultiplierRole,
-    PoincareSet, RecordMessage, STATE_DIM, STATE_NAMES, SfdPressure, SpeedRange, StabilityChange, StateBlock,
-    StateNames, StateRow, SupportForceStats, SweepDirection, SweepMax, SweepResult, TransientEndedBy,
-    TransientInfo,
+    CaseInfo, CaseStart, CaseSummary, CavitationModel, ClassRange, DamperId, EventSource, FailureKind,
+    FilmStats, FloquetMethod, FloquetResult, FloquetRole, ImpactRegime, Jump, LyapunovHistory,
+    LyapunovResult, MapCell, MapLayer, MapResult, MapScale, MeshForceStats, ModeInfo, ModesResult,
+    MultiplierRole, PoincareSet, RecordMessage, STATE_DIM, STATE_NAMES, SfdPressure, SpeedRange,
+    StabilityChange, StateBlock, StateNames, StateRow, SupportForceStats, SweepMax, SweepResult,
+    TransientEndedBy, TransientInfo,
 };
 pub use reader::{RawMessage, Reader, StateHistory};
 pub use stream::{RecordingStream, ScanStop, StreamReport, TailCheck};
@@ -57,11 +57,11 @@ pub use writer::{WriteSummary, Writer, WriterOptions, free_default_path, partial
 
 /// Version of the message schemas in `schemas/`, stored in the `gearsfd` metadata record.
 /// Bump it on any incompatible schema change.
-/// Version 3 adds `/map`, `/case.chain` and `/sweep.chain` (maps).
-pub const SCHEMA_VERSION: &str = "3";
+/// Version 3 adds `/map`, `/case.chain` and `/sweep.chain` (maps); version 4 adds `/modes`.
+pub const SCHEMA_VERSION: &str = "4";
 
 /// Schema versions this reader understands (older files are read with the newer fields absent).
-pub const SUPPORTED_SCHEMA_VERSIONS: &[&str] = &["1", "2", SCHEMA_VERSION];
+pub const SUPPORTED_SCHEMA_VERSIONS: &[&str] = &["1", "2", "3", SCHEMA_VERSION];
 
 /// Name of the MCAP metadata record describing the run.
 pub const METADATA_NAME: &str = "gearsfd";
@@ -77,7 +77,7 @@ pub const MESSAGE_ENCODING: &str = "json";
 pub const SCHEMA_ENCODING: &str = "jsonschema";
 
 /// All topics with their schema names and schema text, in documentation order.
-pub const TOPICS: [(&str, &str, &str); 10] = [
+pub const TOPICS: [(&str, &str, &str); 11] = [
     (CaseInfo::TOPIC, CaseInfo::SCHEMA_NAME, CaseInfo::SCHEMA_JSON),
     (StateBlock::TOPIC, StateBlock::SCHEMA_NAME, StateBlock::SCHEMA_JSON),
     (PoincareSet::TOPIC, PoincareSet::SCHEMA_NAME, PoincareSet::SCHEMA_JSON),
@@ -88,6 +88,7 @@ pub const TOPICS: [(&str, &str, &str); 10] = [
     (CaseFailure::TOPIC, CaseFailure::SCHEMA_NAME, CaseFailure::SCHEMA_JSON),
     (SweepResult::TOPIC, SweepResult::SCHEMA_NAME, SweepResult::SCHEMA_JSON),
     (MapResult::TOPIC, MapResult::SCHEMA_NAME, MapResult::SCHEMA_JSON),
+    (ModesResult::TOPIC, ModesResult::SCHEMA_NAME, ModesResult::SCHEMA_JSON),
 ];
 
 /// What the producer tells the writer about the run; stored in the `gearsfd` metadata record.
@@ -142,6 +143,7 @@ pub enum EndStatus {
 
 /// Errors of the recording layer.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum RecordError {
     /// File system error.
     #[error("{path}: {source}")]

@@ -370,6 +370,11 @@ impl Reader {
     pub fn maps(&self) -> Result<Vec<super::MapResult>, RecordError> {
         self.read_all()
     }
+
+    /// All `/modes` messages (v4), in file order.
+    pub fn modes(&self) -> Result<Vec<super::ModesResult>, RecordError> {
+        self.read_all()
+    }
 }
 
 /// Decode one raw message as `M`, checking its schema name.

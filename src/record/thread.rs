@@ -7,8 +7,8 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use super::messages::{
-    CaseFailure, CaseInfo, CaseSummary, FloquetResult, LyapunovResult, MapResult, PoincareSet, SfdPressure,
-    StateBlock, SweepResult,
+    CaseFailure, CaseInfo, CaseSummary, FloquetResult, LyapunovResult, MapResult, ModesResult, PoincareSet,
+    SfdPressure, StateBlock, SweepResult,
 };
 use super::{RecordError, WriteSummary, Writer};
 
@@ -37,6 +37,8 @@ pub enum AnyMessage {
     Sweep(SweepResult),
     #[allow(missing_docs)]
     Map(MapResult),
+    #[allow(missing_docs)]
+    Modes(ModesResult),
     /// A message copied from another recording with its log_time (resume, merge).
     Raw {
         /// Topic.
@@ -64,6 +66,7 @@ impl AnyMessage {
             Self::Failure(m) => w.write(m).map(drop),
             Self::Sweep(m) => w.write(m).map(drop),
             Self::Map(m) => w.write(m).map(drop),
+            Self::Modes(m) => w.write(m).map(drop),
             Self::Raw { topic, log_time_ns, case_id, data } => {
                 w.write_raw(topic, *log_time_ns, *case_id, data)
             }

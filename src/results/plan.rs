@@ -3,8 +3,10 @@
 //! recording's metadata as JSON. Sharding ([`Plan::shard`]) splits the chains of a plan into
 //! deterministic, cost-balanced subsets.
 
-use crate::config::{DamperKind, RunConfig, SweepDirectionToml};
+use crate::config::RunConfig;
+use crate::vocab::{DamperKind, Direction};
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 
 /// Largest number of speeds of one sweep.
 pub const MAX_SPEEDS: usize = 100_000;
@@ -121,7 +123,7 @@ pub struct Chain {
     /// Damper at both locations.
     pub damper: DamperKind,
     /// Sweep direction.
-    pub direction: SweepDirectionToml,
+    pub direction: Direction,
     /// Case ids in chain order (increasing speed forward, decreasing backward).
     pub case_ids: Vec<u32>,
     /// A map chain's configuration value (absent: the plan's configuration as it is).
@@ -251,6 +253,7 @@ impl std::fmt::Display for Shard {
 
 /// A plan that cannot be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum PlanError {
     /// A map grid that does not parse.
     #[error("--vary grid {text:?}: {why}")]
@@ -314,7 +317,7 @@ impl Plan {
         kind: PlanKind,
         cfg: &RunConfig,
         dampers: &[DamperKind],
-        directions: &[SweepDirectionToml],
+        directions: &[Direction],
         points: PointOptions,
     ) -> Result<Self, PlanError> {
         let w = &cfg.sweep;
@@ -341,8 +344,8 @@ impl Plan {
             for &direction in directions {
                 let index = chains.len() as u32;
                 let order: Vec<usize> = match direction {
-                    SweepDirectionToml::Forward => (0..speeds_rpm.len()).collect(),
-                    SweepDirectionToml::Backward => (0..speeds_rpm.len()).rev().collect(),
+                    Direction::Forward => (0..speeds_rpm.len()).collect(),
+                    Direction::Backward => (0..speeds_rpm.len()).rev().collect(),
                 };
                 let mut case_ids = Vec::with_capacity(order.len());
                 for (point_index, &k) in order.iter().enumerate() {
@@ -367,7 +370,7 @@ impl Plan {
         cfg: &RunConfig,
         axis: MapAxis,
         dampers: &[DamperKind],
-        directions: &[SweepDirectionToml],
+        directions: &[Direction],
         points: PointOptions,
     ) -> Result<Self, PlanError> {
         let mut plan = Self::new(PlanKind::Map, cfg, &[], directions, points)?;
@@ -382,8 +385,8 @@ impl Plan {
                 for &direction in directions {
                     let index = plan.chains.len() as u32;
                     let order: Vec<usize> = match direction {
-                        SweepDirectionToml::Forward => (0..n).collect(),
-                        SweepDirectionToml::Backward => (0..n).rev().collect(),
+                        Direction::Forward => (0..n).collect(),
+                        Direction::Backward => (0..n).rev().collect(),
                     };
                     let mut case_ids = Vec::with_capacity(n);
                     for (point_index, &k) in order.iter().enumerate() {
@@ -467,4 +470,17 @@ impl Plan {
     pub fn listed(list: &[f64], speed: f64) -> bool {
         list.iter().any(|s| (s - speed).abs() < 1e-6)
     }
+}
+
+/// The plan digest: SHA-256 (FIPS 180-4) of the canonical resolved configuration (its TOML text as
+/// recorded), the plan (JSON: key, grid, speeds, dampers, directions, chains) and the software version,
+/// each preceded by its length, as lower-case hex. Shards of one map carry the same digest.
+pub fn plan_digest(config_toml: &str, plan_json: &str, software_version: &str) -> String {
+    let mut h = Sha256::new();
+    h.update(b"gearsfd plan digest 1\n");
+    for part in [software_version, config_toml, plan_json] {
+        h.update((part.len() as u64).to_le_bytes());
+        h.update(part.as_bytes());
+    }
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }

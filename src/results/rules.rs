@@ -1,6 +1,8 @@
-//! Sweep-level results from the points of a forward and a backward chain: ranges of motion classes,
-//! chaotic ranges, bistable ranges, jumps, and bifurcation events along the continued orbit family, with
-//! optional refinement by bisection. Generic: the points are [`PointSummary`]s built from any model.
+//! The sweep rules: sweep-level results from the points of a forward and a backward chain — ranges of
+//! motion classes, chaotic ranges, bistable ranges, jumps, and bifurcation events along the continued
+//! orbit family. Pure functions of the [`PointSummary`]s (built from any model, or from a recording), so
+//! the producer and every reader apply the same rules; the refinement by bisection, which integrates,
+//! lives in `sweep::refine`.
 //!
 //! Rules (documented in the recording schemas too):
 //! - **Class ranges**: maximal runs of speeds (increasing) with the same class and period n; failed points
@@ -23,64 +25,15 @@
 //!   the unstable side: real > 0 saddle-node (fold), real < 0 period doubling, complex pair Neimark–Sacker.
 //!   Where the family stops continuing at a jump and its last leading multiplier is real and above
 //!   1 − `fold_delta`, a fold (saddle-node) is reported too.
-//! - **Refinement** bisects along the family (Newton from the nearest converged orbit): on stability for a
-//!   stability change, on convergence for a lost family (Newton fails at a fold, where M − I is singular).
+//! - **Refinement** (`sweep::refine`) bisects along the family (Newton from the nearest converged orbit):
+//!   on stability for a stability change, on convergence for a lost family (Newton fails at a fold, where
+//!   M − I is singular).
 
-use crate::analysis::{Multipliers, Stability};
-use crate::case::stability::{Class, FamilySeed};
-
-/// Sweep direction of a chain.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Dir {
-    /// Increasing parameter.
-    Forward,
-    /// Decreasing parameter.
-    Backward,
-}
-
-/// The family orbit at a point.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FamilyPoint {
-    /// Classification of its multipliers.
-    pub stability: Stability,
-    /// Critical multiplier (re, im).
-    pub critical: (f64, f64),
-    /// Continued from the previous point's family.
-    pub continued: bool,
-    /// Where it continues from (for refinement).
-    pub seed: FamilySeed,
-}
-
-/// What the sweep-level analysis needs of one point.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PointSummary {
-    /// Parameter value (speed in rpm for the gear model).
-    pub param: f64,
-    /// Case id (or index) of the point.
-    pub id: u32,
-    /// The point failed.
-    pub failed: bool,
-    /// Motion class.
-    pub class: Class,
-    /// Period n of periodic motion.
-    pub period_n: Option<u32>,
-    /// PPV of each observed coordinate.
-    pub ppv: Vec<f64>,
-    /// The last n stroboscopic points of a period-n attractor (dimensionless state).
-    pub orbit_points: Vec<Vec<f64>>,
-    /// Attractor size: norm of the per-component range over the recorded span (dimensionless state).
-    pub size: f64,
-    /// Family orbit.
-    pub family: Option<FamilyPoint>,
-    /// Further quantities whose maxima are reported (e.g. transmitted support forces).
-    pub extra: Vec<f64>,
-    /// The transient settled (points repeated).
-    pub settled: bool,
-    /// Where the previous point's family ended when it did not continue to this point: the last
-    /// parameter at which Newton still converged (bisection toward this point) and its critical
-    /// multiplier.
-    pub family_end: Option<(f64, (f64, f64))>,
-}
+use super::point::{FamilyPoint, PointSummary};
+use crate::analysis::Stability;
+use crate::config::RunConfig;
+use crate::record::{BifurcationKind, BistableReason};
+use crate::vocab::{Direction, MotionClass};
 
 /// Thresholds of the sweep-level rules.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -112,35 +65,11 @@ impl Default for EventOptions {
     }
 }
 
-/// Type of a bifurcation event.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum EventKind {
-    /// Real critical multiplier > 0 (fold).
-    SaddleNode,
-    /// Real critical multiplier < 0 (flip).
-    PeriodDoubling,
-    /// Complex pair.
-    NeimarkSacker,
-}
-
-/// Why the forward and backward attractors differ.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Differ {
-    /// Classes differ.
-    Class,
-    /// Periods differ.
-    Period,
-    /// Both period-n, different orbits.
-    Orbit,
-    /// Both non-periodic, different amplitudes.
-    Amplitude,
-}
-
 /// A range of consecutive grid speeds of one direction.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Range {
     /// Direction.
-    pub dir: Dir,
+    pub dir: Direction,
     /// First and last parameter (increasing).
     pub lo: f64,
     #[allow(missing_docs)]
@@ -153,7 +82,7 @@ pub struct ClassRange {
     /// The range.
     pub range: Range,
     /// Class.
-    pub class: Class,
+    pub class: MotionClass,
     /// Period n.
     pub period_n: Option<u32>,
 }
@@ -166,14 +95,14 @@ pub struct Bistable {
     #[allow(missing_docs)]
     pub hi: f64,
     /// Why at the first.
-    pub reason: Differ,
+    pub reason: BistableReason,
 }
 
 /// A jump.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Jump {
     /// Direction.
-    pub dir: Dir,
+    pub dir: Direction,
     /// Parameter before and after (sweep order).
     pub from: f64,
     #[allow(missing_docs)]
@@ -190,13 +119,13 @@ pub struct Jump {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Event {
     /// Direction.
-    pub dir: Dir,
+    pub dir: Direction,
     /// The parameter interval (increasing).
     pub lo: f64,
     #[allow(missing_docs)]
     pub hi: f64,
     /// Type.
-    pub kind: EventKind,
+    pub kind: BifurcationKind,
     /// Stability lost (true) or gained in the sweep direction.
     pub loss: bool,
     /// Found from a lost family (fold) rather than a stability change.
@@ -205,15 +134,15 @@ pub struct Event {
     pub critical: (f64, f64),
     /// Refined parameter and critical multiplier.
     pub refined: Option<(f64, (f64, f64))>,
-    /// Index (in sweep order) of the point before the event, for refinement.
-    at: usize,
+    /// Index (in sweep order) of the point before the event, for the refinement.
+    pub at: usize,
 }
 
 /// The maximum of one quantity over one direction.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Maximum {
     /// Direction.
-    pub dir: Dir,
+    pub dir: Direction,
     /// Quantity index: observed coordinates first, then the extra quantities.
     pub quantity: usize,
     /// Parameter.
@@ -239,33 +168,32 @@ pub struct SweepEvents {
     pub maxima: Vec<Maximum>,
 }
 
-/// Family orbits at arbitrary parameter values, for the refinement.
-pub trait FamilyShooter {
-    /// Error of a shot.
-    type Error;
-    /// Continue `seed` to `param` by Newton shooting: the converged orbit's seed and multipliers.
-    fn family_at(
-        &mut self,
-        param: f64,
-        seed: &FamilySeed,
-    ) -> Result<Option<(FamilySeed, Multipliers)>, Self::Error>;
-}
-
-fn is_real(c: (f64, f64), tol: f64) -> bool {
-    c.1.abs() <= tol * c.0.hypot(c.1)
-}
-
-fn kind_of(c: (f64, f64), tol: f64) -> EventKind {
-    if !is_real(c, tol) {
-        EventKind::NeimarkSacker
-    } else if c.0 > 0.0 {
-        EventKind::SaddleNode
-    } else {
-        EventKind::PeriodDoubling
+/// The thresholds of `cfg`'s `[study]` section.
+pub fn event_options(cfg: &RunConfig) -> EventOptions {
+    EventOptions {
+        bistable_tolerance: cfg.study.bistable_tolerance,
+        bistable_ppv_tolerance: cfg.study.bistable_ppv_tolerance,
+        ..EventOptions::default()
     }
 }
 
-fn stable(f: &FamilyPoint) -> bool {
+/// Whether a multiplier (re, im) counts as real: |Im μ| ≤ `tol`·|μ|.
+pub fn is_real(c: (f64, f64), tol: f64) -> bool {
+    c.1.abs() <= tol * c.0.hypot(c.1)
+}
+
+fn kind_of(c: (f64, f64), tol: f64) -> BifurcationKind {
+    if !is_real(c, tol) {
+        BifurcationKind::NeimarkSacker
+    } else if c.0 > 0.0 {
+        BifurcationKind::SaddleNode
+    } else {
+        BifurcationKind::PeriodDoubling
+    }
+}
+
+/// Whether a family orbit is stable (all |μ| < 1).
+pub fn stable(f: &FamilyPoint) -> bool {
     f.stability == Stability::Stable
 }
 
@@ -279,22 +207,22 @@ pub fn hausdorff(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
 }
 
 /// Whether two attractors at the same parameter differ (module docs).
-pub fn differ(f: &PointSummary, b: &PointSummary, o: &EventOptions) -> Option<Differ> {
+pub fn differ(f: &PointSummary, b: &PointSummary, o: &EventOptions) -> Option<BistableReason> {
     if f.class != b.class {
-        return Some(Differ::Class);
+        return Some(BistableReason::Class);
     }
     match (f.class, f.period_n, b.period_n) {
-        (Class::Periodic, Some(n), Some(m)) if n != m => Some(Differ::Period),
-        (Class::Periodic, Some(_), Some(_)) => {
+        (MotionClass::Periodic, Some(n), Some(m)) if n != m => Some(BistableReason::Period),
+        (MotionClass::Periodic, Some(_), Some(_)) => {
             let h = hausdorff(&f.orbit_points, &b.orbit_points);
-            (h > o.bistable_tolerance * f.size.max(b.size)).then_some(Differ::Orbit)
+            (h > o.bistable_tolerance * f.size.max(b.size)).then_some(BistableReason::Orbit)
         }
         _ => f
             .ppv
             .iter()
             .zip(&b.ppv)
             .any(|(x, y)| (x - y).abs() > o.bistable_ppv_tolerance * x.abs().max(y.abs()))
-            .then_some(Differ::Amplitude),
+            .then_some(BistableReason::Amplitude),
     }
 }
 
@@ -330,8 +258,8 @@ fn same_branch(a: &PointSummary, b: &PointSummary) -> bool {
             fb.continued
                 && stable(fa)
                 && stable(fb)
-                && a.class == Class::Periodic
-                && b.class == Class::Periodic
+                && a.class == MotionClass::Periodic
+                && b.class == MotionClass::Periodic
                 && a.period_n == Some(fa.seed.n)
                 && b.period_n == Some(fb.seed.n)
         }
@@ -339,7 +267,7 @@ fn same_branch(a: &PointSummary, b: &PointSummary) -> bool {
     }
 }
 
-fn jumps_of(dir: Dir, pts: &[PointSummary], o: &EventOptions) -> Vec<Jump> {
+fn jumps_of(dir: Direction, pts: &[PointSummary], o: &EventOptions) -> Vec<Jump> {
     let mut out = Vec::new();
     let ok = |i: usize| pts.get(i).filter(|p| !p.failed);
     for i in 0..pts.len().saturating_sub(1) {
@@ -374,7 +302,7 @@ fn jumps_of(dir: Dir, pts: &[PointSummary], o: &EventOptions) -> Vec<Jump> {
     out
 }
 
-fn events_of(dir: Dir, pts: &[PointSummary], jumps: &[Jump], o: &EventOptions) -> Vec<Event> {
+fn events_of(dir: Direction, pts: &[PointSummary], jumps: &[Jump], o: &EventOptions) -> Vec<Event> {
     let mut out = Vec::new();
     let interval = |a: &PointSummary, b: &PointSummary| (a.param.min(b.param), a.param.max(b.param));
     for i in 0..pts.len().saturating_sub(1) {
@@ -411,7 +339,7 @@ fn events_of(dir: Dir, pts: &[PointSummary], jumps: &[Jump], o: &EventOptions) -
                         dir,
                         lo,
                         hi,
-                        kind: EventKind::SaddleNode,
+                        kind: BifurcationKind::SaddleNode,
                         loss: true,
                         family_lost: true,
                         critical,
@@ -425,7 +353,7 @@ fn events_of(dir: Dir, pts: &[PointSummary], jumps: &[Jump], o: &EventOptions) -
     out
 }
 
-fn maxima_of(dir: Dir, pts: &[PointSummary]) -> Vec<Maximum> {
+fn maxima_of(dir: Direction, pts: &[PointSummary]) -> Vec<Maximum> {
     let Some(first) = pts.iter().find(|p| !p.failed) else { return Vec::new() };
     let n = first.ppv.len() + first.extra.len();
     (0..n)
@@ -465,18 +393,20 @@ pub fn sweep_events(
             || backward.is_none()
             || ev.bistable_ranges.iter().any(|r| [j.from, j.to].iter().any(|&p| r.lo <= p && p <= r.hi))
     };
-    for (dir, pts) in [(Dir::Forward, forward), (Dir::Backward, backward)] {
+    for (dir, pts) in [(Direction::Forward, forward), (Direction::Backward, backward)] {
         let Some(pts) = pts else { continue };
         let mut inc: Vec<&PointSummary> = pts.iter().collect();
         inc.sort_by(|a, b| a.param.total_cmp(&b.param));
-        type Key = (Class, Option<u32>);
+        type Key = (MotionClass, Option<u32>);
         let classes: Vec<(f64, Option<Key>)> =
             inc.iter().map(|p| (p.param, (!p.failed).then_some((p.class, p.period_n)))).collect();
         for (lo, hi, (class, period_n)) in dir_ranges(&classes) {
             ev.class_ranges.push(ClassRange { range: Range { dir, lo, hi }, class, period_n });
         }
-        let chaotic: Vec<(f64, Option<bool>)> =
-            inc.iter().map(|p| (p.param, (!p.failed && p.class == Class::Chaotic).then_some(true))).collect();
+        let chaotic: Vec<(f64, Option<bool>)> = inc
+            .iter()
+            .map(|p| (p.param, (!p.failed && p.class == MotionClass::Chaotic).then_some(true)))
+            .collect();
         for (lo, hi, _) in dir_ranges(&chaotic) {
             ev.chaotic_ranges.push(Range { dir, lo, hi });
         }
@@ -490,7 +420,7 @@ pub fn sweep_events(
 
 /// The bistable ranges of a forward and a backward chain (module docs).
 fn bistable_ranges(f: &[PointSummary], b: &[PointSummary], o: &EventOptions) -> Vec<Bistable> {
-    let mut per_param: Vec<(f64, Option<Differ>)> = f
+    let mut per_param: Vec<(f64, Option<BistableReason>)> = f
         .iter()
         .filter(|p| !p.failed)
         .filter_map(|p| {
@@ -513,91 +443,6 @@ fn bistable_ranges(f: &[PointSummary], b: &[PointSummary], o: &EventOptions) -> 
     out
 }
 
-/// Bisect between a converged family orbit (`seed`, at `seed.param`) and a parameter `to` where Newton
-/// no longer converges from it, continuing the orbit as the bracket shrinks, until the bracket is below
-/// `tol`: the last converged parameter, its seed and multipliers (at a fold the branch ends there and
-/// the critical multiplier approaches +1).
-pub fn approach_family_end<S: FamilyShooter + ?Sized>(
-    shooter: &mut S,
-    seed: &FamilySeed,
-    to: f64,
-    tol: f64,
-) -> Result<Option<(f64, FamilySeed, Multipliers)>, S::Error> {
-    let (mut near, mut far) = (seed.param, to);
-    let mut seed = seed.clone();
-    let mut last = None;
-    let mut iterations = 0;
-    while (far - near).abs() > tol && iterations < 60 {
-        iterations += 1;
-        let mid = 0.5 * (near + far);
-        match shooter.family_at(mid, &seed)? {
-            Some((s, m)) => {
-                near = mid;
-                seed = s;
-                last = Some(m);
-            }
-            None => far = mid,
-        }
-    }
-    Ok(last.map(|m| (near, seed, m)))
-}
-
-/// Refine every event of `ev` by bisection along the family until the bracket is below `tol` (in the
-/// parameter). `chains` gives each direction's points in sweep order (as passed to [`sweep_events`]).
-pub fn refine<S: FamilyShooter>(
-    ev: &mut SweepEvents,
-    forward: Option<&[PointSummary]>,
-    backward: Option<&[PointSummary]>,
-    shooter: &mut S,
-    tol: f64,
-) -> Result<(), S::Error> {
-    for e in &mut ev.events {
-        let Some(pts) = (match e.dir {
-            Dir::Forward => forward,
-            Dir::Backward => backward,
-        }) else {
-            continue;
-        };
-        let (a, b) = (&pts[e.at], &pts[e.at + 1]);
-        let Some(fa) = &a.family else { continue };
-        if e.family_lost {
-            if let Some((at, _, m)) = approach_family_end(shooter, &fa.seed, b.param, tol)? {
-                e.refined = Some((at, (m.critical.re, m.critical.im)));
-            }
-            continue;
-        }
-        // `near`: parameter and seed of the last converged orbit on the side of `a`; `far`: the other end.
-        let (mut near_p, mut seed, mut far_p) = (a.param, fa.seed.clone(), b.param);
-        let mut near_critical = fa.critical;
-        let stable_a = stable(fa);
-        let mut far_critical = b.family.as_ref().map_or(fa.critical, |f| f.critical);
-        let mut iterations = 0;
-        while (far_p - near_p).abs() > tol && iterations < 60 {
-            iterations += 1;
-            let mid = 0.5 * (near_p + far_p);
-            match shooter.family_at(mid, &seed)? {
-                Some((s, m)) => {
-                    let c = (m.critical.re, m.critical.im);
-                    let same_side = e.family_lost || ((m.stability == Stability::Stable) == stable_a);
-                    if same_side {
-                        near_p = mid;
-                        seed = s;
-                        near_critical = c;
-                    } else {
-                        far_p = mid;
-                        far_critical = c;
-                    }
-                }
-                None => far_p = mid,
-            }
-        }
-        let critical = if e.family_lost || !stable_a { near_critical } else { far_critical };
-        let at = if e.family_lost { near_p } else { 0.5 * (near_p + far_p) };
-        e.refined = Some((at, critical));
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -612,7 +457,7 @@ mod tests {
                 param: (i + 1) as f64,
                 id: i as u32,
                 failed: false,
-                class: Class::Periodic,
+                class: MotionClass::Periodic,
                 period_n: Some(1),
                 ppv: vec![p],
                 orbit_points: vec![vec![x]],
@@ -652,7 +497,7 @@ mod tests {
         let ev = sweep_events(Some(&f), Some(&b), &o);
         assert_eq!(ev.bistable_ranges.iter().map(|r| (r.lo, r.hi)).collect::<Vec<_>>(), [(2.0, 2.0)]);
         let fj: Vec<(f64, f64)> =
-            ev.jumps.iter().filter(|j| j.dir == Dir::Forward).map(|j| (j.from, j.to)).collect();
+            ev.jumps.iter().filter(|j| j.dir == Direction::Forward).map(|j| (j.from, j.to)).collect();
         assert_eq!(fj, [(2.0, 3.0)]);
     }
 }

@@ -38,6 +38,7 @@ pub use fem::{FilmSolver, LocalFilm, Solution};
 
 /// Diagnostic errors of the SFD module (codes `SFD-0xx`).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum SfdError {
     /// A parameter is outside its allowed range.
     #[error("SFD-001 invalid SFD parameter `{field}` = {value}: must be {allowed}")]

@@ -8,13 +8,14 @@
 //! parameter (the continuation tests run the Duffing and Mathieu oscillators through it), and the gear
 //! model's recorded points plug in through `sweep::gear`.
 
-use super::events::{FamilyPoint, FamilyShooter, PointSummary};
-use crate::analysis::{Integrator, Multipliers, TransientEnd, TransientSettings, run_transient};
-use crate::case::stability::{
-    FamilySeed, StabilityOptions, SystemSettings, continue_family, point_stability,
-};
+use super::refine::FamilyShooter;
+use crate::analysis::{Integrator, Multipliers};
+use crate::case::TransientSpec;
+use crate::case::core::{CoreError, SpanObserver, run_point_core};
+use crate::case::stability::{StabilityOptions, SystemSettings, continue_family, point_stability};
 use crate::case::{Completion, Interrupt};
-use crate::integrate::{DenseOutput, Jacobian, Limits, Observer, Rk4, State, StepInfo, integrate};
+use crate::integrate::{DenseOutput, Jacobian, Limits, Observer, Rk4, State, StepInfo};
+use crate::results::point::{FamilyPoint, FamilySeed, PointSummary};
 use std::ops::ControlFlow;
 
 /// How a point ended, for the chain's hand-over.
@@ -97,14 +98,10 @@ pub trait Parametrised {
 /// Settings of [`ParametrisedChain`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChainSettings {
-    /// Transient of the first point (periods; ended early when the points repeat).
-    pub fresh_transient_periods: u64,
-    /// Transient cap under continuation (periods).
-    pub cap_periods: u64,
-    /// An unsettled transient at its cap is extended up to this multiple of the cap.
-    pub extension: u32,
-    /// Settle tolerance (relative, and absolute floor).
-    pub settle_tolerance: f64,
+    /// Transient of a chain's first point (the gear model's is `TransientSpec::fresh`).
+    pub fresh: TransientSpec,
+    /// Transient of a continued point (the gear model's is `TransientSpec::continuation`).
+    pub continued: TransientSpec,
     /// Window periods (PPV) = stroboscopic points recorded.
     pub window_periods: u32,
     /// Stability analysis.
@@ -135,37 +132,52 @@ pub struct ParametrisedChain<'a, P: Parametrised> {
     pub points: Vec<SolvedPoint>,
 }
 
+/// The span's observer: PPV of the observed components and the range of every component from the step
+/// ends and three dense-output points per step, and the stroboscopic points at the multiples of the
+/// period (as the gear model's window observer takes them).
 struct Window<'a> {
     observed: &'a [usize],
+    period: f64,
+    next_period: u32,
     min: Vec<f64>,
     max: Vec<f64>,
     all_min: Vec<f64>,
     all_max: Vec<f64>,
+    points: Vec<Vec<f64>>,
+    buf: Vec<f64>,
 }
 
 impl Observer for Window<'_> {
     fn on_step(&mut self, info: &StepInfo, state: &State, dense: &dyn DenseOutput) -> ControlFlow<()> {
-        let mut buf = vec![0.0; state.y.len()];
         let h = info.t_new - info.t_old;
         for k in 1..=4 {
             let t = info.t_old + h * f64::from(k) / 4.0;
             if k == 4 {
-                buf.copy_from_slice(&state.y);
+                self.buf.copy_from_slice(&state.y);
             } else {
-                dense.interpolate(t, &mut buf);
+                dense.interpolate(t, &mut self.buf);
             }
             for (j, &c) in self.observed.iter().enumerate() {
-                self.min[j] = self.min[j].min(buf[c]);
-                self.max[j] = self.max[j].max(buf[c]);
+                self.min[j] = self.min[j].min(self.buf[c]);
+                self.max[j] = self.max[j].max(self.buf[c]);
             }
-            for (c, v) in buf.iter().enumerate() {
+            for (c, v) in self.buf.iter().enumerate() {
                 self.all_min[c] = self.all_min[c].min(*v);
                 self.all_max[c] = self.all_max[c].max(*v);
             }
         }
+        let eps = 1e-9 * h;
+        let tp = f64::from(self.next_period) * self.period;
+        if (info.t_new - tp).abs() <= eps || info.t_new > tp {
+            dense.interpolate(tp.min(info.t_new), &mut self.buf);
+            self.points.push(self.buf.clone());
+            self.next_period += 1;
+        }
         ControlFlow::Continue(())
     }
 }
+
+impl SpanObserver for Window<'_> {}
 
 impl<P: Parametrised> ParametrisedChain<'_, P> {
     fn settings_at(&self, param: f64) -> SystemSettings {
@@ -195,39 +207,39 @@ impl<P: Parametrised> PointSolver for ParametrisedChain<'_, P> {
         let y0 = start.map_or_else(|| self.model.initial_state(), <[f64]>::to_vec);
         let mut state = State::new(0.0, y0);
         let s = &self.settings;
-        let (cap, limit) = match start {
-            None => (s.fresh_transient_periods, s.fresh_transient_periods),
-            Some(_) => (s.cap_periods, s.cap_periods.saturating_mul(u64::from(s.extension.max(1)))),
-        };
-        let mut ts = TransientSettings::new(st.period, cap.max(2));
-        ts.rel_tol = s.settle_tolerance;
-        ts.abs_tol = s.settle_tolerance;
-        let stop = || interrupt.is_set();
-        let mut periods = 0;
-        let settled = loop {
-            let r = run_transient(&mut sys, &mut rk, &mut state, &ts, &st.limits, &stop)?;
-            periods += r.periods;
-            match r.end {
-                TransientEnd::Settled { .. } => break true,
-                TransientEnd::Stopped => return Ok(Completion::Interrupted),
-                TransientEnd::MaxDuration if periods >= limit => break false,
-                TransientEnd::MaxDuration => ts.max_periods = (limit - periods).min(cap.max(1)),
-            }
-        };
-        state.t = 0.0;
+        let spec = if start.is_none() { &s.fresh } else { &s.continued };
         let observed = self.model.observed();
         let mut w = Window {
             observed: &observed,
+            period: st.period,
+            next_period: 1,
             min: vec![f64::INFINITY; observed.len()],
             max: vec![f64::NEG_INFINITY; observed.len()],
             all_min: vec![f64::INFINITY; n],
             all_max: vec![f64::NEG_INFINITY; n],
+            points: Vec::with_capacity(s.window_periods as usize),
+            buf: vec![0.0; n],
         };
-        let mut points = Vec::with_capacity(s.window_periods as usize);
-        for k in 1..=s.window_periods {
-            integrate(&mut sys, &mut rk, &mut state, f64::from(k) * st.period, &st.limits, &mut w)?;
-            points.push(state.y.clone());
-        }
+        let stop = || interrupt.is_set();
+        let t_end = f64::from(s.window_periods) * st.period;
+        let report = match run_point_core(
+            &mut sys,
+            &mut rk,
+            &mut state,
+            st.period,
+            spec,
+            &[t_end],
+            &st.limits,
+            &mut w,
+            &stop,
+        ) {
+            Ok(Completion::Done(r)) => r,
+            Ok(Completion::Interrupted) => return Ok(Completion::Interrupted),
+            Err(CoreError::Transient(e)) => return Err(e),
+            Err(CoreError::Span(e)) => return Err(e.into()),
+        };
+        let (periods, settled) = (report.transient.periods, report.transient.settle_n.is_some());
+        let points = std::mem::take(&mut w.points);
         let end = state.y.clone();
         let p = match point_stability(&mut sys, &st, &end, &points, family, &s.stability, interrupt)? {
             Completion::Done(p) => p,
@@ -237,7 +249,7 @@ impl<P: Parametrised> PointSolver for ParametrisedChain<'_, P> {
         let family_end = match (family, &p.family) {
             (Some(seed), f) if !f.as_ref().is_some_and(|f| f.continued) => {
                 let tol = (param - seed.param).abs() / 1024.0;
-                super::events::approach_family_end(self, seed, param, tol)?
+                super::refine::approach_family_end(self, seed, param, tol)?
                     .map(|(at, _, m)| (at, (m.critical.re, m.critical.im)))
             }
             _ => None,

@@ -2,20 +2,20 @@
 //! (ranges and the static film closure, through [`RunConfig::from_toml`]) before anything runs and plans
 //! one continuation chain per (value, damper, direction) — once per direction for a damper whose cases do
 //! not use the key ([`crate::config::used_by`]). [`ChainConfigs`] resolves each chain's configuration (a
-//! [`Setup`] per distinct one: the SFD tables depend on the `sfd.*` keys). [`map_messages`] builds the
-//! `/map` grids from the points; [`plan_digest`] identifies a map for its shards.
+//! [`Setup`] per distinct one: the SFD tables depend on the `sfd.*` keys). The `/map` grids are built
+//! from the points by `results::messages::map_messages`; `results::plan::plan_digest` identifies a map
+//! for its shards.
 
-use super::events::{EventOptions, differ};
-use super::gear::GearPoint;
-use super::plan::{GridScale, MapAxis, Plan, PlanError, PointOptions};
 use crate::case::{CaseError, Setup};
-use crate::config::{ConfigError, ConfigToml, DamperKind, RunConfig, SweepDirectionToml, used_by, vary};
+use crate::config::{ConfigError, ConfigToml, RunConfig, used_by, vary};
 use crate::produce::convert;
-use crate::record::{Direction, MapLayer, MapResult, MapScale};
-use sha2::{Digest, Sha256};
+use crate::record::{CaseChain, ModesResult};
+use crate::results::plan::{MapAxis, Plan, PlanError, PointOptions};
+use crate::vocab::{DamperKind, Direction};
 
 /// A map that cannot be planned.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum MapError {
     /// The grid or the plan.
     #[error(transparent)]
@@ -52,7 +52,7 @@ pub fn map_plan(
     key: &str,
     grid: &str,
     dampers: &[DamperKind],
-    directions: &[SweepDirectionToml],
+    directions: &[Direction],
     points: PointOptions,
 ) -> Result<(RunConfig, Plan), MapError> {
     let cfg = RunConfig::from_toml(base.clone())?;
@@ -82,7 +82,7 @@ pub fn map_plan(
     axis.dependent =
         dampers.iter().zip(&views).filter(|(_, v)| v.iter().any(|x| *x != v[0])).map(|(d, _)| *d).collect();
     if axis.dependent.is_empty() {
-        let names: Vec<&str> = dampers.iter().map(|d| convert::damper(*d).name()).collect();
+        let names: Vec<&str> = dampers.iter().map(|d| d.name()).collect();
         return Err(MapError::Independent { key: key.into(), dampers: names.join(",") });
     }
     let plan = Plan::map(&cfg, axis, dampers, directions, points)?;
@@ -123,6 +123,22 @@ impl ChainConfigs {
         Ok(out)
     }
 
+    /// The `/modes` message of every configuration a chain of `plan` uses, in configuration order (the
+    /// base configuration first; a map value's with its chain value).
+    pub fn modes(&self, plan: &Plan) -> Result<Vec<ModesResult>, CaseError> {
+        let key = plan.map.as_ref().map(|a| a.key.clone());
+        (0..self.configs.len())
+            .filter(|k| self.of_chain.contains(k))
+            .map(|k| {
+                let chain = match (&key, self.values[k]) {
+                    (Some(key), Some(value)) => Some(CaseChain { key: key.clone(), value }),
+                    _ => None,
+                };
+                convert::modes(&self.configs[k], chain).map_err(CaseError::Modes)
+            })
+            .collect()
+    }
+
     /// A setup per configuration used by the chains `selected` (with the dampers of those chains);
     /// `None` for configurations no selected chain uses.
     pub fn setups(&self, plan: &Plan, selected: &[u32]) -> Result<Vec<Option<Setup>>, CaseError> {
@@ -141,117 +157,4 @@ impl ChainConfigs {
             })
             .collect()
     }
-}
-
-/// The plan digest: SHA-256 (FIPS 180-4) of the canonical resolved configuration (its TOML text as
-/// recorded), the plan (JSON: key, grid, speeds, dampers, directions, chains) and the software version,
-/// each preceded by its length, as lower-case hex. Shards of one map carry the same digest.
-pub fn plan_digest(config_toml: &str, plan_json: &str, software_version: &str) -> String {
-    let mut h = Sha256::new();
-    h.update(b"gearsfd plan digest 1\n");
-    for part in [software_version, config_toml, plan_json] {
-        h.update((part.len() as u64).to_le_bytes());
-        h.update(part.as_bytes());
-    }
-    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
-}
-
-/// A map's cells of one direction: `[value][speed]` of (case id, point).
-type Grid<'a> = Vec<Vec<(u32, Option<&'a GearPoint>)>>;
-
-fn direction(d: SweepDirectionToml) -> Direction {
-    match d {
-        SweepDirectionToml::Forward => Direction::Forward,
-        SweepDirectionToml::Backward => Direction::Backward,
-    }
-}
-
-/// The `/map` messages of a map plan, one per damper (plan order), from the points of every chain (plan
-/// order, each in chain order). Cells are `[value][speed]`; a damper whose cases do not depend on the key
-/// repeats its one chain pair in every row. The bistable flag is the `/sweep` rule ([`differ`]) at each
-/// cell; false where either point failed. Empty for plans that are not maps.
-pub fn map_messages(plan: &Plan, chains: &[Vec<GearPoint>], o: &EventOptions) -> Vec<MapResult> {
-    let Some(axis) = &plan.map else { return Vec::new() };
-    let ns = plan.speeds_rpm.len();
-    let speed_index = |id: u32| {
-        let s = plan.cases[id as usize].speed_rpm;
-        plan.speeds_rpm.iter().position(|x| *x == s).unwrap_or(0)
-    };
-    let mut dirs: Vec<SweepDirectionToml> = plan.chains.iter().map(|c| c.direction).collect();
-    dirs.sort();
-    dirs.dedup();
-    let mut out = Vec::new();
-    for &damper in &plan.dampers {
-        let depends = axis.dependent.contains(&damper);
-        // the chain of (value row, direction)
-        let chain_of = |row: usize, d: SweepDirectionToml| {
-            plan.chains.iter().position(|c| {
-                c.damper == damper
-                    && c.direction == d
-                    && match &c.variant {
-                        Some(v) => depends && v.value == axis.values[row],
-                        None => !depends,
-                    }
-            })
-        };
-        // per direction: [value][speed] of (case id, point)
-        let grid = |d: SweepDirectionToml| -> Grid<'_> {
-            (0..axis.values.len())
-                .map(|row| {
-                    let mut r = vec![(0, None); ns];
-                    if let Some(i) = chain_of(row, d) {
-                        for (k, &id) in plan.chains[i].case_ids.iter().enumerate() {
-                            r[speed_index(id)] = (id, chains.get(i).and_then(|p| p.get(k)));
-                        }
-                    }
-                    r
-                })
-                .collect()
-        };
-        let grids: Vec<(SweepDirectionToml, Grid<'_>)> = dirs.iter().map(|&d| (d, grid(d))).collect();
-        let directions = grids
-            .iter()
-            .map(|(d, g)| MapLayer {
-                direction: direction(*d),
-                case_ids: g.iter().map(|r| r.iter().map(|c| c.0).collect()).collect(),
-                cells: g
-                    .iter()
-                    .map(|r| r.iter().filter_map(|c| c.1.map(|p| p.cell.clone())).collect())
-                    .collect(),
-            })
-            .collect();
-        let bistable = match &grids[..] {
-            [(_, f), (_, b)] => f
-                .iter()
-                .zip(b)
-                .map(|(fr, br)| {
-                    fr.iter()
-                        .zip(br)
-                        .map(|(x, y)| match (x.1, y.1) {
-                            (Some(p), Some(q)) if !p.summary.failed && !q.summary.failed => {
-                                differ(&p.summary, &q.summary, o).is_some()
-                            }
-                            _ => false,
-                        })
-                        .collect()
-                })
-                .collect(),
-            _ => Vec::new(),
-        };
-        out.push(MapResult {
-            damper: convert::damper(damper),
-            label: convert::label(damper).to_string(),
-            key: axis.key.clone(),
-            scale: match axis.scale {
-                GridScale::Linear => MapScale::Linear,
-                GridScale::Log => MapScale::Log,
-            },
-            values: axis.values.clone(),
-            depends_on_key: depends,
-            speeds_rpm: plan.speeds_rpm.clone(),
-            directions,
-            bistable,
-        });
-    }
-    out
 }

@@ -5,9 +5,7 @@
 //! `/map` messages are computed by [`plan_results`] — the function the unsharded run calls — from the same
 //! recorded messages, so the merged recording equals the unsharded one (`record::equal`).
 
-use super::gear::GearPoint;
-use super::map::{ChainConfigs, MapError, plan_digest};
-use super::plan::{Plan, Shard, ShardInfo};
+use super::map::{ChainConfigs, MapError};
 use super::study::{complete_points, plan_results};
 use crate::case::{CaseError, Interrupt};
 use crate::config::{ConfigError, RunConfig};
@@ -16,11 +14,14 @@ use crate::record::thread::ThreadError;
 use crate::record::{
     AnyMessage, EndStatus, MapResult, RawMessage, Reader, RecordError, RunInfo, SweepResult,
 };
+use crate::results::plan::{Plan, Shard, ShardInfo, plan_digest};
+use crate::results::point::GearPoint;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Why shards cannot be merged.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum MergeError {
     /// A file could not be read or written.
     #[error(transparent)]
@@ -407,6 +408,9 @@ pub fn merge(req: MergeRequest<'_>) -> Result<MergeResult, MergeError> {
         }
         (sweeps, maps)
     };
+    // the last sweep-level messages, as in an unsharded map (`run_study`)
+    let modes = configs.modes(&plan)?.into_iter().map(AnyMessage::Modes).collect();
+    rec.emit(modes).map_err(ProduceError::from)?;
     let recording = rec.finish()?;
     Ok(MergeResult {
         recording,

@@ -1,14 +1,14 @@
-//! Speed sweeps: the plan (chains of speed × direction × damper, case ids fixed up front; shards), one
-//! chain at a time ([`continuation`], generic over the system), the schedule over threads ([`schedule`],
-//! the only module that knows about threads), the sweep-level events ([`events`]), the recorded study
-//! ([`study`]), stability maps over one configuration key ([`map`]) and the merge of a map's shards
-//! ([`merge`]).
+//! What runs a sweep: one chain at a time ([`continuation`], generic over the system), the gear model's
+//! points ([`gear`]), the schedule over threads ([`schedule`], the only module that knows about threads),
+//! the refinement of events by bisection along a family ([`refine`]), the recorded study ([`study`]),
+//! stability maps over one configuration key ([`map`]) and the merge of a map's shards ([`merge`]). What
+//! the results mean — the plan, the point summaries, the sweep rules, the `/sweep` and `/map` messages —
+//! is `crate::results`.
 
 pub mod continuation;
-pub mod events;
 pub mod gear;
 pub mod map;
 pub mod merge;
-pub mod plan;
+pub mod refine;
 pub mod schedule;
 pub mod study;

@@ -4,13 +4,14 @@
 //! computed from the same inputs whichever thread runs it, and it is recorded in its own slot.
 
 use super::continuation::{ChainStart, run_chain};
-use super::gear::{GearChain, GearPoint};
-use super::plan::Plan;
+use super::gear::GearChain;
 use crate::case::{Completion, Interrupt, Setup};
 use crate::config::RunConfig;
 use crate::produce::ProduceError;
 use crate::record::AnyMessage;
 use crate::record::thread::WriterStopped;
+use crate::results::plan::Plan;
+use crate::results::point::GearPoint;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -56,7 +57,7 @@ pub fn run_chains(
     order.sort_by_key(|&i| {
         let c = &plan.chains[i];
         let todo = c.case_ids.len().saturating_sub(starts[i].first) as u64;
-        (std::cmp::Reverse(todo * super::plan::point_cost(c.damper)), i)
+        (std::cmp::Reverse(todo * crate::results::plan::point_cost(c.damper)), i)
     });
     let todo = order.len();
     let next = AtomicUsize::new(0);

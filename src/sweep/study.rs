@@ -4,26 +4,29 @@
 //! a map's `/map` messages), which `gearsfd merge` computes with the same function.
 
 use super::continuation::ChainStart;
-use super::events::{Dir, EventKind, EventOptions, PointSummary, SweepEvents, refine, sweep_events};
-use super::gear::{EXTRA, GearChain, GearPoint, GearShooter, PointMessages, gear_point};
-use super::map::{ChainConfigs, MapError, map_messages, plan_digest};
-use super::plan::{Plan, PlanKind, Shard, ShardInfo};
+use super::gear::{GearChain, GearShooter};
+use super::map::{ChainConfigs, MapError};
+use super::refine::refine;
 use super::schedule::{ChainEnv, run_chains};
-use crate::case::stability::{Class, FamilySeed};
-use crate::case::{CaseError, Interrupt, LATERAL, Setup};
-use crate::config::{DamperKind, RunConfig, SweepDirectionToml};
-use crate::produce::{ProduceError, Recording, RecordingReport, convert};
+use crate::case::{CaseError, Interrupt, Setup};
+use crate::config::RunConfig;
+use crate::produce::{ProduceError, Recording, RecordingReport};
 use crate::record::thread::ThreadError;
 use crate::record::{
-    AnyMessage, BifurcationEvent, BifurcationKind, BistableRange, BistableReason, CaseChain, CaseFailure,
-    CaseInfo, CaseSummary, ClassRange, Direction, EventSource, FloquetResult, Jump, LyapunovResult,
-    MapResult, PoincareSet, RawMessage, Reader, RecordError, RecordMessage, RunInfo, SfdPressure, SpeedRange,
-    StabilityChange, StateBlock, SweepMax, SweepResult, partial_path,
+    AnyMessage, CaseFailure, CaseInfo, CaseSummary, FloquetResult, LyapunovResult, MapResult, PoincareSet,
+    RawMessage, Reader, RecordError, RecordMessage, RunInfo, SfdPressure, StateBlock, SweepResult,
+    partial_path,
 };
+use crate::results::messages::{map_messages, twins_message};
+use crate::results::plan::{Plan, PlanKind, Shard, ShardInfo, plan_digest};
+use crate::results::point::{GearPoint, PointMessages, PointSummary};
+use crate::results::rules::{event_options, sweep_events};
+use crate::vocab::Direction;
 use std::path::{Path, PathBuf};
 
 /// Errors of a recorded study (failed points are outcomes, not errors).
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum StudyError {
     /// The recording could not be created or read.
     #[error(transparent)]
@@ -182,10 +185,10 @@ pub fn complete_points(
                 raws.iter().filter_map(|r| typed(r).transpose()).collect::<Result<_, _>>()?;
             let m = PointMessages::of(&group);
             let finished = m.case.is_some() && (m.summary.is_some() || m.failed);
-            let Some(p) = finished.then(|| gear_point(&m)).flatten() else { break };
+            let Some(p) = finished.then(|| m.point()).flatten() else { break };
             if let Some(s) = m.summary.and_then(|s| s.end_state) {
                 start.state = Some(s.to_vec());
-                start.family = p.summary.family.as_ref().map(|f| FamilySeed { ..f.seed.clone() });
+                start.family = p.summary.family.as_ref().map(|f| f.seed.clone());
             }
             start.first = index + 1;
             points.push(p);
@@ -195,146 +198,6 @@ pub fn complete_points(
         summaries.push(points);
     }
     Ok((starts, summaries, copied))
-}
-
-fn direction(d: Dir) -> Direction {
-    match d {
-        Dir::Forward => Direction::Forward,
-        Dir::Backward => Direction::Backward,
-    }
-}
-
-/// The `/sweep` message of one damper variant from its forward and backward points.
-pub fn sweep_message(
-    plan: &Plan,
-    damper: DamperKind,
-    fwd: Option<&[PointSummary]>,
-    bwd: Option<&[PointSummary]>,
-    ev: &SweepEvents,
-) -> SweepResult {
-    let group: Vec<u32> = plan.chains.iter().filter(|c| c.damper == damper).map(|c| c.index).collect();
-    twins_message(plan, &group, fwd, bwd, ev)
-}
-
-/// The `/sweep` message of the twin chains `group` (one damper, one configuration value; forward and/or
-/// backward) from their points.
-fn twins_message(
-    plan: &Plan,
-    group: &[u32],
-    fwd: Option<&[PointSummary]>,
-    bwd: Option<&[PointSummary]>,
-    ev: &SweepEvents,
-) -> SweepResult {
-    let first = group.first().map(|&i| &plan.chains[i as usize]);
-    let damper = first.map_or(DamperKind::None, |c| c.damper);
-    let ids = |d: SweepDirectionToml| {
-        group
-            .iter()
-            .map(|&i| &plan.chains[i as usize])
-            .find(|c| c.direction == d)
-            .map(|c| {
-                // case id per speed of the grid, increasing
-                let mut v: Vec<(f64, u32)> =
-                    c.case_ids.iter().map(|&id| (plan.cases[id as usize].speed_rpm, id)).collect();
-                v.sort_by(|a, b| a.0.total_cmp(&b.0));
-                v.into_iter().map(|x| x.1).collect()
-            })
-            .unwrap_or_default()
-    };
-    let failed: Vec<u32> = fwd.into_iter().chain(bwd).flatten().filter(|p| p.failed).map(|p| p.id).collect();
-    let class = |c: Class| convert::motion_class(c);
-    let names: Vec<String> = LATERAL.iter().chain(EXTRA.iter()).map(|s| (*s).to_string()).collect();
-    SweepResult {
-        damper: convert::damper(damper),
-        label: convert::label(damper).to_string(),
-        speeds_rpm: plan.speeds_rpm.clone(),
-        forward_case_ids: ids(SweepDirectionToml::Forward),
-        backward_case_ids: ids(SweepDirectionToml::Backward),
-        failed_case_ids: failed,
-        class_ranges: ev
-            .class_ranges
-            .iter()
-            .map(|r| ClassRange {
-                direction: direction(r.range.dir),
-                class: class(r.class),
-                period_n: r.period_n,
-                lo_rpm: r.range.lo,
-                hi_rpm: r.range.hi,
-            })
-            .collect(),
-        chaotic_ranges: ev
-            .chaotic_ranges
-            .iter()
-            .map(|r| SpeedRange { direction: direction(r.dir), lo_rpm: r.lo, hi_rpm: r.hi })
-            .collect(),
-        bistable_ranges: ev
-            .bistable_ranges
-            .iter()
-            .map(|b| BistableRange {
-                lo_rpm: b.lo,
-                hi_rpm: b.hi,
-                reason: match b.reason {
-                    super::events::Differ::Class => BistableReason::Class,
-                    super::events::Differ::Period => BistableReason::Period,
-                    super::events::Differ::Orbit => BistableReason::Orbit,
-                    super::events::Differ::Amplitude => BistableReason::Amplitude,
-                },
-            })
-            .collect(),
-        jumps: ev
-            .jumps
-            .iter()
-            .map(|j| Jump {
-                direction: direction(j.dir),
-                from_rpm: j.from,
-                to_rpm: j.to,
-                coordinate: LATERAL.get(j.coordinate).copied().unwrap_or("?").to_string(),
-                from_ppv_um: j.from_ppv,
-                to_ppv_um: j.to_ppv,
-            })
-            .collect(),
-        bifurcation_events: ev
-            .events
-            .iter()
-            .map(|e| BifurcationEvent {
-                direction: direction(e.dir),
-                speed_lo_rpm: e.lo,
-                speed_hi_rpm: e.hi,
-                bifurcation: match e.kind {
-                    EventKind::SaddleNode => BifurcationKind::SaddleNode,
-                    EventKind::PeriodDoubling => BifurcationKind::PeriodDoubling,
-                    EventKind::NeimarkSacker => BifurcationKind::NeimarkSacker,
-                },
-                change: if e.loss { StabilityChange::Loss } else { StabilityChange::Gain },
-                source: if e.family_lost { EventSource::FamilyLost } else { EventSource::StabilityChange },
-                critical_multiplier: [e.critical.0, e.critical.1],
-                refined_speed_rpm: e.refined.map(|r| r.0),
-                refined_multiplier: e.refined.map(|r| [r.1.0, r.1.1]),
-            })
-            .collect(),
-        maxima: ev
-            .maxima
-            .iter()
-            .map(|m| SweepMax {
-                quantity: names.get(m.quantity).cloned().unwrap_or_default(),
-                direction: direction(m.dir),
-                speed_rpm: m.param,
-                value: m.value,
-            })
-            .collect(),
-        chain: first
-            .and_then(|c| c.variant.as_ref())
-            .map(|v| CaseChain { key: v.key.clone(), value: v.value }),
-    }
-}
-
-/// The event options of `cfg`'s `[study]` section.
-pub fn event_options(cfg: &RunConfig) -> EventOptions {
-    EventOptions {
-        bistable_tolerance: cfg.study.bistable_tolerance,
-        bistable_ppv_tolerance: cfg.study.bistable_ppv_tolerance,
-        ..EventOptions::default()
-    }
 }
 
 /// The plan-level results from the points of every chain (plan order, each in chain order): one `/sweep`
@@ -353,14 +216,14 @@ pub fn plan_results(
         chains.iter().map(|c| c.iter().map(|p| p.summary.clone()).collect()).collect();
     let mut sweeps = Vec::new();
     for group in plan.twins() {
-        let pts = |d: SweepDirectionToml| {
+        let pts = |d: Direction| {
             group
                 .iter()
                 .find(|&&i| plan.chains[i as usize].direction == d)
                 .and_then(|&i| summaries.get(i as usize))
                 .map(Vec::as_slice)
         };
-        let (f, b) = (pts(SweepDirectionToml::Forward), pts(SweepDirectionToml::Backward));
+        let (f, b) = (pts(Direction::Forward), pts(Direction::Backward));
         let mut ev = sweep_events(f, b, &o);
         let k = configs.of_chain[group[0] as usize];
         if let Some(Some(setup)) = refine_with.and_then(|s| s.get(k)) {
@@ -539,6 +402,10 @@ pub fn run_study(req: StudyRequest<'_>) -> Result<StudyResult, StudyError> {
         }
         (sweeps, maps)
     };
+    // the linearised modes of every configuration (the readers' Campbell figure): the last sweep-level
+    // messages, so an interrupted study and a shard carry them too
+    let modes = configs.modes(plan)?.into_iter().map(AnyMessage::Modes).collect();
+    rec.emit(modes).map_err(ProduceError::from)?;
     let recording = rec.finish()?;
     if let Some((moved, _)) = source {
         std::fs::remove_file(&moved)

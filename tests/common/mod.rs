@@ -25,7 +25,8 @@ impl SplitMix64 {
 
 use gearsfd::case::stability::{StabilityOptions, StabilityReport, analyse_case};
 use gearsfd::case::{CaseResult, CaseSink, CaseSpec, Completion, Interrupt, Setup, run_case};
-use gearsfd::config::{DamperKind, RunConfig};
+use gearsfd::config::RunConfig;
+use gearsfd::vocab::DamperKind;
 
 /// One case of `cfg` at `speed` with `damper`, from the configured start, streamed to `sink`.
 pub fn simulate(

@@ -8,12 +8,13 @@ use std::f64::consts::PI;
 
 use gearsfd::record::{
     Bifurcation, BifurcationEvent, BifurcationKind, BistableRange, BistableReason, CaseFailure, CaseInfo,
-    CaseStart, CaseSummary, CavitationModel, ClassRange, Damper, DamperId, Direction, EventSource,
-    FailureKind, FilmStats, FloquetMethod, FloquetResult, FloquetRole, ImpactRegime, Jump, LyapunovHistory,
-    LyapunovResult, MeshForceStats, MotionClass, PoincareSet, RecordError, RunInfo, STATE_DIM, SfdPressure,
-    SpeedRange, StabilityChange, StateBlock, StateNames, StateRow, SupportForceStats, SweepDirection,
-    SweepMax, SweepResult, TransientEndedBy, TransientInfo, Writer,
+    CaseStart, CaseSummary, CavitationModel, ClassRange, DamperId, EventSource, FailureKind, FilmStats,
+    FloquetMethod, FloquetResult, FloquetRole, ImpactRegime, Jump, LyapunovHistory, LyapunovResult,
+    MeshForceStats, PoincareSet, RecordError, RunInfo, STATE_DIM, SfdPressure, SpeedRange, StabilityChange,
+    StateBlock, StateNames, StateRow, SupportForceStats, SweepMax, SweepResult, TransientEndedBy,
+    TransientInfo, Writer,
 };
+use gearsfd::vocab::{DamperKind, Direction, MotionClass};
 
 /// Floats that must survive a round trip bit for bit.
 pub const AWKWARD: [f64; 8] =
@@ -34,7 +35,7 @@ pub fn case(case_id: u32, speed_rpm: f64) -> CaseInfo {
     CaseInfo {
         case_id,
         label: "with_sfd".to_owned(),
-        sweep_direction: SweepDirection::Forward,
+        sweep_direction: Some(Direction::Forward),
         speed_rpm,
         mesh_frequency_stage1_hz: speed_rpm / 60.0 * 25.0,
         mesh_frequency_stage2_hz: speed_rpm / 60.0 * 25.0 * 31.0 / 47.0,
@@ -45,7 +46,7 @@ pub fn case(case_id: u32, speed_rpm: f64) -> CaseInfo {
         steps_per_period: 640,
         state_samples_per_period: 32,
         state_recorded_periods: 64,
-        damper: Some(Damper::Sfd),
+        damper: Some(DamperKind::Sfd),
         chain_index: Some(0),
         chain: Some(gearsfd::record::CaseChain { key: "sfd.clearance_m".into(), value: 1.2e-4 }),
         point_index: Some(case_id),
@@ -259,7 +260,7 @@ pub fn summary_minimal(case_id: u32) -> CaseSummary {
 pub fn sweep(case_ids: Vec<u32>) -> SweepResult {
     let n = case_ids.len().min(3);
     SweepResult {
-        damper: Damper::Sfd,
+        damper: DamperKind::Sfd,
         label: "with_sfd".to_owned(),
         speeds_rpm: vec![1000.0, 2000.0, 3000.0][..n].to_vec(),
         forward_case_ids: case_ids[..n].to_vec(),
@@ -326,7 +327,7 @@ pub fn map() -> gearsfd::record::MapResult {
     };
     let failed = MapCell {
         failed: true,
-        motion_class: MotionClass::Unclassified,
+        motion_class: MotionClass::Unresolved,
         period_n: None,
         lambda_1_s: None,
         max_multiplier: None,
@@ -337,7 +338,7 @@ pub fn map() -> gearsfd::record::MapResult {
     };
     let cells = vec![vec![full.clone(), full.clone(), failed], vec![full.clone(), full.clone(), full]];
     MapResult {
-        damper: Damper::Sfd,
+        damper: DamperKind::Sfd,
         label: "with_sfd".into(),
         key: "sfd.clearance_m".into(),
         scale: MapScale::Linear,

@@ -58,8 +58,8 @@ import jsonschema
 
 import gearsfd_mcap as G
 
-CURRENT_SCHEMA_VERSION = "3"
-SUPPORTED_SCHEMA_VERSIONS = {"1", "2", "3"}
+CURRENT_SCHEMA_VERSION = "4"
+SUPPORTED_SCHEMA_VERSIONS = {"1", "2", "3", "4"}
 METADATA_KEYS = ("software_version", "schema_version", "command_line", "config_toml")
 # topic -> (schema name, file) (schemas/README.md); /failure arrives with schema version 2
 TOPICS_V1 = {
@@ -73,13 +73,15 @@ TOPICS_V1 = {
     "/sweep": ("gearsfd.SweepResult", "sweep.json"),
 }
 TOPICS_V2 = {**TOPICS_V1, "/failure": ("gearsfd.CaseFailure", "failure.json")}
-# /map arrives with schema version 3 (maps)
-TOPICS = {"1": TOPICS_V1, "2": TOPICS_V2, "3": {**TOPICS_V2, "/map": ("gearsfd.MapResult", "map.json")}}
+# /map arrives with schema version 3 (maps), /modes with version 4
+TOPICS_V3 = {**TOPICS_V2, "/map": ("gearsfd.MapResult", "map.json")}
+TOPICS = {"1": TOPICS_V1, "2": TOPICS_V2, "3": TOPICS_V3, "4": {**TOPICS_V3, "/modes": ("gearsfd.ModesResult", "modes.json")}}
 REPOSITORY = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SCHEMA_DIRS = {
     "1": os.path.join(REPOSITORY, "tools", "analyze", "schemas", "v1"),
     "2": os.path.join(REPOSITORY, "tools", "analyze", "schemas", "v2"),
-    "3": os.path.join(REPOSITORY, "schemas"),
+    "3": os.path.join(REPOSITORY, "tools", "analyze", "schemas", "v3"),
+    "4": os.path.join(REPOSITORY, "schemas"),
 }
 FINISHING_TOPICS = ("/summary", "/failure")
 MAX_REPORTED = 20
@@ -104,6 +106,8 @@ def invariant_problem(topic: str, doc: dict) -> str | None:
         re, im = doc["multipliers_re"], doc["multipliers_im"]
         if len(re) != len(im) or not re:
             return f"multipliers_re has {len(re)} entries and multipliers_im {len(im)} (must agree, > 0)"
+    if topic == "/modes" and len(doc["modes"]) > STATE_DIM:
+        return f"modes has {len(doc['modes'])} entries, at most {STATE_DIM}"
     if topic == "/stability/lyapunov":
         k = len(doc["exponents_1_s"])
         if k == 0 or k > STATE_DIM or len(doc["exponents_per_period"]) != k:

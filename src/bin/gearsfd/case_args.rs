@@ -1,7 +1,8 @@
 //! The arguments that select a configuration and a case, shared by the commands.
 use crate::Usage;
 use anyhow::Context;
-use gearsfd::config::{ConfigToml, DamperKind, MAX_CONFIG_BYTES, RunConfig, check_speed_rpm, presets};
+use gearsfd::config::{ConfigToml, MAX_CONFIG_BYTES, RunConfig, check_speed_rpm, presets};
+use gearsfd::vocab::DamperKind;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 

@@ -6,12 +6,13 @@ use crate::progress::Progress;
 use crate::study::{DamperArg, DirectionArg, output_path, parse_grid, worker_threads};
 use crate::{Outcome, Usage};
 use gearsfd::case::Interrupt;
-use gearsfd::config::{DamperKind, SweepDirectionToml, presets};
-use gearsfd::record::{Direction, MapResult, MotionClass, SweepResult, install_ctrl_c};
+use gearsfd::config::presets;
+use gearsfd::record::{MapResult, SweepResult, install_ctrl_c};
+use gearsfd::results::plan::{PointOptions, Shard};
 use gearsfd::sweep::map::map_plan;
 use gearsfd::sweep::merge::{MergeError, MergeRequest, merge};
-use gearsfd::sweep::plan::{PointOptions, Shard};
 use gearsfd::sweep::study::{StudyRequest, run_study};
+use gearsfd::vocab::{DamperKind, Direction, MotionClass};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -149,7 +150,7 @@ pub fn main_map(a: MapArgs) -> anyhow::Result<Outcome> {
     }
     t.study.dampers = dampers.clone();
     if let Some(d) = &a.directions {
-        t.study.directions = d.iter().map(|x| SweepDirectionToml::from(*x)).collect();
+        t.study.directions = d.iter().map(|x| Direction::from(*x)).collect();
     }
     if !dampers.contains(&DamperKind::Sfd) {
         t.supports.damper = dampers.first().copied().unwrap_or(DamperKind::None);
@@ -246,7 +247,7 @@ fn class_letter(c: MotionClass, n: Option<u32>) -> String {
         (MotionClass::Periodic, _) => "P".into(),
         (MotionClass::QuasiPeriodic, _) => "Q".into(),
         (MotionClass::Chaotic, _) => "C".into(),
-        (MotionClass::Unclassified, _) => "?".into(),
+        (MotionClass::Unresolved, _) => "?".into(),
     }
 }
 

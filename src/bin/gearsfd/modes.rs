@@ -3,7 +3,9 @@
 use crate::Outcome;
 use crate::case_args::ConfigArgs;
 use crate::output::{print_json, print_text};
-use gearsfd::model::modes::{critical_speeds, damped_modes, natural_frequencies_hz};
+use gearsfd::model::modes::natural_frequencies_hz;
+use gearsfd::produce::convert;
+use gearsfd::results::modes::critical_speeds;
 use std::fmt::Write as _;
 
 /// Arguments of `gearsfd modes`.
@@ -23,9 +25,11 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
     let cfg = a.config.validate(a.config.load("default")?.0)?;
     let g = &cfg.gears;
     let undamped = natural_frequencies_hz(g)?;
-    let modes = damped_modes(g)?;
+    // the same record a recording carries (`/modes`), so the table equals a reader's Campbell figure
+    let recorded = convert::modes(&cfg, None)?;
+    let modes = &recorded.modes;
     let w = &cfg.sweep;
-    let crit = critical_speeds(g, &modes, a.orders, w.speed_min_rpm, w.speed_max_rpm);
+    let crit = critical_speeds(&recorded, a.orders, w.speed_min_rpm, w.speed_max_rpm);
     if a.json {
         print_json(&serde_json::json!({
             "undamped_natural_frequencies_hz": undamped,

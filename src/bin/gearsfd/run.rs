@@ -8,7 +8,7 @@ use gearsfd::config::{InitialState, MAX_PERIODS, MAX_RECORDED_SAMPLES};
 use gearsfd::produce::{
     CaseOutcome, CasePlace, Grouping, RecordedCase, Recording, RecordingReport, run_recorded_case,
 };
-use gearsfd::record::{RunInfo, install_ctrl_c};
+use gearsfd::record::install_ctrl_c;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -121,20 +121,8 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
         refuse_input_as_output(&path, config)?;
     }
     let interrupt = Interrupt::from_flag(install_ctrl_c()?);
-    let plan = serde_json::json!({
-        "kind": "run",
-        "cases": [{"case_id": 0, "speed_rpm": speed, "damper": gearsfd::produce::convert::damper(cfg.damper)}],
-    });
-    let run = RunInfo {
-        command_line: command_line(),
-        config_toml: cfg.to_toml(),
-        preset,
-        plan_json: Some(plan.to_string()),
-        case_slots: 1,
-        ..RunInfo::default()
-    };
-    // the file, its header and metadata exist before anything is computed (the SFD tables included)
-    let rec = Recording::start(&path, &run, a.force, &interrupt)?;
+    // the file, its header, metadata and modes exist before anything is computed (the SFD tables included)
+    let rec = Recording::start_run(&path, &cfg, preset, command_line(), speed, a.force, &interrupt)?;
     let setup = match Setup::new(&cfg) {
         Ok(s) => s,
         Err(e) => {
@@ -200,7 +188,7 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
             let kept = written.as_ref().map(|w| w.path.clone()).unwrap_or_default();
             return Err(anyhow::Error::new(e).context(format!("the case failed (recorded in {kept})")));
         }
-        Completion::Done(CaseOutcome::Done { result, stability }) => (result, stability),
+        Completion::Done(CaseOutcome::Done { result, stability, .. }) => (result, stability),
     };
     let report = stability.as_ref().map(|p| StabilityReport::of(&cfg, &result, p, MAX_PERIOD));
     match written {

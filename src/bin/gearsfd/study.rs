@@ -5,10 +5,11 @@ use crate::output::{print_json, print_text};
 use crate::progress::Progress;
 use crate::{Outcome, Usage};
 use gearsfd::case::Interrupt;
-use gearsfd::config::{DamperKind, MAX_SWEEP_SPEEDS, RunConfig, SweepDirectionToml, fmt_value, presets};
-use gearsfd::record::{BifurcationKind, Direction, MotionClass, SweepResult, install_ctrl_c};
-use gearsfd::sweep::plan::{Plan, PlanKind, PointOptions};
+use gearsfd::config::{MAX_SWEEP_SPEEDS, RunConfig, fmt_value, presets};
+use gearsfd::record::{BifurcationKind, SweepResult, install_ctrl_c};
+use gearsfd::results::plan::{Plan, PlanKind, PointOptions};
 use gearsfd::sweep::study::{StudyRequest, run_study};
+use gearsfd::vocab::{DamperKind, Direction, MotionClass};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -43,11 +44,11 @@ pub enum DirectionArg {
     Backward,
 }
 
-impl From<DirectionArg> for SweepDirectionToml {
+impl From<DirectionArg> for Direction {
     fn from(d: DirectionArg) -> Self {
         match d {
-            DirectionArg::Forward => SweepDirectionToml::Forward,
-            DirectionArg::Backward => SweepDirectionToml::Backward,
+            DirectionArg::Forward => Direction::Forward,
+            DirectionArg::Backward => Direction::Backward,
         }
     }
 }
@@ -239,7 +240,7 @@ fn run(mode: PlanKind, s: &SweepArgs, dampers: Vec<DamperKind>) -> anyhow::Resul
         t.study.dampers = dampers.clone();
     }
     if let Some(d) = &s.directions {
-        t.study.directions = d.iter().map(|x| SweepDirectionToml::from(*x)).collect();
+        t.study.directions = d.iter().map(|x| Direction::from(*x)).collect();
     }
     // the configuration that will run: the film's static check only when a chain uses the film
     if !dampers.contains(&DamperKind::Sfd) {
@@ -367,7 +368,7 @@ fn check_convergence(
                     anyhow::bail!("interrupted")
                 };
                 let lambda = p.lyapunov.as_ref().map(|l| l.leading().0 * c.gears.omega_n_rad_s());
-                results.push((r.summary.ppv_um.clone(), p.motion.class.name().to_string(), lambda));
+                results.push((r.summary.ppv_um.clone(), p.motion.class.verdict_name().to_string(), lambda));
             }
             let max_ppv_change = results[0]
                 .0
@@ -393,7 +394,7 @@ fn class_name(c: MotionClass, n: Option<u32>) -> String {
         (MotionClass::Periodic, None) => "periodic".into(),
         (MotionClass::QuasiPeriodic, _) => "quasi-periodic".into(),
         (MotionClass::Chaotic, _) => "chaotic".into(),
-        (MotionClass::Unclassified, _) => "unresolved".into(),
+        (MotionClass::Unresolved, _) => "unresolved".into(),
     }
 }
 

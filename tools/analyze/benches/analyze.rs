@@ -2,8 +2,8 @@
 //! (the size of the tests' Lorenz series), and the per-case spectrum. Whole-file commands (summary, plot,
 //! report on a large recording) are timed with `/usr/bin/time -v` (see the README).
 
+use gearsfd::analysis::reference::{henon_x, lorenz_x};
 use gearsfd_analyze::datalyap::estimate;
-use gearsfd_analyze::series::{henon_x, lorenz_x};
 
 fn main() {
     divan::main();
@@ -11,7 +11,7 @@ fn main() {
 
 #[divan::bench(sample_count = 5)]
 fn lyapunov_data_lorenz_20000(b: divan::Bencher) {
-    let x = lorenz_x(20_000, 0.01, 50.0);
+    let x = lorenz_x(20_000, 0.01, 50.0).unwrap_or_default();
     b.bench(|| estimate(divan::black_box(&x), 0.01));
 }
 

@@ -8,14 +8,14 @@
 use std::collections::BTreeMap;
 use std::f64::consts::TAU;
 
-use gearsfd::config::{DamperKind, RunConfig, SweepDirectionToml, presets};
+use gearsfd::config::{RunConfig, presets};
 use gearsfd::record::{
-    Bifurcation, CaseInfo, CaseStart, CaseSummary, Damper, FloquetMethod, FloquetResult, FloquetRole,
-    ImpactRegime, LyapunovHistory, LyapunovResult, MeshForceStats, MotionClass, PoincareSet, RunInfo,
-    STATE_DIM, StateBlock, StateNames, SupportForceStats, SweepDirection, TransientEndedBy, TransientInfo,
-    Writer, WriterOptions,
+    Bifurcation, CaseInfo, CaseStart, CaseSummary, FloquetMethod, FloquetResult, FloquetRole, ImpactRegime,
+    LyapunovHistory, LyapunovResult, MeshForceStats, PoincareSet, RunInfo, STATE_DIM, StateBlock, StateNames,
+    SupportForceStats, TransientEndedBy, TransientInfo, Writer, WriterOptions,
 };
-use gearsfd::sweep::plan::{Plan, PlanKind, PointOptions};
+use gearsfd::results::plan::{Plan, PlanKind, PointOptions};
+use gearsfd::vocab::{DamperKind, Direction, MotionClass};
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
@@ -29,7 +29,7 @@ fn main() -> anyhow::Result<()> {
         PlanKind::Study,
         &cfg,
         &[DamperKind::Sfd, DamperKind::None],
-        &[SweepDirectionToml::Forward, SweepDirectionToml::Backward],
+        &[Direction::Forward, Direction::Backward],
         PointOptions::default(),
     )?;
     let run = RunInfo {
@@ -45,12 +45,12 @@ fn main() -> anyhow::Result<()> {
     let (spp, periods) = (32usize, 64usize);
     for chain in &plan.chains {
         let (label, damping, damper) = match chain.damper {
-            DamperKind::Sfd => ("with_sfd", 1.0, Damper::Sfd),
-            _ => ("without_sfd", 0.3, Damper::None),
+            DamperKind::Sfd => ("with_sfd", 1.0, DamperKind::Sfd),
+            _ => ("without_sfd", 0.3, DamperKind::None),
         };
         let dir = match chain.direction {
-            SweepDirectionToml::Forward => SweepDirection::Forward,
-            SweepDirectionToml::Backward => SweepDirection::Backward,
+            Direction::Forward => Direction::Forward,
+            Direction::Backward => Direction::Backward,
         };
         for (index, &id) in chain.case_ids.iter().enumerate() {
             {
@@ -61,7 +61,7 @@ fn main() -> anyhow::Result<()> {
                 w.write(&CaseInfo {
                     case_id: id,
                     label: label.into(),
-                    sweep_direction: dir,
+                    sweep_direction: Some(dir),
                     speed_rpm: rpm,
                     mesh_frequency_stage1_hz: fm1,
                     mesh_frequency_stage2_hz: fm1 / 2.0,

@@ -21,11 +21,10 @@ use std::path::{Path, PathBuf};
 use gearsfd::record::reader::decode;
 use gearsfd::record::{
     CaseFailure, CaseInfo, CaseSummary, FloquetMethod, FloquetResult, FloquetRole, LyapunovResult, MapResult,
-    PoincareSet, RawMessage, RecordMessage, RecordingMetadata, STATE_DIM, STATE_NAMES, SfdPressure,
-    StateBlock, StateNames, StateRow, StreamReport, SweepDirection, SweepResult,
+    ModesResult, PoincareSet, RawMessage, RecordMessage, RecordingMetadata, STATE_DIM, STATE_NAMES,
+    SfdPressure, StateBlock, StateNames, StateRow, StreamReport, SweepResult,
 };
-use gearsfd::sweep::events::PointSummary;
-use gearsfd::sweep::gear::{PointMessages, point_summary};
+use gearsfd::results::point::{PointMessages, PointSummary};
 use serde_json::Value;
 
 use crate::progress::Progress;
@@ -79,7 +78,7 @@ pub struct ScanOptions {
     /// Cases whose pressure fields are kept.
     pub pressure: Keep,
     /// Build every finished case's sweep-level [`PointSummary`] with the library's
-    /// `gearsfd::sweep::gear::point_summary` (no rows kept: see [`CaseData::point`]).
+    /// `gearsfd::results::point::PointMessages::point` (no rows kept: see [`CaseData::point`]).
     pub points: bool,
     /// Check the summary section and footer too (for `verify`).
     pub check_tail: bool,
@@ -214,8 +213,7 @@ impl CaseData {
     /// The sweep direction in words (`forward`, `backward`, `none`).
     pub fn direction(&self) -> &'static str {
         match self.info.as_ref().map(|c| c.sweep_direction) {
-            Some(SweepDirection::Forward) => "forward",
-            Some(SweepDirection::Backward) => "backward",
+            Some(Some(d)) => d.name(),
             _ => "none",
         }
     }
@@ -281,7 +279,7 @@ impl CaseData {
         self.rows.iter().map(|r| r[k]).collect()
     }
 
-    /// The case's sweep-level summary by the library's rules (`point_summary` on its messages). Of the
+    /// The case's sweep-level summary by the library's rules (`PointMessages::point`). Of the
     /// `/state` rows only their per-component range enters (the attractor size), so the rows are stood for
     /// by two: the running minima and maxima of the history. Dividing by the positive scales of `/case` is
     /// monotone in IEEE arithmetic, so the dimensionless range, and the summary, are bit for bit those of
@@ -303,7 +301,7 @@ impl CaseData {
             summary: self.summary.as_ref(),
             failed: self.failure.is_some(),
         };
-        point_summary(&m)
+        m.point().map(|p| p.summary)
     }
 }
 
@@ -331,6 +329,8 @@ pub struct Scan {
     pub sweeps_v1: Vec<Value>,
     /// `/map` messages (schema 3; one per damper of a map).
     pub maps: Vec<MapResult>,
+    /// The `/modes` messages (schema version 4), in file order.
+    pub modes: Vec<ModesResult>,
     /// Messages and bytes per topic.
     pub topics: BTreeMap<String, TopicStats>,
     /// What the stream saw.
@@ -396,6 +396,7 @@ pub fn scan(
     let mut sweeps = Vec::new();
     let mut sweeps_v1 = Vec::new();
     let mut maps = Vec::new();
+    let mut modes = Vec::new();
     let mut topics: BTreeMap<String, TopicStats> = BTreeMap::new();
     let mut notes: Vec<String> = partial_note(path).into_iter().collect();
     let mut unknown_case_messages = 0u64;
@@ -435,6 +436,10 @@ pub fn scan(
         }
         if raw.topic == MapResult::TOPIC {
             maps.push(decode_as::<MapResult>(path, &raw)?);
+            continue;
+        }
+        if raw.topic == ModesResult::TOPIC {
+            modes.push(decode_as::<ModesResult>(path, &raw)?);
             continue;
         }
         let Some(id) = raw.case_id else { continue };
@@ -494,6 +499,7 @@ pub fn scan(
         sweeps,
         sweeps_v1,
         maps,
+        modes,
         topics,
         report,
         status,

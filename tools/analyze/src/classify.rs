@@ -1,13 +1,13 @@
 //! `classify`: the motion class recomputed from the stored evidence, compared with the producer's.
 //!
-//! Schema version 2: the producer's own rules, `gearsfd::case::stability::classify_evidence`, on what the
+//! Schema version 2: the producer's own rules, `gearsfd::results::class::classify_evidence`, on what the
 //! file holds — the recorded stroboscopic points converted back to the model's dimensionless state
 //! (displacements / `length_scale_b1_m`, velocities / (`length_scale_b1_m` / `time_scale_s`)), the period
 //! of the attractor's orbit when its Floquet result (role `attractor`) is stable (bifurcation `none`), and
 //! λ1 with its spread (`/stability/lyapunov` `exponents_1_s[0]`, `spread_1_s[0]`) converted to the
 //! model's time unit (× `time_scale_s`). The options are those of the producer: for a study point (a case
-//! with `/case.chain`) `StabilityOptions::study` of the recorded configuration and the case's time scale,
-//! for a single run `StabilityOptions::single` (its decision uses no Lyapunov settings). The producer
+//! with `/case.chain`) `ClassRule::study` of the recorded configuration and the case's time scale,
+//! for a single run `ClassRule::single` (its decision uses no Lyapunov settings). The producer
 //! classified exactly the recorded set, so the class, period and reason agree wherever the file is
 //! unchanged; a disagreement is listed.
 //!
@@ -16,14 +16,16 @@
 //! the same function and order run here. With `run --stability` it classified a separate section that
 //! was not recorded, so a disagreement there is expected and listed, not an error.
 
-use gearsfd::analysis::{ClassifySettings, LambdaEstimate, MotionClass as Motion, classify_motion};
-use gearsfd::case::stability::{Class, StabilityOptions, classify_evidence};
+use gearsfd::analysis::{ClassifySettings, LambdaEstimate, classify_motion};
 use gearsfd::config::RunConfig;
-use gearsfd::record::{Bifurcation, CaseInfo, FloquetMethod, FloquetRole, MotionClass, STATE_DIM};
+use gearsfd::record::{Bifurcation, CaseInfo, FloquetMethod, FloquetRole, STATE_DIM};
+use gearsfd::results::class::{ClassRule, classify_evidence};
+use gearsfd::results::point::Scales;
 use serde::Serialize;
 
 use crate::cases::{CaseData, Scan};
 use crate::summary::class_name;
+use gearsfd::vocab::MotionClass;
 
 /// One case, recorded and recomputed.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -87,17 +89,7 @@ pub fn classify_all(scan: &Scan) -> Vec<ClassRow> {
 /// A recorded physical state (m, m/s) as the model's dimensionless state (the inverse of the producer's
 /// `Coefficients::to_physical`, with the scales of `/case`).
 pub fn dimensionless(info: &CaseInfo, x: &[f64; STATE_DIM]) -> Vec<f64> {
-    let (lb, vb) = (info.length_scale_b1_m, info.length_scale_b1_m / info.time_scale_s);
-    x.iter().enumerate().map(|(i, v)| v / if i % 2 == 0 { lb } else { vb }).collect()
-}
-
-fn word(c: Class) -> &'static str {
-    match c {
-        Class::Periodic => class_name(MotionClass::Periodic),
-        Class::QuasiPeriodic => class_name(MotionClass::QuasiPeriodic),
-        Class::Chaotic => class_name(MotionClass::Chaotic),
-        Class::Unresolved => class_name(MotionClass::Unclassified),
-    }
+    Scales { length_m: info.length_scale_b1_m, time_s: info.time_scale_s }.dimensionless(x)
 }
 
 /// Recompute the class of one case.
@@ -153,21 +145,21 @@ fn classify_v2(c: &CaseData, ctx: &Context, row: &mut ClassRow) {
         let spread = l.spread_1_s.as_ref().and_then(|s| s.first().copied()).unwrap_or(f64::INFINITY);
         Some((l1 * ts, spread * ts))
     });
-    let opts = match (&ctx.config, c.in_chain()) {
-        (Some(cfg), true) => StabilityOptions::study(cfg, ts),
-        // a single run: `run` classifies with `StabilityOptions::single` (whatever its Lyapunov settings)
-        _ => StabilityOptions::single(1, None, 8),
+    let rule = match (&ctx.config, c.in_chain()) {
+        (Some(cfg), true) => ClassRule::study(cfg, ts),
+        // a single run: `run` classifies with the single-case rule (whatever its Lyapunov settings)
+        _ => ClassRule::single(),
     };
     row.basis = "evidence".into();
-    match classify_evidence(&points, stable_attractor, lambda, &opts) {
+    match classify_evidence(&points, stable_attractor, lambda, &rule) {
         Ok(m) => {
-            row.class = Some(word(m.class).into());
+            row.class = Some(m.class.recorded_name().into());
             row.period_n = m.period_n;
             row.reason = m.reason.name().into();
             row.clusters = Some(m.clusters);
         }
         Err(e) => {
-            row.class = Some(class_name(MotionClass::Unclassified).into());
+            row.class = Some(class_name(MotionClass::Unresolved).into());
             row.reason = e.to_string();
         }
     }
@@ -204,19 +196,13 @@ fn classify_v1(c: &CaseData, row: &mut ClassRow) {
     row.basis = if lambda.is_some() { "poincare+lyapunov".into() } else { "poincare".into() };
     match classify_motion(&p.points, lambda, &ClassifySettings::default()) {
         Ok(r) => {
-            let (class, n) = match r.class {
-                Motion::Periodic { n } => (MotionClass::Periodic, Some(n as u32)),
-                Motion::QuasiPeriodic => (MotionClass::QuasiPeriodic, None),
-                Motion::Chaotic => (MotionClass::Chaotic, None),
-                Motion::Unresolved => (MotionClass::Unclassified, None),
-            };
-            row.class = Some(class_name(class).into());
-            row.period_n = n;
+            row.class = Some(class_name(r.class).into());
+            row.period_n = r.period_n.map(|n| n as u32);
             row.reason = r.reason.into();
             row.clusters = Some(r.clusters);
         }
         Err(e) => {
-            row.class = Some(class_name(MotionClass::Unclassified).into());
+            row.class = Some(class_name(MotionClass::Unresolved).into());
             row.reason = e.to_string();
         }
     }

@@ -4,9 +4,10 @@
 //! a time: [`scan`] groups the messages per case as they stream past and keeps, per case, only what the
 //! command asked for (see [`cases`] for what the grouping assumes). The numerics are reused from
 //! `gearsfd::analysis` (FFT, windows, motion classification), the producer's rules are the library's own
-//! (`gearsfd::case::stability::classify_evidence` for the motion class, `gearsfd::sweep` for the sweep-level
-//! results), and numerics live here only when only a reader needs them (interpolated spectral peaks, the
-//! data-driven Lyapunov exponent).
+//! results layer (`gearsfd::results`: the class decision, the point summaries, the sweep rules and the
+//! plan-level messages), and numerics live here only when only a reader needs them (interpolated spectral
+//! peaks, the data-driven Lyapunov exponent). Nothing here names the producer's `sweep`, `case`, `model`
+//! or `integrate` (tests/architecture.rs).
 //!
 //! Layers, one way: [`recording`] (opening, status, errors naming the file) and [`schemas`] (the published
 //! schemas of each version) → [`cases`] (per-case grouping, with the library's sweep-level point summaries)
@@ -26,7 +27,6 @@ pub mod recording;
 pub mod report;
 pub mod schemas;
 pub mod select;
-pub mod series;
 pub mod spectrum;
 pub mod summary;
 pub mod sweep;

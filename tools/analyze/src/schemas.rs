@@ -1,12 +1,13 @@
 //! The published message schemas of each recording schema version, by topic.
 //!
-//! A recording is checked against the schemas of the version its `gearsfd` metadata record names: version 3
-//! (current) against `schemas/` of this build (`gearsfd::record::TOPICS`), version 2 against
-//! `tools/analyze/schemas/v2/` (the schemas of the last commit that wrote version 2, verbatim), version 1
-//! against `tools/analyze/schemas/v1/` (those of the last commit that wrote version 1; only three
-//! descriptions were shortened, which changes no rule). Version 3 only adds (`/map`, the optional `chain`
-//! of `/case` and `/sweep`), so the current structs read version 2 in full. The Python validator
-//! (`tools/python/validate_recording.py`) selects the same files.
+//! A recording is checked against the schemas of the version its `gearsfd` metadata record names: version 4
+//! (current) against `schemas/` of this build (`gearsfd::record::TOPICS`), version 3 against
+//! `tools/analyze/schemas/v3/` and version 2 against `tools/analyze/schemas/v2/` (the schemas of the last
+//! commit that wrote that version, verbatim), version 1 against `tools/analyze/schemas/v1/` (those of the
+//! last commit that wrote version 1; only three descriptions were shortened, which changes no rule).
+//! Versions 3 and 4 only add (`/map` and the optional `chain` of `/case` and `/sweep`; `/modes`), so the
+//! current structs read versions 2 and 3 in full. The Python validator (`tools/python/validate_recording.py`)
+//! selects the same files.
 
 /// (topic, schema name, schema text) of every topic of a version.
 pub type SchemaSet = &'static [(&'static str, &'static str, &'static str)];
@@ -36,11 +37,26 @@ pub const V2: [(&str, &str, &str); 9] = [
     ("/failure", "gearsfd.CaseFailure", include_str!("../schemas/v2/failure.json")),
 ];
 
+/// The version-3 schemas (`/map`, no `/modes`).
+pub const V3: [(&str, &str, &str); 10] = [
+    ("/case", "gearsfd.Case", include_str!("../schemas/v3/case.json")),
+    ("/state", "gearsfd.StateBlock", include_str!("../schemas/v3/state_block.json")),
+    ("/poincare", "gearsfd.PoincareSet", include_str!("../schemas/v3/poincare.json")),
+    ("/sfd/pressure", "gearsfd.SfdPressure", include_str!("../schemas/v3/sfd_pressure.json")),
+    ("/stability/floquet", "gearsfd.FloquetResult", include_str!("../schemas/v3/floquet.json")),
+    ("/stability/lyapunov", "gearsfd.LyapunovResult", include_str!("../schemas/v3/lyapunov.json")),
+    ("/summary", "gearsfd.CaseSummary", include_str!("../schemas/v3/summary.json")),
+    ("/failure", "gearsfd.CaseFailure", include_str!("../schemas/v3/failure.json")),
+    ("/sweep", "gearsfd.SweepResult", include_str!("../schemas/v3/sweep.json")),
+    ("/map", "gearsfd.MapResult", include_str!("../schemas/v3/map.json")),
+];
+
 /// The schemas of recording schema version `version`, if this build knows it.
 pub fn for_version(version: &str) -> Option<SchemaSet> {
     match version {
         "1" => Some(&V1),
         "2" => Some(&V2),
+        "3" => Some(&V3),
         v if v == gearsfd::record::SCHEMA_VERSION => Some(&gearsfd::record::TOPICS),
         _ => None,
     }

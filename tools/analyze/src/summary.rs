@@ -75,14 +75,8 @@ impl CaseRow {
 }
 
 /// The schema word of a motion class.
-pub fn class_name(c: gearsfd::record::MotionClass) -> &'static str {
-    use gearsfd::record::MotionClass as M;
-    match c {
-        M::Periodic => "periodic",
-        M::QuasiPeriodic => "quasi_periodic",
-        M::Chaotic => "chaotic",
-        M::Unclassified => "unclassified",
-    }
+pub fn class_name(c: gearsfd::vocab::MotionClass) -> &'static str {
+    c.recorded_name()
 }
 
 /// A key whose value differs from the preset.
@@ -127,7 +121,7 @@ pub struct PlanInfo {
     /// Planned cases.
     pub cases: usize,
     /// Per-point options (long histories, full spectra, pressure fields, convergence checks).
-    pub points: gearsfd::sweep::plan::PointOptions,
+    pub points: gearsfd::results::plan::PointOptions,
 }
 
 /// The `summary` output.
@@ -230,10 +224,8 @@ pub fn config_info(meta: &RecordingMetadata) -> ConfigInfo {
 
 /// The plan block of the summary.
 pub fn plan_info(meta: &RecordingMetadata) -> Option<PlanInfo> {
-    let plan: gearsfd::sweep::plan::Plan = serde_json::from_str(meta.plan_json.as_ref()?).ok()?;
-    let name = |d: gearsfd::config::DamperKind| {
-        serde_json::to_value(d).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default()
-    };
+    let plan: gearsfd::results::plan::Plan = serde_json::from_str(meta.plan_json.as_ref()?).ok()?;
+    let name = |d: gearsfd::vocab::DamperKind| d.name().to_owned();
     Some(PlanInfo {
         kind: serde_json::to_value(plan.kind)
             .ok()

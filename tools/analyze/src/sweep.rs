@@ -2,10 +2,10 @@
 //! with the library's own rules, and compared with the producer's `/sweep` messages.
 //!
 //! Nothing here decides a range, a jump or an event: each finished case is turned into its sweep-level
-//! [`PointSummary`] by `gearsfd::sweep::gear::point_summary` (while the scan streams past it, see
-//! [`crate::cases::ScanOptions::points`]), the chains of the recording's plan (metadata key `plan`) are
-//! fed in sweep order to `gearsfd::sweep::events::sweep_events` with the thresholds of the recorded
-//! configuration (`gearsfd::sweep::study::event_options`), and `gearsfd::sweep::study::sweep_message`
+//! [`PointSummary`] by `gearsfd::results::point::PointMessages::point` (while the scan streams past it,
+//! see [`crate::cases::ScanOptions::points`]), the chains of the recording's plan (metadata key `plan`)
+//! are fed in sweep order to `gearsfd::results::rules::sweep_events` with the thresholds of the recorded
+//! configuration (`gearsfd::results::rules::event_options`), and `gearsfd::results::messages::sweep_message`
 //! writes the result as a `/sweep` message — exactly what `gearsfd study` does before it writes the file.
 //! The recomputed message therefore equals the stored one bit for bit unless the file was changed, except
 //! for what needs the model: the refined event speeds of `study --refine` (bisection by shooting) are not
@@ -18,15 +18,17 @@
 
 use std::fmt::Write as _;
 
-use gearsfd::config::{DamperKind, RunConfig, SweepDirectionToml};
-use gearsfd::record::{BistableReason, Damper, Direction, MotionClass, SweepResult};
-use gearsfd::sweep::events::{EventOptions, PointSummary, sweep_events};
-use gearsfd::sweep::plan::{Chain, Plan, PlanKind, PlannedCase, PointOptions};
-use gearsfd::sweep::study::{event_options, sweep_message};
+use gearsfd::config::RunConfig;
+use gearsfd::record::{BistableReason, SweepResult};
+use gearsfd::results::messages::sweep_message;
+use gearsfd::results::plan::{Chain, Plan, PlanKind, PlannedCase, PointOptions};
+use gearsfd::results::point::PointSummary;
+use gearsfd::results::rules::{EventOptions, event_options, sweep_events};
 use serde::Serialize;
 use serde_json::Value;
 
 use crate::cases::{CaseData, Scan};
+use gearsfd::vocab::{DamperKind, Direction, MotionClass};
 
 /// A field of `/sweep` whose stored and recomputed values differ.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -79,31 +81,6 @@ pub struct SweepCheck {
     pub notes: Vec<String>,
 }
 
-fn damper_kind(name: &str) -> Option<DamperKind> {
-    match name {
-        "sfd" => Some(DamperKind::Sfd),
-        "none" => Some(DamperKind::None),
-        "linear" => Some(DamperKind::Linear),
-        _ => None,
-    }
-}
-
-fn damper_name(d: DamperKind) -> &'static str {
-    match d {
-        DamperKind::Sfd => "sfd",
-        DamperKind::None => "none",
-        DamperKind::Linear => "linear",
-    }
-}
-
-fn record_damper(d: DamperKind) -> Damper {
-    match d {
-        DamperKind::Sfd => Damper::Sfd,
-        DamperKind::None => Damper::None,
-        DamperKind::Linear => Damper::Linear,
-    }
-}
-
 /// The plan of a recording from its cases (files without a `plan` metadata key): per damper (in order of
 /// appearance) a forward chain at increasing and a backward chain at decreasing speed; `cases` is indexed by
 /// case id (ids absent from the file are placeholders that no chain names).
@@ -115,7 +92,7 @@ pub fn plan_from_cases(scan: &Scan) -> Option<Plan> {
     }
     let mut dampers: Vec<DamperKind> = Vec::new();
     for c in &swept {
-        if let Some(d) = damper_kind(&c.damper())
+        if let Some(d) = DamperKind::parse(&c.damper())
             && !dampers.contains(&d)
         {
             dampers.push(d);
@@ -130,19 +107,14 @@ pub fn plan_from_cases(scan: &Scan) -> Option<Plan> {
         .collect();
     let mut chains = Vec::new();
     for &d in &dampers {
-        for (dir, name) in
-            [(SweepDirectionToml::Forward, "forward"), (SweepDirectionToml::Backward, "backward")]
-        {
-            let mut list: Vec<&CaseData> = swept
-                .iter()
-                .copied()
-                .filter(|c| c.direction() == name && c.damper() == damper_name(d))
-                .collect();
+        for (dir, name) in [(Direction::Forward, "forward"), (Direction::Backward, "backward")] {
+            let mut list: Vec<&CaseData> =
+                swept.iter().copied().filter(|c| c.direction() == name && c.damper() == d.name()).collect();
             if list.is_empty() {
                 continue;
             }
             list.sort_by(|a, b| a.speed_rpm().total_cmp(&b.speed_rpm()));
-            if dir == SweepDirectionToml::Backward {
+            if dir == Direction::Backward {
                 list.reverse();
             }
             let index = chains.len() as u32;
@@ -191,13 +163,13 @@ pub fn plan_from_metadata(scan: &Scan) -> Option<Result<Plan, String>> {
             if let Some(c) = scan.case(id) {
                 let speed_ok =
                     (c.speed_rpm() - planned.speed_rpm).abs() <= 1e-9 * planned.speed_rpm.abs().max(1.0);
-                if !speed_ok || c.damper() != damper_name(chain.damper) {
+                if !speed_ok || c.damper() != chain.damper.name() {
                     return Some(Err(format!(
                         "case {id} is at {} rpm with damper {} in the file but at {} rpm with damper {} in the plan",
                         c.speed_rpm(),
                         c.damper(),
                         planned.speed_rpm,
-                        damper_name(chain.damper)
+                        chain.damper.name()
                     )));
                 }
             }
@@ -290,7 +262,7 @@ pub fn sweep_checks(scan: &Scan) -> Vec<SweepCheck> {
     let mut out = Vec::new();
     for &damper in &plan.dampers {
         let mut missing = 0;
-        let mut chain_points = |d: SweepDirectionToml| -> Option<Vec<PointSummary>> {
+        let mut chain_points = |d: Direction| -> Option<Vec<PointSummary>> {
             let chain = plan.chains.iter().find(|c| c.damper == damper && c.direction == d)?;
             let mut pts = Vec::new();
             for (i, &id) in chain.case_ids.iter().enumerate() {
@@ -304,11 +276,11 @@ pub fn sweep_checks(scan: &Scan) -> Vec<SweepCheck> {
             }
             Some(pts)
         };
-        let f = chain_points(SweepDirectionToml::Forward);
-        let b = chain_points(SweepDirectionToml::Backward);
+        let f = chain_points(Direction::Forward);
+        let b = chain_points(Direction::Backward);
         let ev = sweep_events(f.as_deref(), b.as_deref(), &opts);
         let recomputed = sweep_message(&plan, damper, f.as_deref(), b.as_deref(), &ev);
-        let stored = scan.sweeps.iter().find(|s| s.damper == record_damper(damper)).cloned();
+        let stored = scan.sweeps.iter().find(|s| s.damper == damper).cloned();
         let differences = stored.as_ref().map(|s| differences(s, &recomputed)).unwrap_or_default();
         let mut n = notes.clone();
         if refine
@@ -342,7 +314,7 @@ pub fn sweep_checks(scan: &Scan) -> Vec<SweepCheck> {
             })
             .collect();
         out.push(SweepCheck {
-            damper: damper_name(damper).into(),
+            damper: damper.name().into(),
             label: recomputed.label.clone(),
             agrees: stored.as_ref().map(|_| differences.is_empty()),
             recomputed,
@@ -364,7 +336,7 @@ pub fn class_label(c: MotionClass, n: Option<u32>) -> String {
         (MotionClass::Periodic, None) => "periodic".into(),
         (MotionClass::QuasiPeriodic, _) => "quasi-periodic".into(),
         (MotionClass::Chaotic, _) => "chaotic".into(),
-        (MotionClass::Unclassified, _) => "unresolved".into(),
+        (MotionClass::Unresolved, _) => "unresolved".into(),
     }
 }
 

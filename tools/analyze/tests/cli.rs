@@ -253,7 +253,7 @@ fn ctrl_c_exits_130() {
         .map(|id| support::Synthetic {
             id,
             speed_rpm: 2000.0 + f64::from(id),
-            direction: gearsfd::record::SweepDirection::Forward,
+            direction: gearsfd::vocab::Direction::Forward,
             label: "with_sfd",
             branch_um: vec![10.0],
             lambda_1_s: -20.0,

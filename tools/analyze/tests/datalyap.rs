@@ -4,12 +4,12 @@
 
 mod support;
 
+use gearsfd::analysis::reference::{
+    HENON_LAMBDA, LOGISTIC_LAMBDA, LORENZ_LAMBDA, henon_x, logistic, lorenz_x, noisy_periodic,
+};
 use gearsfd_analyze::datalyap::{
     DataLyapError, MIN_DISTANCE_FRACTION, MIN_SAMPLES, choose_embedding, curve_length, estimate, line_fit,
     rosenstein_curve,
-};
-use gearsfd_analyze::series::{
-    HENON_LAMBDA, LOGISTIC_LAMBDA, LORENZ_LAMBDA, henon_x, logistic, lorenz_x, noisy_periodic,
 };
 
 fn within(name: &str, got: f64, truth: f64, rel: f64) {
@@ -24,7 +24,7 @@ fn within(name: &str, got: f64, truth: f64, rel: f64) {
 #[test]
 fn lorenz_x_gives_the_published_exponent() {
     // σ 10, ρ 28, β 8/3, dt = 0.01, 20 000 samples after 50 time units; λ1 = 0.9056 per time unit
-    let r = estimate(&lorenz_x(20_000, 0.01, 50.0), 0.01).unwrap();
+    let r = estimate(&lorenz_x(20_000, 0.01, 50.0).unwrap(), 0.01).unwrap();
     let ro = r.rosenstein.as_ref().unwrap();
     within("Lorenz, Rosenstein", ro.lambda_1_s, LORENZ_LAMBDA, 0.10);
     within("Lorenz, Kantz", r.kantz.as_ref().unwrap().lambda_1_s, LORENZ_LAMBDA, 0.10);
@@ -104,7 +104,7 @@ print(json.dumps({"le": float(le), "ks": [int(k) for k in ks], "div": [float(d) 
 fn rosenstein_curve_matches_nolds() {
     let py = support::python_with(NOLDS_IMPORT, "nolds 0.6.3 and numpy");
     // 5000 samples (nolds holds the N² distance matrix); parameters chosen by this code, given to nolds
-    let raw = lorenz_x(5000, 0.01, 50.0);
+    let raw = lorenz_x(5000, 0.01, 50.0).unwrap();
     let mean = raw.iter().sum::<f64>() / raw.len() as f64;
     let sd = (raw.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / raw.len() as f64).sqrt();
     let x: Vec<f64> = raw.iter().map(|v| (v - mean) / sd).collect();

@@ -5,6 +5,7 @@
 
 mod support;
 
+use gearsfd::vocab::{DamperKind, Direction, MotionClass};
 use gearsfd_analyze::figures::Written;
 use gearsfd_analyze::figures::build::{PlotOptions, plot};
 use support::{analyze, check_files, near, reference, stdout, study_cases, tmp, write_study};
@@ -124,7 +125,7 @@ fn plot_and_report_on_the_reference_recording() {
 /// A hand-made `/map` of one damper: 3 clearances × 4 speeds, λ1 = −20 + 10·s + 5·r (1/s) in the forward
 /// layer (s = speed column, r = value row), max|μ| = 0.5 + 0.1·s, chaotic where λ1 > 5; one bistable cell.
 fn synthetic_map() -> gearsfd::record::MapResult {
-    use gearsfd::record::{Damper, Direction, MapCell, MapLayer, MapResult, MapScale, MotionClass};
+    use gearsfd::record::{MapCell, MapLayer, MapResult, MapScale};
     let (values, speeds) = (vec![80e-6, 120e-6, 160e-6], vec![2000.0, 3000.0, 4000.0, 5000.0]);
     let layer = |direction: Direction, shift: f64| MapLayer {
         direction,
@@ -153,7 +154,7 @@ fn synthetic_map() -> gearsfd::record::MapResult {
     let mut bistable = vec![vec![false; 4]; 3];
     bistable[1][2] = true;
     MapResult {
-        damper: Damper::Sfd,
+        damper: DamperKind::Sfd,
         label: "with_sfd".into(),
         key: "sfd.clearance_m".into(),
         scale: MapScale::Linear,

@@ -4,7 +4,8 @@
 
 mod support;
 
-use gearsfd::record::{RawMessage, Reader, RecordingStream, ScanStop, SweepDirection, Writer, WriterOptions};
+use gearsfd::record::{RawMessage, Reader, RecordingStream, ScanStop, Writer, WriterOptions};
+use gearsfd::vocab::Direction;
 use support::{Synthetic, WriteMsg, run_info, tmp};
 
 fn stream_messages(path: &std::path::Path) -> Option<(Vec<RawMessage>, gearsfd::record::StreamReport)> {
@@ -26,7 +27,7 @@ fn sample(name: &str) -> Vec<u8> {
         Synthetic {
             id,
             speed_rpm: 4000.0 + 500.0 * f64::from(id),
-            direction: SweepDirection::Forward,
+            direction: Direction::Forward,
             label: "with_sfd",
             branch_um: vec![3.0, 9.0],
             lambda_1_s: -5.0,

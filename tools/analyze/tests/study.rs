@@ -12,9 +12,10 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 use gearsfd::case::Interrupt;
-use gearsfd::config::{DamperKind, RunConfig, SweepDirectionToml, presets};
-use gearsfd::sweep::plan::{Plan, PlanKind, PointOptions};
+use gearsfd::config::{RunConfig, presets};
+use gearsfd::results::plan::{Plan, PlanKind, PointOptions};
 use gearsfd::sweep::study::{StudyRequest, run_study};
+use gearsfd::vocab::{DamperKind, Direction};
 use gearsfd_analyze::cases::{LATERAL, Scan};
 use gearsfd_analyze::classify::classify_all;
 use gearsfd_analyze::figures::PALETTE;
@@ -45,7 +46,7 @@ fn study() -> &'static Path {
             PlanKind::Study,
             &cfg,
             &[DamperKind::Sfd, DamperKind::None],
-            &[SweepDirectionToml::Forward, SweepDirectionToml::Backward],
+            &[Direction::Forward, Direction::Backward],
             PointOptions {
                 full_spectrum_at_rpm: vec![FULL_RPM],
                 pressure_at_rpm: vec![FULL_RPM],
@@ -110,10 +111,10 @@ fn the_stored_sweep_equals_the_one_recomputed_with_the_library() {
 
 #[test]
 fn the_point_summaries_equal_those_of_all_messages() {
-    // the scan stands for the /state rows by their minima and maxima; the library's point_summary on every
+    // the scan stands for the /state rows by their minima and maxima; the library's point summary of every
     // message of each case (as the producer computed it) gives the same summary, bit for bit
     use gearsfd::record::{AnyMessage, Reader};
-    use gearsfd::sweep::gear::{PointMessages, point_summary};
+    use gearsfd::results::point::PointMessages;
     let s = scanned();
     let reader = Reader::open(study()).unwrap();
     for c in &s.cases {
@@ -123,7 +124,7 @@ fn the_point_summaries_equal_those_of_all_messages() {
         group.push(AnyMessage::Poincare(reader.poincare(id).unwrap().unwrap()));
         group.extend(reader.read_case(id).unwrap().into_iter().map(AnyMessage::Floquet));
         group.push(AnyMessage::Summary(reader.summary(id).unwrap().unwrap()));
-        let full = point_summary(&PointMessages::of(&group)).unwrap();
+        let full = PointMessages::of(&group).point().unwrap().summary;
         assert_eq!(c.point.as_ref(), Some(&full), "case {id}");
     }
 }

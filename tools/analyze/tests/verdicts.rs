@@ -9,7 +9,8 @@ use std::process::Command;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-use gearsfd::record::{SweepDirection, Writer, WriterOptions, partial_path};
+use gearsfd::record::{Writer, WriterOptions, partial_path};
+use gearsfd::vocab::Direction;
 use support::{
     Synthetic, WriteMsg, analyze, python, python_script, reference, reference_v1, run_info, stdout, tmp,
 };
@@ -19,7 +20,7 @@ fn cases(n: u32) -> Vec<Synthetic> {
         .map(|id| Synthetic {
             id,
             speed_rpm: 3000.0 + 1000.0 * f64::from(id),
-            direction: SweepDirection::Forward,
+            direction: Direction::Forward,
             label: "with_sfd",
             branch_um: vec![10.0],
             lambda_1_s: -20.0,

@@ -9,7 +9,8 @@ mod support;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use gearsfd::record::{Reader, SweepDirection};
+use gearsfd::record::Reader;
+use gearsfd::vocab::Direction;
 use gearsfd_replay::mapping::{case_views, map_recording};
 use gearsfd_replay::sink;
 
@@ -24,11 +25,8 @@ fn study() -> &'static Path {
     static PATH: OnceLock<PathBuf> = OnceLock::new();
     PATH.get_or_init(|| {
         let speeds: Vec<f64> = (1..=10).map(|i| 1000.0 * i as f64).collect();
-        let cases = support::plan(
-            &["with_sfd", "without_sfd"],
-            &[SweepDirection::Forward, SweepDirection::Backward],
-            &speeds,
-        );
+        let cases =
+            support::plan(&["with_sfd", "without_sfd"], &[Direction::Forward, Direction::Backward], &speeds);
         let path = dir().join("study-40.mcap");
         support::write_study_sized(&path, &cases, support::DEFAULT_RUN);
         path

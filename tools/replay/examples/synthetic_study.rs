@@ -7,7 +7,7 @@
 #[path = "../tests/support/mod.rs"]
 mod support;
 
-use gearsfd::record::SweepDirection;
+use gearsfd::vocab::Direction;
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -17,11 +17,8 @@ fn main() {
     };
     let n: usize = args.next().map_or(10, |s| s.parse().expect("SPEEDS is a number"));
     let speeds: Vec<f64> = (1..=n).map(|i| 1000.0 * i as f64).collect();
-    let cases = support::plan(
-        &["with_sfd", "without_sfd"],
-        &[SweepDirection::Forward, SweepDirection::Backward],
-        &speeds,
-    );
+    let cases =
+        support::plan(&["with_sfd", "without_sfd"], &[Direction::Forward, Direction::Backward], &speeds);
     support::write_study_sized(std::path::Path::new(&out), &cases, support::DEFAULT_RUN);
     println!("{out}: {} cases", cases.len());
 }

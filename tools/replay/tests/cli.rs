@@ -147,7 +147,7 @@ fn selectors_that_match_nothing_are_usage_errors() {
 #[test]
 fn large_files_need_a_selector_or_all() {
     let speeds: Vec<f64> = (0..51).map(|i| 1000.0 + 100.0 * i as f64).collect();
-    let cases = support::plan(&["without_sfd"], &[gearsfd::record::SweepDirection::Forward], &speeds);
+    let cases = support::plan(&["without_sfd"], &[gearsfd::vocab::Direction::Forward], &speeds);
     let p = tmp("fifty-one.mcap");
     support::write_study(&p, &cases);
     let rrd = tmp("fifty-one.rrd");

@@ -8,9 +8,8 @@ mod support;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use gearsfd::record::{
-    CaseSummary, Direction, FloquetResult, FloquetRole, LyapunovResult, Reader, SweepDirection, SweepResult,
-};
+use gearsfd::record::{CaseSummary, FloquetResult, FloquetRole, LyapunovResult, Reader, SweepResult};
+use gearsfd::vocab::Direction;
 use gearsfd_replay::items::{Data, Index, Item, SeriesKind, rows_per_path};
 use gearsfd_replay::mapping::{CaseView, case_views, map_recording, unknown_topics, unknown_topics_notice};
 use gearsfd_replay::select::{Selection, select};
@@ -280,7 +279,7 @@ fn synthetic_case_entities(c: &support::Case) -> usize {
     if support::FAILED.contains(&c.id) {
         return 1;
     }
-    let fwd = c.direction == SweepDirection::Forward;
+    let fwd = c.direction == Direction::Forward;
     let floquet = 1 + usize::from(support::has_attractor(c)) + 2 + usize::from(fwd && c.speed_rpm == 4000.0);
     let film = if c.label == "with_sfd" { 10 } else { 0 };
     16 + 6 + floquet + 2 + film + 1
@@ -595,7 +594,7 @@ fn real_study_sweep_level_matches_its_messages() {
     // Without the SFD this study's directions differ at 8000 rpm and its backward sweep jumps
     // (the printed study of the same grid shows both; the test settings keep them).
     let sweeps = reader.sweeps().unwrap();
-    let none = sweeps.iter().find(|s| s.damper == gearsfd::record::Damper::None).unwrap();
+    let none = sweeps.iter().find(|s| s.damper == gearsfd::vocab::DamperKind::None).unwrap();
     assert!(!none.bistable_ranges.is_empty() && !none.jumps.is_empty(), "{none:?}");
     let b = &none.bistable_ranges[0];
     let (_, labels) = strips(&items, "sweep/none/backward/bifurcation_x1_um_vs_krpm/bistable_ranges");
@@ -692,7 +691,7 @@ fn selectors_choose_cases() {
 
     // Schema 2: the damper is `/case.damper` (`linear`), not derived from the label
     // (`linear_damper`).
-    let cases = support::plan(&["linear_damper"], &[SweepDirection::Forward], &[3000.0]);
+    let cases = support::plan(&["linear_damper"], &[Direction::Forward], &[3000.0]);
     let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join("mapping-linear.mcap");
     support::write_study(&path, &cases);
     let views = case_views(&Reader::open(&path).unwrap()).unwrap();
@@ -731,7 +730,7 @@ fn selectors_choose_cases() {
     let v = views.iter().find(|v| v.info.case_id == chosen[0]).unwrap();
     assert_eq!(
         (v.info.speed_rpm, v.info.label.as_str(), v.info.sweep_direction),
-        (7000.0, "without_sfd", SweepDirection::Backward)
+        (7000.0, "without_sfd", Some(Direction::Backward))
     );
     assert_eq!(
         select(&views, &Selection { damper: Some("sfd".into()), ..Default::default() }).unwrap().len(),
@@ -742,7 +741,7 @@ fn selectors_choose_cases() {
 #[test]
 fn more_than_fifty_cases_need_a_selector_or_all() {
     let speeds: Vec<f64> = (0..51).map(|i| 1000.0 + 100.0 * i as f64).collect();
-    let cases = support::plan(&["without_sfd"], &[gearsfd::record::SweepDirection::Forward], &speeds);
+    let cases = support::plan(&["without_sfd"], &[gearsfd::vocab::Direction::Forward], &speeds);
     let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join("mapping-51.mcap");
     support::write_study(&path, &cases);
     let reader = Reader::open(&path).unwrap();
@@ -855,7 +854,7 @@ fn map_chains_get_a_sweep_group_each() {
     // two sfd chain pairs (ids 0–5 and 6–11), as two clearances of a map
     let cases = support::plan(
         &["with_sfd", "with_sfd_2"],
-        &[SweepDirection::Forward, SweepDirection::Backward],
+        &[Direction::Forward, Direction::Backward],
         &[2000.0, 4000.0, 6000.0],
     );
     let (plain, map) = (dir.join("mapping-map-src.mcap"), dir.join("mapping-map.mcap"));

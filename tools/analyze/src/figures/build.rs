@@ -489,15 +489,16 @@ pub fn support_force(scan: &Scan) -> Result<Figure, String> {
     })
 }
 
-/// Campbell diagram: the damped natural frequencies of the linearised model (`gearsfd::model::modes::
-/// damped_modes` on the recorded configuration: mean mesh stiffness, no film force), mesh orders 1–3 of
-/// both stages, and the critical speeds where they cross (`critical_speeds`), with the recorded speeds.
+/// Campbell diagram: the damped natural frequencies of the linearised model as recorded in `/modes`
+/// (mean mesh stiffness, no film force; the base configuration's in a map), mesh orders 1–3 of both
+/// stages, and the critical speeds where they cross (`gearsfd::results::modes::critical_speeds`), with
+/// the recorded speeds. Files without `/modes` (schema versions 1–3) get no Campbell figure.
 pub fn campbell(scan: &Scan) -> Result<Figure, String> {
-    use gearsfd::model::modes::{critical_speeds, damped_modes};
-    let meta = scan.metadata.as_ref().ok_or("no metadata record: no configuration")?;
-    let cfg = gearsfd::config::RunConfig::from_toml_str(&meta.config_toml)
-        .map_err(|e| format!("the recorded configuration does not parse: {e}"))?;
-    let modes = damped_modes(&cfg.gears).map_err(|e| e.to_string())?;
+    use gearsfd::results::modes::{critical_speeds, modes_for};
+    let recorded = modes_for(&scan.modes, None)
+        .or(scan.modes.first())
+        .ok_or("the file has no /modes message (schema version 4 records the linearised modes)")?;
+    let modes = &recorded.modes;
     let c0 = scan.cases.iter().find_map(|c| c.info.as_ref()).ok_or("no /case message")?;
     let (k1, k2) = (c0.mesh_frequency_stage1_hz / c0.speed_rpm, c0.mesh_frequency_stage2_hz / c0.speed_rpm);
     let speeds: Vec<f64> = scan.cases.iter().map(CaseData::speed_rpm).collect();
@@ -529,7 +530,7 @@ pub fn campbell(scan: &Scan) -> Result<Figure, String> {
             vec![(0.0, 0.0), (hi, o * k2 * hi)],
         ));
     }
-    let crit = critical_speeds(&cfg.gears, &modes, 3, 0.0, hi);
+    let crit = critical_speeds(recorded, 3, 0.0, hi);
     let mut cs = Series::new(
         "critical speeds",
         color(3),
@@ -554,7 +555,7 @@ pub fn campbell(scan: &Scan) -> Result<Figure, String> {
     }
     Ok(Figure {
         name: "campbell".into(),
-        caption: "Campbell diagram: damped natural frequencies of the linearised model at mean mesh stiffness without film force (from the configuration in the recording), mesh orders 1–3 of both stages, the critical speeds where they cross (rings) and the recorded speeds".into(),
+        caption: "Campbell diagram: damped natural frequencies of the linearised model at mean mesh stiffness without film force (as recorded in /modes), mesh orders 1–3 of both stages, the critical speeds where they cross (rings) and the recorded speeds".into(),
         panels: vec![p],
     })
 }

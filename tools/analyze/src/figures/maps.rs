@@ -1,9 +1,10 @@
 //! Heat maps of a stability map (`/map`, schema 3): λ1, max|μ| and the motion class over (speed, value),
 //! one figure per quantity and sweep direction, the damper variants side by side, bistable cells hatched.
 
-use gearsfd::record::{Damper, Direction, MapCell, MapResult, MapScale, MotionClass};
+use gearsfd::record::{MapCell, MapResult, MapScale};
 
 use super::{Cell, Figure, Palette, Panel, Rgb};
+use gearsfd::vocab::{Direction, MotionClass};
 
 /// The motion classes of the class map, in legend order (value = index).
 pub const CLASSES: [(&str, Rgb); 7] = [
@@ -30,7 +31,7 @@ pub fn class_index(c: &MapCell) -> usize {
         },
         MotionClass::QuasiPeriodic => 3,
         MotionClass::Chaotic => 4,
-        MotionClass::Unclassified => 5,
+        MotionClass::Unresolved => 5,
     }
 }
 
@@ -96,21 +97,6 @@ fn edges(v: &[f64]) -> Vec<(f64, f64)> {
         .collect()
 }
 
-fn damper_name(d: Damper) -> &'static str {
-    match d {
-        Damper::Sfd => "sfd",
-        Damper::None => "none",
-        Damper::Linear => "linear",
-    }
-}
-
-fn direction_name(d: Direction) -> &'static str {
-    match d {
-        Direction::Forward => "forward",
-        Direction::Backward => "backward",
-    }
-}
-
 /// The panel of one damper's map, direction `dir`, quantity `q`; None when the map has no such direction.
 pub fn panel(m: &MapResult, dir: Direction, q: Quantity) -> Option<Panel> {
     let layer = m.directions.iter().find(|l| l.direction == dir)?;
@@ -130,7 +116,7 @@ pub fn panel(m: &MapResult, dir: Direction, q: Quantity) -> Option<Panel> {
     let shown = if unit.is_empty() { m.key.clone() } else { format!("{} ({unit})", m.key) };
     let y_label = if log { format!("log10 {shown}") } else { shown };
     let mut p = Panel::new(
-        format!("{} ({}), {}: {}", m.label, damper_name(m.damper), direction_name(dir), q.title()),
+        format!("{} ({}), {}: {}", m.label, m.damper.name(), dir.name(), q.title()),
         "input speed (rpm)",
         y_label,
     );
@@ -173,10 +159,10 @@ pub fn figures(maps: &[MapResult]) -> Vec<Figure> {
             }
             let key = maps.first().map_or("", |m| m.key.as_str());
             out.push(Figure {
-                name: format!("map-{}-{}", q.stem(), direction_name(dir)),
+                name: format!("map-{}-{}", q.stem(), dir.name()),
                 caption: format!(
                     "Stability map over speed and {key}, {} sweep: {} per cell, dampers side by side; hatched cells are bistable",
-                    direction_name(dir),
+                    dir.name(),
                     q.title()
                 ),
                 panels,

@@ -8,14 +8,15 @@ use std::f64::consts::TAU;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use gearsfd::config::{DamperKind, RunConfig, SweepDirectionToml, presets};
+use gearsfd::config::{RunConfig, presets};
 use gearsfd::record::{
-    AnyMessage, Bifurcation, CaseFailure, CaseInfo, CaseStart, CaseSummary, Damper, FailureKind, FilmStats,
+    AnyMessage, Bifurcation, CaseFailure, CaseInfo, CaseStart, CaseSummary, FailureKind, FilmStats,
     FloquetMethod, FloquetResult, FloquetRole, ImpactRegime, LyapunovHistory, LyapunovResult, MeshForceStats,
-    MotionClass, PoincareSet, RunInfo, STATE_DIM, StateBlock, StateNames, StateRow, SupportForceStats,
-    SweepDirection, SweepResult, TransientEndedBy, TransientInfo, Writer, WriterOptions,
+    PoincareSet, RunInfo, STATE_DIM, StateBlock, StateNames, StateRow, SupportForceStats, SweepResult,
+    TransientEndedBy, TransientInfo, Writer, WriterOptions,
 };
-use gearsfd::sweep::plan::{Plan, PlanKind, PointOptions};
+use gearsfd::results::plan::{Plan, PlanKind, PointOptions};
+use gearsfd::vocab::{DamperKind, Direction, MotionClass};
 
 /// Samples per period and recorded periods of the synthetic cases (the producer's defaults).
 pub const SPP: usize = 32;
@@ -45,6 +46,7 @@ impl WriteMsg for AnyMessage {
             Msg::Failure(m) => w.write(m).map(drop),
             Msg::Sweep(m) => w.write(m).map(drop),
             Msg::Map(m) => w.write(m).map(drop),
+            Msg::Modes(m) => w.write(m).map(drop),
             Msg::Raw { topic, log_time_ns, case_id, data } => {
                 w.write_raw(topic, *log_time_ns, *case_id, data)
             }
@@ -70,7 +72,7 @@ pub fn plan() -> Plan {
         PlanKind::Study,
         &config(),
         &[DamperKind::Sfd],
-        &[SweepDirectionToml::Forward, SweepDirectionToml::Backward],
+        &[Direction::Forward, Direction::Backward],
         PointOptions::default(),
     )
     .unwrap()
@@ -109,7 +111,7 @@ pub fn study_run_info() -> RunInfo {
 pub struct Synthetic {
     pub id: u32,
     pub speed_rpm: f64,
-    pub direction: SweepDirection,
+    pub direction: Direction,
     pub label: &'static str,
     /// x1 at the strobe times in µm, cycled (length = period n).
     pub branch_um: Vec<f64>,
@@ -125,7 +127,7 @@ impl Default for Synthetic {
         Self {
             id: 0,
             speed_rpm: 4000.0,
-            direction: SweepDirection::Forward,
+            direction: Direction::Forward,
             label: "with_sfd",
             branch_um: vec![10.0],
             lambda_1_s: -20.0,
@@ -144,11 +146,11 @@ fn dimensionless(x: &StateRow) -> [f64; STATE_DIM] {
 }
 
 impl Synthetic {
-    pub fn damper(&self) -> Damper {
+    pub fn damper(&self) -> DamperKind {
         match self.label {
-            "without_sfd" => Damper::None,
-            "linear_damper" => Damper::Linear,
-            _ => Damper::Sfd,
+            "without_sfd" => DamperKind::None,
+            "linear_damper" => DamperKind::Linear,
+            _ => DamperKind::Sfd,
         }
     }
 
@@ -157,7 +159,7 @@ impl Synthetic {
         CaseInfo {
             case_id: self.id,
             label: self.label.into(),
-            sweep_direction: self.direction,
+            sweep_direction: Some(self.direction),
             speed_rpm: self.speed_rpm,
             mesh_frequency_stage1_hz: fm1,
             mesh_frequency_stage2_hz: fm1 / 2.0,
@@ -334,7 +336,7 @@ impl Synthetic {
             rms_dynamic_n: 80.0,
             max_n: 1000.0 * k + self.speed_rpm / 10.0,
         };
-        let film = (self.damper() == Damper::Sfd).then(|| {
+        let film = (self.damper() == DamperKind::Sfd).then(|| {
             let f =
                 FilmStats { max_eccentricity_ratio: Some(0.3), max_force_n: 120.0, dissipated_power_w: 1.5 };
             [f.clone(), f]
@@ -347,7 +349,7 @@ impl Synthetic {
             lambda_max_1_s: Some(self.lambda_1_s),
             mesh_force_stage1: stats(12),
             mesh_force_stage2: stats(14),
-            squeeze_reynolds_number: (self.damper() == Damper::Sfd).then_some(1.0),
+            squeeze_reynolds_number: (self.damper() == DamperKind::Sfd).then_some(1.0),
             steps: 1000,
             ppv_recorded_um: Some(recorded),
             window_periods: Some(PERIODS as u32),
@@ -377,13 +379,13 @@ impl Synthetic {
 pub fn study_cases() -> Vec<Synthetic> {
     let mut cases = Vec::new();
     let mut id = 0;
-    for (chain, direction) in [SweepDirection::Forward, SweepDirection::Backward].into_iter().enumerate() {
+    for (chain, direction) in [Direction::Forward, Direction::Backward].into_iter().enumerate() {
         let speeds: Vec<f64> = (2..=8).map(|k| k as f64 * 1000.0).collect();
         let ordered: Vec<f64> =
-            if direction == SweepDirection::Forward { speeds } else { speeds.into_iter().rev().collect() };
+            if direction == Direction::Forward { speeds } else { speeds.into_iter().rev().collect() };
         for (index, s) in ordered.into_iter().enumerate() {
             let period2 = match direction {
-                SweepDirection::Backward => s >= 6000.0,
+                Direction::Backward => s >= 6000.0,
                 _ => s >= 5000.0,
             };
             cases.push(Synthetic {
@@ -405,14 +407,14 @@ pub fn study_cases() -> Vec<Synthetic> {
 /// The `/sweep` message the producer writes for `cases` (the library's sweep-level rules on the library's
 /// point summaries, as `gearsfd study` does).
 pub fn sweep_of(cases: &[Synthetic]) -> SweepResult {
-    use gearsfd::sweep::events::sweep_events;
-    use gearsfd::sweep::gear::{PointMessages, point_summary};
-    use gearsfd::sweep::study::{event_options, sweep_message};
-    let chain = |d: SweepDirection| {
+    use gearsfd::results::messages::sweep_message;
+    use gearsfd::results::point::PointMessages;
+    use gearsfd::results::rules::{event_options, sweep_events};
+    let chain = |d: Direction| {
         let groups: Vec<Vec<Msg>> = cases.iter().filter(|c| c.direction == d).map(|c| c.messages()).collect();
-        groups.iter().filter_map(|g| point_summary(&PointMessages::of(g))).collect::<Vec<_>>()
+        groups.iter().filter_map(|g| PointMessages::of(g).point()).map(|p| p.summary).collect::<Vec<_>>()
     };
-    let (f, b) = (chain(SweepDirection::Forward), chain(SweepDirection::Backward));
+    let (f, b) = (chain(Direction::Forward), chain(Direction::Backward));
     let ev = sweep_events(Some(&f), Some(&b), &event_options(&config()));
     sweep_message(&plan(), DamperKind::Sfd, Some(&f), Some(&b), &ev)
 }
@@ -430,6 +432,8 @@ pub fn write_recording(path: &Path, run: &RunInfo, cases: &[Synthetic], sweep: O
     }
     if let Some(s) = sweep {
         w.write(s).unwrap();
+        // a study's last sweep-level message (schema version 4): the configuration's linearised modes
+        w.write(&gearsfd::produce::convert::modes(&config(), None).unwrap()).unwrap();
     }
     w.finish().unwrap();
 }

@@ -28,11 +28,11 @@ use std::f64::consts::PI;
 
 use gearsfd::record::{
     CaseInfo, LyapunovResult, PoincareSet, RawMessage, Reader, RecordError, SfdPressure, StateRow,
-    SweepDirection,
 };
 use serde_json::Value;
 
 use crate::items::{Data, Index, Item, Rgba, SeriesKind};
+use gearsfd::vocab::Direction;
 
 pub use sweep::map_sweep_level;
 pub use text::map_recording_info;
@@ -173,14 +173,6 @@ fn damper_from_label(label: &str) -> String {
     }
 }
 
-fn direction_name(d: SweepDirection) -> &'static str {
-    match d {
-        SweepDirection::Forward => "forward",
-        SweepDirection::Backward => "backward",
-        SweepDirection::None => "none",
-    }
-}
-
 /// The messages of one topic and case, in file order.
 fn of_case<'a>(reader: &'a Reader, topic: &'a str, id: u32) -> impl Iterator<Item = &'a RawMessage> + 'a {
     reader.messages(topic).filter(move |m| m.case_id == Some(id))
@@ -209,7 +201,7 @@ pub fn case_views(reader: &Reader) -> Result<Vec<CaseView>, MapError> {
             };
             let id = info.case_id;
             CaseView {
-                direction: direction_name(info.sweep_direction).to_owned(),
+                direction: info.sweep_direction.map_or("none", Direction::name).to_owned(),
                 damper,
                 json_bytes: bytes.get(&id).copied().unwrap_or(0),
                 failure: failures.remove(&id),

@@ -15,10 +15,11 @@ use std::sync::OnceLock;
 
 use gearsfd::record::{
     BifurcationEvent, BifurcationKind, BistableRange, BistableReason, CaseFailure, CaseInfo, CaseSummary,
-    CavitationModel, ClassRange, Damper, DamperId, Direction, EventSource, FailureKind, FloquetResult, Jump,
-    LyapunovResult, MotionClass, PoincareSet, RunInfo, STATE_DIM, SfdPressure, SpeedRange, StabilityChange,
-    StateBlock, StateNames, StateRow, SweepDirection, SweepMax, SweepResult, Writer, WriterOptions,
+    CavitationModel, ClassRange, DamperId, EventSource, FailureKind, FloquetResult, Jump, LyapunovResult,
+    PoincareSet, RunInfo, STATE_DIM, SfdPressure, SpeedRange, StabilityChange, StateBlock, StateNames,
+    StateRow, SweepMax, SweepResult, Writer, WriterOptions,
 };
+use gearsfd::vocab::{DamperKind, Direction, MotionClass};
 use serde_json::json;
 
 /// One case of the synthetic study.
@@ -26,17 +27,17 @@ use serde_json::json;
 pub struct Case {
     pub id: u32,
     pub label: &'static str,
-    pub direction: SweepDirection,
+    pub direction: Direction,
     pub speed_rpm: f64,
 }
 
 /// Cases: labels × directions × speeds, ids in that order.
-pub fn plan(labels: &[&'static str], directions: &[SweepDirection], speeds: &[f64]) -> Vec<Case> {
+pub fn plan(labels: &[&'static str], directions: &[Direction], speeds: &[f64]) -> Vec<Case> {
     let mut cases = Vec::new();
     for label in labels {
         for direction in directions {
             let ordered: Vec<f64> = match direction {
-                SweepDirection::Backward => speeds.iter().rev().copied().collect(),
+                Direction::Backward => speeds.iter().rev().copied().collect(),
                 _ => speeds.to_vec(),
             };
             for speed_rpm in ordered {
@@ -158,7 +159,7 @@ pub fn lambda1(c: &Case) -> f64 {
 
 /// PPV of x1: speed/100 µm (+1 for the backward direction, so the directions differ).
 pub fn ppv_x1(c: &Case) -> f64 {
-    c.speed_rpm / 100.0 + if c.direction == SweepDirection::Backward { 1.0 } else { 0.0 }
+    c.speed_rpm / 100.0 + if c.direction == Direction::Backward { 1.0 } else { 0.0 }
 }
 
 /// Largest transmitted force at support k (0, 1, 2): (k + 1) · speed/10 N.
@@ -169,7 +170,7 @@ pub fn support_max_n(c: &Case, k: usize) -> f64 {
 /// Cases with an attractor orbit (the others have a non-periodic steady state only): all but
 /// 6000 rpm backward.
 pub fn has_attractor(c: &Case) -> bool {
-    !(c.speed_rpm == 6000.0 && c.direction == SweepDirection::Backward)
+    !(c.speed_rpm == 6000.0 && c.direction == Direction::Backward)
 }
 
 fn summary(c: &Case) -> CaseSummary {
@@ -305,7 +306,7 @@ pub fn write_study_full(path: &Path, cases: &[Case], size: Size, failed: &[u32])
             w.write(&floquet(c, "attractor", mu, true)).unwrap();
         }
         w.write(&floquet(c, "family", c.speed_rpm / 5000.0, true)).unwrap();
-        if c.speed_rpm == 4000.0 && c.direction == SweepDirection::Forward {
+        if c.speed_rpm == 4000.0 && c.direction == Direction::Forward {
             w.write(&floquet(c, "family_end", 1.0, true)).unwrap();
         }
         w.write(&floquet(c, "steady_state", mu + 0.01, has_attractor(c))).unwrap();
@@ -338,12 +339,12 @@ pub fn write_study_full(path: &Path, cases: &[Case], size: Size, failed: &[u32])
     for label in labels {
         let of: Vec<&Case> = cases.iter().filter(|c| c.label == label).collect();
         let damper = match damper_of(label) {
-            "sfd" => Damper::Sfd,
-            "linear" => Damper::Linear,
-            _ => Damper::None,
+            "sfd" => DamperKind::Sfd,
+            "linear" => DamperKind::Linear,
+            _ => DamperKind::None,
         };
         // case ids per speed of the grid, increasing
-        let ids = |d: SweepDirection| {
+        let ids = |d: Direction| {
             let mut v: Vec<&&Case> = of.iter().filter(|c| c.direction == d).collect();
             v.sort_by(|a, b| a.speed_rpm.total_cmp(&b.speed_rpm));
             v.iter().map(|c| c.id).collect::<Vec<_>>()
@@ -360,8 +361,8 @@ pub fn write_study_full(path: &Path, cases: &[Case], size: Size, failed: &[u32])
             damper,
             label: label.to_owned(),
             speeds_rpm: speeds,
-            forward_case_ids: ids(SweepDirection::Forward),
-            backward_case_ids: ids(SweepDirection::Backward),
+            forward_case_ids: ids(Direction::Forward),
+            backward_case_ids: ids(Direction::Backward),
             failed_case_ids: of.iter().map(|c| c.id).filter(|id| failed.contains(id)).collect(),
             class_ranges: vec![
                 ClassRange {
@@ -446,7 +447,7 @@ pub fn write_study_full(path: &Path, cases: &[Case], size: Size, failed: &[u32])
 pub fn default_study(dir: &Path, name: &str) -> (PathBuf, Vec<Case>) {
     let cases = plan(
         &["with_sfd", "without_sfd"],
-        &[SweepDirection::Forward, SweepDirection::Backward],
+        &[Direction::Forward, Direction::Backward],
         &[2000.0, 4000.0, 6000.0],
     );
     let path = dir.join(name);
@@ -478,13 +479,13 @@ pub const REAL_STUDY_RPM: (f64, f64, f64) = (6000.0, 8000.0, 500.0);
 pub fn real_study() -> PathBuf {
     static PATH: OnceLock<PathBuf> = OnceLock::new();
     PATH.get_or_init(|| {
-        use gearsfd::config::{DamperKind, RunConfig, SweepDirectionToml, presets};
-        use gearsfd::sweep::plan::{Plan, PlanKind, PointOptions};
+        use gearsfd::config::{RunConfig, presets};
+        use gearsfd::results::plan::{Plan, PlanKind, PointOptions};
         use gearsfd::sweep::study::{StudyRequest, run_study};
         let mut t = presets::toml("rich").unwrap();
         (t.sweep.speed_min_rpm, t.sweep.speed_max_rpm, t.sweep.speed_step_rpm) = REAL_STUDY_RPM;
         let dampers = [DamperKind::Sfd, DamperKind::None];
-        let directions = [SweepDirectionToml::Forward, SweepDirectionToml::Backward];
+        let directions = [Direction::Forward, Direction::Backward];
         t.study.dampers = dampers.to_vec();
         t.study.directions = directions.to_vec();
         t.study.window_periods = 100;

@@ -1,0 +1,51 @@
+//! Re-running the recorded commands of the baseline recordings (tests/data/README.md: a small study and a
+//! small map written before the results layer existed) gives recordings equal to them by the library's
+//! equality (`gearsfd::record::equal`), apart from what schema version 4 adds: the schema version itself
+//! and the `/modes` messages, which must be there.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+use gearsfd::record::Reader;
+use gearsfd::record::equal::{Except, compare, compare_except};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn repository() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The file's recorded command line with `--out` pointing at `out`.
+fn rerun_args(file: &Path, out: &Path) -> Vec<String> {
+    let r = Reader::open(file).unwrap();
+    let line = r.metadata().unwrap().command_line.clone();
+    let mut args: Vec<String> = line.split_whitespace().skip(1).map(str::to_owned).collect();
+    let at = args.iter().position(|a| a == "--out").expect("the recorded command names --out");
+    args[at + 1] = out.to_str().unwrap().to_owned();
+    args
+}
+
+fn rerun(stem: &str, modes: usize) {
+    let file = repository().join(format!("tests/data/{stem}.mcap"));
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("baseline-{stem}.mcap"));
+    let _ = std::fs::remove_file(&out);
+    let args = rerun_args(&file, &out);
+    let o =
+        Command::new(env!("CARGO_BIN_EXE_gearsfd")).current_dir(repository()).args(&args).output().unwrap();
+    assert!(o.status.success(), "gearsfd {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    let (old, new) = (Reader::open(&file).unwrap(), Reader::open(&out).unwrap());
+    assert_eq!(old.metadata().unwrap().schema_version, "3");
+    assert_eq!(new.metadata().unwrap().schema_version, gearsfd::record::SCHEMA_VERSION);
+    assert_eq!(new.modes().unwrap().len(), modes, "{stem}: one /modes per configuration");
+    let except = Except { topics: &["/modes"], metadata: &["schema_version"] };
+    compare_except(&old, &new, &except).unwrap_or_else(|d| panic!("{stem}: the re-run differs: {d}"));
+    // the comparison is not vacuous: without the exceptions the files differ
+    assert!(compare(&old, &new).is_err());
+}
+
+#[test]
+fn the_small_study_is_reproduced() {
+    rerun("small-study", 1);
+}
+
+#[test]
+fn the_small_map_is_reproduced() {
+    rerun("small-map", 2);
+}
