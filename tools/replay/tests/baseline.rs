@@ -8,7 +8,7 @@ mod support;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use support::tools::{self, python, replay, text};
+use support::tools::{self, python, text};
 
 fn repository() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -37,14 +37,24 @@ fn golden(stem: &str) -> PathBuf {
     out
 }
 
-fn compare(a: &Path, b: &Path) -> (bool, String) {
+/// The `rerun` executable of rerun-sdk (its exit code tells the verdict; `python -m rerun_cli` exits 0
+/// even when the comparison fails).
+fn rerun_cli() -> PathBuf {
     let o = Command::new(python())
-        .args(["-m", "rerun_cli", "rrd", "compare", "--unordered"])
-        .arg(a)
-        .arg(b)
+        .args([
+            "-c",
+            "import os, rerun_cli; print(os.path.join(os.path.dirname(rerun_cli.__file__), 'rerun'))",
+        ])
         .output()
         .unwrap();
-    (o.status.success(), format!("{}{}", text(&o.stdout), text(&o.stderr)))
+    PathBuf::from(text(&o.stdout).trim())
+}
+
+/// `rerun rrd compare --unordered A B`: equal, and what it printed.
+fn compare(a: &Path, b: &Path) -> (bool, String) {
+    let o = Command::new(rerun_cli()).args(["rrd", "compare", "--unordered"]).arg(a).arg(b).output().unwrap();
+    let said = format!("{}{}", text(&o.stdout), text(&o.stderr));
+    (o.status.success() && !said.contains("Error"), said)
 }
 
 #[test]
@@ -57,8 +67,12 @@ fn replays_of_the_baseline_recordings_are_unchanged() {
     ];
     for (stem, file) in files {
         let rrd = scratch(&format!("{stem}.rrd"));
-        let input = repository().join(file);
-        let o = replay(&[input.to_str().unwrap(), "--save", rrd.to_str().unwrap(), "--quiet"]);
+        // from the repository root with the path as the baseline named it (the config document shows it)
+        let o = Command::new(env!("CARGO_BIN_EXE_gearsfd-replay"))
+            .current_dir(repository())
+            .args([file, "--save", rrd.to_str().unwrap(), "--quiet"])
+            .output()
+            .unwrap();
         assert_eq!(o.status.code(), Some(0), "{file}: {}", text(&o.stderr));
         let (equal, why) = compare(&rrd, &golden(stem));
         assert!(equal, "{file}: the replay differs from the baseline's:\n{why}");
