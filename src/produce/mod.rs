@@ -91,7 +91,7 @@ pub enum CaseOutcome {
         /// Its stroboscopic points as recorded (physical).
         section: Vec<StateRow>,
         /// The range of its recorded history (physical; empty without one).
-        history: StateRange,
+        history: Box<StateRange>,
     },
     /// The case failed (recorded as `/failure`).
     Failed(CaseError),
@@ -336,6 +336,6 @@ pub fn run_recorded_case(
         stability,
         motion,
         section: poincare,
-        history: range,
+        history: Box::new(range),
     }))
 }

@@ -52,7 +52,7 @@ pub fn twins_message(
     let failed: Vec<u32> = fwd.into_iter().chain(bwd).flatten().filter(|p| p.failed).map(|p| p.id).collect();
     let names: Vec<String> = LATERAL.iter().chain(EXTRA.iter()).map(|s| (*s).to_string()).collect();
     SweepResult {
-        damper: damper,
+        damper,
         label: damper.label().to_string(),
         speeds_rpm: plan.speeds_rpm.clone(),
         forward_case_ids: ids(Direction::Forward),

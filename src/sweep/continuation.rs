@@ -6,7 +6,10 @@
 //!
 //! Generic over a [`PointSolver`]; [`ParametrisedChain`] solves any periodically forced system with a
 //! parameter (the continuation tests run the Duffing and Mathieu oscillators through it), and the gear
-//! model's recorded points plug in through `sweep::gear`.
+//! model's recorded points plug in through `sweep::gear`. Both run each point's transient and window
+//! through the same core (`case::core`), the shooting and Floquet analysis through the same
+//! `case::stability::point_stability`, and the approach to where a family ended through the same
+//! `sweep::refine::approach_family_end`.
 
 use super::refine::FamilyShooter;
 use crate::analysis::{Integrator, Multipliers};

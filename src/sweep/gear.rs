@@ -179,7 +179,8 @@ impl PointSolver for GearChain<'_> {
                     motion: &motion,
                     stability: stability.as_deref(),
                 };
-                let point = convert::point_facts(case_id, cfg, &facts, &section, history, family_end).point();
+                let point =
+                    convert::point_facts(case_id, cfg, &facts, &section, *history, family_end).point();
                 let end = PointEnd {
                     end_state: Some(result.end_state.to_vec()),
                     family: fam.map(|f| f.orbit.seed(speed_rpm)),

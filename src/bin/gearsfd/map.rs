@@ -3,7 +3,7 @@
 use crate::case_args::{ConfigArgs, command_line};
 use crate::output::{print_json, print_text};
 use crate::progress::Progress;
-use crate::study::{DamperArg, DirectionArg, output_path, parse_grid, worker_threads};
+use crate::study::{output_path, parse_grid, worker_threads};
 use crate::{Outcome, Usage};
 use gearsfd::case::Interrupt;
 use gearsfd::config::presets;
@@ -31,10 +31,10 @@ pub struct MapArgs {
     pub rpm: Option<String>,
     /// Damper variants (default: the [study] section, sfd,none).
     #[arg(long, value_enum, value_delimiter = ',')]
-    pub dampers: Option<Vec<DamperArg>>,
+    pub dampers: Option<Vec<DamperKind>>,
     /// Sweep directions.
     #[arg(long, value_enum, value_delimiter = ',')]
-    pub directions: Option<Vec<DirectionArg>>,
+    pub directions: Option<Vec<Direction>>,
     /// Output file (default recordings/map.mcap; a numeric suffix is added when the default name is taken).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -139,7 +139,7 @@ pub fn main_map(a: MapArgs) -> anyhow::Result<Outcome> {
         t.study.lyapunov = false;
     }
     let dampers: Vec<DamperKind> = match &a.dampers {
-        Some(d) => d.iter().map(|x| DamperKind::from(*x)).collect(),
+        Some(d) => d.clone(),
         None => t.study.dampers.clone(),
     };
     let mut unique = dampers.clone();
@@ -150,7 +150,7 @@ pub fn main_map(a: MapArgs) -> anyhow::Result<Outcome> {
     }
     t.study.dampers = dampers.clone();
     if let Some(d) = &a.directions {
-        t.study.directions = d.iter().map(|x| Direction::from(*x)).collect();
+        t.study.directions = d.clone();
     }
     if !dampers.contains(&DamperKind::Sfd) {
         t.supports.damper = dampers.first().copied().unwrap_or(DamperKind::None);

@@ -14,45 +14,6 @@ use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-/// Damper variants on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum DamperArg {
-    /// The finite-element squeeze-film damper.
-    Sfd,
-    /// No film force.
-    None,
-    /// The equivalent linear viscous damper (`supports.linear_damping_n_s_m`).
-    Linear,
-}
-
-impl From<DamperArg> for DamperKind {
-    fn from(d: DamperArg) -> Self {
-        match d {
-            DamperArg::Sfd => DamperKind::Sfd,
-            DamperArg::None => DamperKind::None,
-            DamperArg::Linear => DamperKind::Linear,
-        }
-    }
-}
-
-/// Sweep directions on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum DirectionArg {
-    /// Increasing speed.
-    Forward,
-    /// Decreasing speed.
-    Backward,
-}
-
-impl From<DirectionArg> for Direction {
-    fn from(d: DirectionArg) -> Self {
-        match d {
-            DirectionArg::Forward => Direction::Forward,
-            DirectionArg::Backward => Direction::Backward,
-        }
-    }
-}
-
 /// Options shared by `study` and `sweep`.
 #[derive(Debug, clap::Args)]
 pub struct SweepArgs {
@@ -63,7 +24,7 @@ pub struct SweepArgs {
     pub rpm: Option<String>,
     /// Sweep directions.
     #[arg(long, value_enum, value_delimiter = ',')]
-    pub directions: Option<Vec<DirectionArg>>,
+    pub directions: Option<Vec<Direction>>,
     /// Output file (default recordings/study.mcap or recordings/sweep.mcap; a numeric suffix is added
     /// when the default name is taken).
     #[arg(long)]
@@ -113,7 +74,7 @@ pub struct StudyArgs {
     pub sweep: SweepArgs,
     /// Damper variants side by side (default: the [study] section, sfd,none).
     #[arg(long, value_enum, value_delimiter = ',')]
-    pub dampers: Option<Vec<DamperArg>>,
+    pub dampers: Option<Vec<DamperKind>>,
 }
 
 /// Arguments of `gearsfd sweep`.
@@ -123,7 +84,7 @@ pub struct OneSweepArgs {
     pub sweep: SweepArgs,
     /// Damper variant.
     #[arg(long, value_enum, default_value = "sfd")]
-    pub damper: DamperArg,
+    pub damper: DamperKind,
 }
 
 /// The longest history `--history-periods` may ask for.
@@ -240,7 +201,7 @@ fn run(mode: PlanKind, s: &SweepArgs, dampers: Vec<DamperKind>) -> anyhow::Resul
         t.study.dampers = dampers.clone();
     }
     if let Some(d) = &s.directions {
-        t.study.directions = d.iter().map(|x| Direction::from(*x)).collect();
+        t.study.directions = d.clone();
     }
     // the configuration that will run: the film's static check only when a chain uses the film
     if !dampers.contains(&DamperKind::Sfd) {
@@ -543,7 +504,7 @@ fn render(r: &Report<'_>) -> String {
 pub fn main_study(a: StudyArgs) -> anyhow::Result<Outcome> {
     let (t, _) = a.sweep.config.load(presets::STUDY_DEFAULT)?;
     let dampers: Vec<DamperKind> = match &a.dampers {
-        Some(d) => d.iter().map(|x| DamperKind::from(*x)).collect(),
+        Some(d) => d.clone(),
         None => t.study.dampers.clone(),
     };
     let mut unique = dampers.clone();
@@ -555,5 +516,5 @@ pub fn main_study(a: StudyArgs) -> anyhow::Result<Outcome> {
 }
 
 pub fn main_sweep(a: OneSweepArgs) -> anyhow::Result<Outcome> {
-    run(PlanKind::Sweep, &a.sweep, vec![a.damper.into()])
+    run(PlanKind::Sweep, &a.sweep, vec![a.damper])
 }

@@ -48,10 +48,7 @@ fn main() -> anyhow::Result<()> {
             DamperKind::Sfd => ("with_sfd", 1.0, DamperKind::Sfd),
             _ => ("without_sfd", 0.3, DamperKind::None),
         };
-        let dir = match chain.direction {
-            Direction::Forward => Direction::Forward,
-            Direction::Backward => Direction::Backward,
-        };
+        let dir = chain.direction;
         for (index, &id) in chain.case_ids.iter().enumerate() {
             {
                 let rpm = plan.cases[id as usize].speed_rpm;
