@@ -273,3 +273,51 @@ fn a_full_disk_keeps_the_results_and_says_what_the_file_kept() {
     assert!(err(&o).contains("No space left on device"), "{}", err(&o));
     assert!(!csv.exists(), "no partial CSV is left");
 }
+
+#[test]
+fn an_argument_that_is_not_utf8_is_recorded_lossily_instead_of_panicking() {
+    // a file name in another encoding (Latin-1 "é" = 0xE9) is a valid path on Unix
+    use std::os::unix::ffi::OsStrExt;
+    let d = dir("non-utf8");
+    let name = std::ffi::OsStr::from_bytes(b"r\xe9sultat.mcap");
+    let out = d.join(name);
+    let _ = std::fs::remove_file(&out);
+    let o = bin().args(["run", "--rpm", "8000", "--periods", "2", "--out"]).arg(&out).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", err(&o));
+    let r = Reader::open(&out).unwrap();
+    let line = &r.metadata().unwrap().command_line;
+    assert!(line.ends_with("r\u{fffd}sultat.mcap"), "{line}");
+    assert!(line.starts_with("gearsfd run --rpm 8000 --periods 2 --out "), "{line}");
+}
+
+#[test]
+fn resume_takes_no_out_and_a_configuration_is_not_a_recording_to_resume() {
+    let d = dir("resume-out");
+    let (f, g) = (d.join("f.mcap"), d.join("g.mcap"));
+    for cmd in [&["study"][..], &["map", "--vary", "sfd.clearance_m=100e-6:150e-6:2"][..]] {
+        let o = bin()
+            .args(cmd)
+            .args(["--resume", f.to_str().unwrap(), "--out", g.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{cmd:?}: {}", err(&o));
+        let want = format!(
+            "--resume {} --out {}: a resumed recording is completed in place",
+            f.display(),
+            g.display()
+        );
+        assert!(err(&o).contains(&want), "{}", err(&o));
+        assert!(!g.exists() && !partial_path(&g).exists());
+    }
+    let config = d.join("c.toml");
+    std::fs::write(&config, gearsfd::config::presets::get("default").unwrap().to_toml()).unwrap();
+    let c = config.to_str().unwrap();
+    let o = gearsfd(&["study", "--config", c, "--resume", c, "--rpm", "8000:8200:200"]);
+    assert_eq!(o.status.code(), Some(2), "{}", err(&o));
+    assert!(
+        err(&o).contains(&format!("--resume {c}: that is the configuration file; resume the recording")),
+        "{}",
+        err(&o)
+    );
+    assert!(std::fs::read_to_string(&config).unwrap().contains("[study]"), "the configuration is untouched");
+}

@@ -100,5 +100,12 @@ impl CaseArgs {
 /// The command line of the run for the recording: the program by its name, not its install path
 /// (recordings travel between machines).
 pub fn command_line() -> String {
-    std::iter::once("gearsfd".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ")
+    std::iter::once("gearsfd".to_string()).chain(arguments()).collect::<Vec<_>>().join(" ")
+}
+
+/// The arguments after the program name, each rendered lossily (an argument that is not UTF-8, e.g. a
+/// file name in another encoding, is recorded with U+FFFD in place of its invalid bytes; the run itself
+/// uses the exact bytes).
+pub fn arguments() -> impl Iterator<Item = String> {
+    std::env::args_os().skip(1).map(|a| a.to_string_lossy().into_owned())
 }

@@ -88,7 +88,7 @@ fn rerun_args() -> Vec<String> {
     let with_value = ["--shard", "--out", "--threads", "--resume"];
     let flags = ["--force", "--quiet", "--json"];
     let mut out = Vec::new();
-    let mut args = std::env::args().skip(1).skip_while(|a| a != "map").skip(1);
+    let mut args = crate::case_args::arguments().skip_while(|a| a != "map").skip(1);
     while let Some(a) = args.next() {
         if with_value.contains(&a.as_str()) {
             args.next();

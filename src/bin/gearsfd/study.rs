@@ -158,19 +158,32 @@ pub fn output_path(
     config: Option<&std::path::Path>,
     default: &std::path::Path,
 ) -> Result<PathBuf, Usage> {
-    let out = match resume {
-        Some(r) => r.to_path_buf(),
-        None => gearsfd::produce::Recording::choose_path(out, default),
+    let out = match (resume, out) {
+        // a resumed recording is finished where it is; an --out elsewhere would be ignored
+        (Some(r), Some(o)) if r != o && partial_of(r) != o => {
+            return Err(Usage(format!(
+                "--resume {} --out {}: a resumed recording is completed in place; drop --out (or give the same file)",
+                r.display(),
+                o.display()
+            )));
+        }
+        (Some(r), _) => r.to_path_buf(),
+        (None, out) => gearsfd::produce::Recording::choose_path(out, default),
     };
     if let Some(config) = config
         && (out.canonicalize().ok() == config.canonicalize().ok() && out.exists() || out == config)
     {
-        return Err(Usage(format!(
-            "--out {}: that is the configuration file; choose another output",
-            out.display()
-        )));
+        let (flag, advice) = match resume {
+            Some(_) => ("--resume", "resume the recording, not the configuration file"),
+            None => ("--out", "choose another output"),
+        };
+        return Err(Usage(format!("{flag} {}: that is the configuration file; {advice}", out.display())));
     }
     Ok(out)
+}
+
+fn partial_of(p: &std::path::Path) -> PathBuf {
+    gearsfd::record::partial_path(p)
 }
 
 /// `--threads`, default the available parallelism; 1…1024.
