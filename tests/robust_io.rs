@@ -133,13 +133,53 @@ fn a_second_writer_to_the_same_file_is_refused_while_the_first_runs() {
 
 #[test]
 fn ctrl_c_during_the_stability_analysis_stops_promptly_and_the_file_says_interrupted() {
-    let d = dir("sigint");
+    interrupted_by("INT");
+}
+
+#[test]
+fn sigterm_and_sighup_end_a_run_as_ctrl_c_does() {
+    // Slurm's scancel and time limits send SIGTERM; a closed terminal SIGHUP
+    interrupted_by("TERM");
+    interrupted_by("HUP");
+}
+
+#[test]
+fn a_study_ended_by_sigterm_is_interrupted_and_resumes() {
+    let d = dir("sigterm-study");
+    let out = d.join("s.mcap");
+    let args = ["study", "--preset", "default", "--rpm", "2000:20000:1000", "--threads", "1", "--quiet"];
+    let child =
+        bin().args(args).args(["--out", out.to_str().unwrap()]).stderr(Stdio::piped()).spawn().unwrap();
+    wait_for(&partial_path(&out), |r| r.topic_counts().get("/summary").copied().unwrap_or(0) >= 2);
+    assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", err(&o));
+    let r = Reader::open(&out).unwrap();
+    assert_eq!(r.end_status(), Some(EndStatus::Interrupted));
+    let done = r.topic_counts()["/summary"];
+    assert!(done < 76, "{done} of 76 points before SIGTERM");
+    let o = bin().args(args).args(["--resume", out.to_str().unwrap(), "--json"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", err(&o));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(report["reused"], done);
+    assert_eq!(Reader::open(&out).unwrap().end_status(), Some(EndStatus::Complete));
+    std::fs::remove_dir_all(&d).ok();
+}
+
+fn interrupted_by(signal: &str) {
+    let d = dir(&format!("sig{signal}"));
     let out = d.join("r.mcap");
     let child = long_run(&out);
     // the window is written (its /poincare set closes it); the stability analysis is running
     wait_for(&partial_path(&out), |r| r.topic_counts().get("/poincare").copied() == Some(1));
     let t = std::time::Instant::now();
-    assert!(Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
+    assert!(
+        Command::new("kill")
+            .args([&format!("-{signal}"), &child.id().to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
     let o = child.wait_with_output().unwrap();
     let stopped_in = t.elapsed();
     assert_eq!(o.status.code(), Some(130), "{}", err(&o));

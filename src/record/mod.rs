@@ -293,7 +293,8 @@ fn with_causes(e: &dyn std::error::Error) -> String {
     text
 }
 
-/// Install a Ctrl-C (SIGINT) handler that sets the returned flag. The producer checks the flag
+/// Install a handler of Ctrl-C (SIGINT), SIGTERM (what Slurm's `scancel` and time limits send) and SIGHUP
+/// (a closed terminal) that sets the returned flag: all three end a run alike. The producer checks the flag
 /// between cases or blocks, stops computing, and calls [`Writer::finish`]; a writer given the flag
 /// with [`Writer::with_interrupt`] then records the end status `interrupted`. Can be installed
 /// once per process.
