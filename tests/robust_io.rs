@@ -361,3 +361,37 @@ fn resume_takes_no_out_and_a_configuration_is_not_a_recording_to_resume() {
     );
     assert!(std::fs::read_to_string(&config).unwrap().contains("[study]"), "the configuration is untouched");
 }
+
+#[test]
+fn a_one_damper_study_says_study_and_counts_in_the_singular() {
+    let d = dir("singular");
+    let out = d.join("one.mcap");
+    let _ = std::fs::remove_file(&out);
+    let o = gearsfd(&[
+        "study",
+        "--preset",
+        "default",
+        "--rpm",
+        "8000:8000:200",
+        "--dampers",
+        "none",
+        "--directions",
+        "forward",
+        "--threads",
+        "1",
+        "--no-lyapunov",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", err(&o));
+    let first = String::from_utf8_lossy(&o.stdout).lines().next().unwrap_or_default().to_owned();
+    assert!(
+        first.starts_with(
+            "gearsfd study — preset default, 1 speed 8000…8000 rpm step 200: 1 point (0 failed) in "
+        ),
+        "{first}"
+    );
+    assert!(first.ends_with(" s on 1 thread"), "{first}");
+    assert!(err(&o).contains("gearsfd: 1 point (1 computed, 0 reused, 0 failed) in "), "{}", err(&o));
+    assert!(err(&o).contains(" on 1 worker thread; writer busy "), "{}", err(&o));
+}

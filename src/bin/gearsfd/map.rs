@@ -3,7 +3,7 @@
 use crate::case_args::{ConfigArgs, command_line};
 use crate::output::{print_json, print_text};
 use crate::progress::Progress;
-use crate::study::{output_path, parse_grid, worker_threads};
+use crate::study::{counted, output_path, parse_grid, worker_threads};
 use crate::{Outcome, Usage};
 use gearsfd::case::Interrupt;
 use gearsfd::config::presets;
@@ -217,13 +217,13 @@ pub fn main_map(a: MapArgs) -> anyhow::Result<Outcome> {
     };
     if !a.quiet {
         eprintln!(
-            "gearsfd: {} points ({} computed, {} reused, {} failed) of {} chains in {wall_s:.1} s on {} worker threads ({:.2} points/s per thread)",
-            report.points,
+            "gearsfd: {} ({} computed, {} reused, {} failed) of {} in {wall_s:.1} s on {} ({:.2} points/s per thread)",
+            counted(report.points, "point"),
             r.computed,
             r.reused,
             r.failed,
-            r.chains,
-            r.threads_used,
+            counted(r.chains, "chain"),
+            counted(r.threads_used, "worker thread"),
             report.points_per_s_per_thread
         );
     }
@@ -291,19 +291,21 @@ fn render(r: &Report<'_>) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "gearsfd map — preset {}, {} = {} values, {} speeds {:.0}…{:.0} rpm step {:.0}{}: {} points ({} failed) in {:.1} s on {} threads",
+        "gearsfd map — preset {}, {} = {}, {} {:.0}…{:.0} rpm step {:.0}{}: {} ({} failed) in {:.1} s on {}",
         r.preset.unwrap_or("(configuration file)"),
         r.key,
-        r.values.len(),
-        r.speeds,
+        counted(r.values.len(), "value"),
+        counted(r.speeds, "speed"),
         r.speeds_rpm[0],
         r.speeds_rpm[1],
         r.speeds_rpm[2],
-        r.shard.as_ref().map_or_else(String::new, |s| format!(", shard {s} ({} chains)", r.chains)),
-        r.points,
+        r.shard
+            .as_ref()
+            .map_or_else(String::new, |s| format!(", shard {s} ({})", counted(r.chains, "chain"))),
+        counted(r.points, "point"),
         r.failed,
         r.wall_s,
-        r.threads_used
+        counted(r.threads_used, "thread")
     );
     let status = if r.interrupted { "interrupted" } else { "complete" };
     let _ = writeln!(out, "recording: {} ({} bytes, {status})", r.recording.path, r.recording.bytes);

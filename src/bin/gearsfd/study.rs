@@ -123,6 +123,9 @@ pub fn parse_grid(text: &str) -> Result<(f64, f64, f64), Usage> {
 
 #[derive(Serialize)]
 struct Report<'a> {
+    /// The subcommand that ran (`study` or `sweep`), for the printed header.
+    #[serde(skip)]
+    command: &'static str,
     preset: Option<&'a str>,
     speeds_rpm: [f64; 3],
     speeds: usize,
@@ -277,6 +280,7 @@ fn run(mode: PlanKind, s: &SweepArgs, dampers: Vec<DamperKind>) -> anyhow::Resul
     let report = Report {
         preset: preset.as_deref(),
         speeds_rpm: [w.speed_min_rpm, w.speed_max_rpm, w.speed_step_rpm],
+        command: if mode == PlanKind::Sweep { "sweep" } else { "study" },
         speeds: plan.speeds_rpm.len(),
         points: r.reused + r.computed,
         computed: r.computed,
@@ -292,8 +296,13 @@ fn run(mode: PlanKind, s: &SweepArgs, dampers: Vec<DamperKind>) -> anyhow::Resul
     };
     if !s.quiet {
         eprintln!(
-            "gearsfd: {} points ({} computed, {} reused, {} failed) in {wall_s:.1} s on {} worker threads; writer busy {:.2} s",
-            report.points, r.computed, r.reused, r.failed, r.threads_used, r.recording.writer_busy_s
+            "gearsfd: {} ({} computed, {} reused, {} failed) in {wall_s:.1} s on {}; writer busy {:.2} s",
+            counted(report.points, "point"),
+            r.computed,
+            r.reused,
+            r.failed,
+            counted(r.threads_used, "worker thread"),
+            r.recording.writer_busy_s
         );
     }
     if s.json {
@@ -454,21 +463,26 @@ fn cells(s: &SweepResult) -> Vec<(String, Vec<String>)> {
     rows
 }
 
+/// `1 speed`, `2 speeds`.
+pub fn counted(n: usize, noun: &str) -> String {
+    if n == 1 { format!("1 {noun}") } else { format!("{n} {noun}s") }
+}
+
 fn render(r: &Report<'_>) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "gearsfd {} — preset {}, {} speeds {:.0}…{:.0} rpm step {:.0}: {} points ({} failed) in {:.1} s on {} threads",
-        if r.dampers.len() > 1 { "study" } else { "sweep" },
+        "gearsfd {} — preset {}, {} {:.0}…{:.0} rpm step {:.0}: {} ({} failed) in {:.1} s on {}",
+        r.command,
         r.preset.unwrap_or("(configuration file)"),
-        r.speeds,
+        counted(r.speeds, "speed"),
         r.speeds_rpm[0],
         r.speeds_rpm[1],
         r.speeds_rpm[2],
-        r.points,
+        counted(r.points, "point"),
         r.failed,
         r.wall_s,
-        r.threads_used
+        counted(r.threads_used, "thread")
     );
     let status = if r.interrupted { "interrupted" } else { "complete" };
     let _ = writeln!(out, "recording: {} ({} bytes, {status})\n", r.recording.path, r.recording.bytes);
