@@ -395,3 +395,25 @@ fn a_one_damper_study_says_study_and_counts_in_the_singular() {
     assert!(err(&o).contains("gearsfd: 1 point (1 computed, 0 reused, 0 failed) in "), "{}", err(&o));
     assert!(err(&o).contains(" on 1 worker thread; writer busy "), "{}", err(&o));
 }
+
+#[test]
+fn a_damper_or_direction_given_twice_is_a_usage_error_naming_the_flag() {
+    let d = dir("twice");
+    let out = d.join("never.mcap");
+    let o = out.to_str().unwrap();
+    for (cmd, flag, list, what) in [
+        ("study", "--dampers", "sfd,none,sfd", "--dampers: each damper at most once"),
+        ("study", "--directions", "forward,forward", "--directions: each direction at most once"),
+        ("map", "--dampers", "none,none", "--dampers: each damper at most once"),
+        ("map", "--directions", "backward,forward,backward", "--directions: each direction at most once"),
+    ] {
+        let mut args = vec![cmd, flag, list, "--out", o, "--rpm", "8000:8200:200"];
+        if cmd == "map" {
+            args.extend(["--vary", "sfd.clearance_m=100e-6:150e-6:2"]);
+        }
+        let r = gearsfd(&args);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {}", err(&r));
+        assert!(err(&r).contains(what), "{args:?}: {}", err(&r));
+        assert!(!out.exists() && !partial_path(&out).exists(), "nothing is written");
+    }
+}

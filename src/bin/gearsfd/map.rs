@@ -3,7 +3,7 @@
 use crate::case_args::{ConfigArgs, command_line};
 use crate::output::{print_json, print_text};
 use crate::progress::Progress;
-use crate::study::{counted, output_path, parse_grid, worker_threads};
+use crate::study::{at_most_once, counted, output_path, parse_grid, worker_threads};
 use crate::{Outcome, Usage};
 use gearsfd::case::Interrupt;
 use gearsfd::config::presets;
@@ -142,14 +142,10 @@ pub fn main_map(a: MapArgs) -> anyhow::Result<Outcome> {
         Some(d) => d.clone(),
         None => t.study.dampers.clone(),
     };
-    let mut unique = dampers.clone();
-    unique.sort_by_key(|d| *d as u8);
-    unique.dedup();
-    if unique.len() != dampers.len() {
-        return Err(Usage("--dampers: each damper at most once".into()).into());
-    }
+    at_most_once("--dampers", "damper", &dampers)?;
     t.study.dampers = dampers.clone();
     if let Some(d) = &a.directions {
+        at_most_once("--directions", "direction", d)?;
         t.study.directions = d.clone();
     }
     if !dampers.contains(&DamperKind::Sfd) {

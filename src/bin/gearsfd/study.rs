@@ -217,6 +217,7 @@ fn run(mode: PlanKind, s: &SweepArgs, dampers: Vec<DamperKind>) -> anyhow::Resul
         t.study.dampers = dampers.clone();
     }
     if let Some(d) = &s.directions {
+        at_most_once("--directions", "direction", d)?;
         t.study.directions = d.clone();
     }
     // the configuration that will run: the film's static check only when a chain uses the film
@@ -463,6 +464,14 @@ fn cells(s: &SweepResult) -> Vec<(String, Vec<String>)> {
     rows
 }
 
+/// A list flag whose entries must be distinct (`--dampers none,none` is a usage error naming the flag).
+pub fn at_most_once<T: Ord + Copy>(flag: &str, what: &str, list: &[T]) -> Result<(), Usage> {
+    let mut unique = list.to_vec();
+    unique.sort();
+    unique.dedup();
+    if unique.len() == list.len() { Ok(()) } else { Err(Usage(format!("{flag}: each {what} at most once"))) }
+}
+
 /// `1 speed`, `2 speeds`.
 pub fn counted(n: usize, noun: &str) -> String {
     if n == 1 { format!("1 {noun}") } else { format!("{n} {noun}s") }
@@ -534,11 +543,7 @@ pub fn main_study(a: StudyArgs) -> anyhow::Result<Outcome> {
         Some(d) => d.clone(),
         None => t.study.dampers.clone(),
     };
-    let mut unique = dampers.clone();
-    unique.dedup();
-    if unique.len() != dampers.len() {
-        return Err(Usage("--dampers: each damper at most once".into()).into());
-    }
+    at_most_once("--dampers", "damper", &dampers)?;
     run(PlanKind::Study, &a.sweep, dampers)
 }
 
