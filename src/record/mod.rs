@@ -53,7 +53,7 @@ pub use messages::{
 pub use reader::{RawMessage, Reader, StateHistory};
 pub use stream::{RecordingStream, ScanStop, StreamReport, TailCheck};
 pub use thread::{AnyMessage, WriterThread};
-pub use writer::{WriteSummary, Writer, WriterOptions, free_default_path, partial_path};
+pub use writer::{WriteSummary, Writer, WriterOptions, free_default_path, missing_recording, partial_path};
 
 /// Version of the message schemas in `schemas/`, stored in the `gearsfd` metadata record.
 /// Bump it on any incompatible schema change.

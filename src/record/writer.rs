@@ -61,6 +61,21 @@ pub fn partial_path(path: &Path) -> PathBuf {
     PathBuf::from(name)
 }
 
+/// What a reader says of a recording path that does not exist: `no such file`, or, when the recording's
+/// `.partial` exists, that the recording is unfinished and which file to read instead.
+pub fn missing_recording(path: &Path) -> String {
+    let partial = partial_path(path);
+    if partial.is_file() {
+        format!(
+            "no such file, but {} exists: the recording is unfinished (its producer is still writing it, \
+             or was killed or failed); give that file to read what it holds",
+            partial.display()
+        )
+    } else {
+        "no such file".to_owned()
+    }
+}
+
 /// A default output name that is free: `base` itself if neither it nor its `.partial` exists, else
 /// `stem-2.ext`, `stem-3.ext`, …
 pub fn free_default_path(base: &Path) -> PathBuf {

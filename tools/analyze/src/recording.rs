@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use gearsfd::record::{EndStatus, RecordError, RecordingStream, ScanStop, StreamReport, partial_path};
+use gearsfd::record::{EndStatus, RecordError, RecordingStream, ScanStop, StreamReport};
 
 /// Set by the Ctrl-C handler of the binary; long loops poll it and stop with [`AnalyzeError::Interrupted`].
 pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
@@ -76,12 +76,7 @@ impl AnalyzeError {
 pub fn input_error(path: &Path, e: RecordError) -> AnalyzeError {
     let problem = match e {
         RecordError::Io { source, .. } => match source.kind() {
-            std::io::ErrorKind::NotFound if partial_path(path).is_file() => format!(
-                "no such file, but {} exists: the recording is unfinished (its producer is still writing it, \
-                 or was killed or failed); give that file to read what it holds",
-                partial_path(path).display()
-            ),
-            std::io::ErrorKind::NotFound => "no such file".to_owned(),
+            std::io::ErrorKind::NotFound => gearsfd::record::missing_recording(path),
             std::io::ErrorKind::IsADirectory => "is a directory, not a recording".to_owned(),
             std::io::ErrorKind::PermissionDenied => "permission denied".to_owned(),
             _ => format!("cannot read: {source}"),

@@ -116,7 +116,9 @@ fn main() -> ExitCode {
 fn open(path: &Path) -> Result<Reader, Failure> {
     let shown = path.display();
     let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::NotFound => anyhow::anyhow!("{shown}: no such file"),
+        std::io::ErrorKind::NotFound => {
+            anyhow::anyhow!("{shown}: {}", gearsfd::record::missing_recording(path))
+        }
         _ => anyhow::anyhow!("{shown}: cannot read: {e}"),
     })?;
     if meta.is_dir() {

@@ -30,6 +30,27 @@ fn missing_file() {
 }
 
 #[test]
+fn a_missing_file_whose_partial_exists_is_named() {
+    // `replay lone.mcap` while only `lone.mcap.partial` exists names the unfinished recording
+    let p = tmp("lone.mcap");
+    let partial = gearsfd::record::partial_path(&p);
+    std::fs::copy(support::reference(), &partial).unwrap();
+    let out = replay(&[s(&p), "--save", s(&tmp("lone.rrd"))]);
+    std::fs::remove_file(&partial).unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(
+        text(&out.stderr),
+        format!(
+            "gearsfd-replay: {}: no such file, but {} exists: the recording is unfinished (its producer is still \
+             writing it, or was killed or failed); give that file to read what it holds\n",
+            p.display(),
+            partial.display()
+        )
+    );
+    assert!(!tmp("lone.rrd").exists());
+}
+
+#[test]
 fn directory() {
     let p = tmp("a-directory.mcap");
     std::fs::create_dir_all(&p).unwrap();
