@@ -148,8 +148,13 @@ fn a_study_ended_by_sigterm_is_interrupted_and_resumes() {
     let d = dir("sigterm-study");
     let out = d.join("s.mcap");
     let args = ["study", "--preset", "default", "--rpm", "2000:20000:1000", "--threads", "1", "--quiet"];
-    let child =
-        bin().args(args).args(["--out", out.to_str().unwrap()]).stderr(Stdio::piped()).spawn().unwrap();
+    let child = bin()
+        .args(args)
+        .args(["--out", out.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
     wait_for(&partial_path(&out), |r| r.topic_counts().get("/summary").copied().unwrap_or(0) >= 2);
     assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
     let o = child.wait_with_output().unwrap();
