@@ -52,17 +52,6 @@ impl MotionClass {
             other => other.recorded_name(),
         }
     }
-
-    /// The class of either name.
-    pub fn parse(name: &str) -> Option<Self> {
-        match name {
-            "periodic" => Some(Self::Periodic),
-            "quasi_periodic" => Some(Self::QuasiPeriodic),
-            "chaotic" => Some(Self::Chaotic),
-            "unclassified" | "unresolved" => Some(Self::Unresolved),
-            _ => None,
-        }
-    }
 }
 
 /// `#[serde(with = "crate::vocab::verdict")]`: a [`MotionClass`] rendered with its printed name

@@ -382,13 +382,6 @@ fn class_name(c: MotionClass, n: Option<u32>) -> String {
     }
 }
 
-fn dir(d: Direction) -> &'static str {
-    match d {
-        Direction::Forward => "fwd",
-        Direction::Backward => "bwd",
-    }
-}
-
 fn cells(s: &SweepResult) -> Vec<(String, Vec<String>)> {
     let mut rows = Vec::new();
     for d in [Direction::Forward, Direction::Backward] {
@@ -398,7 +391,7 @@ fn cells(s: &SweepResult) -> Vec<(String, Vec<String>)> {
             .filter(|r| r.direction == d)
             .map(|r| format!("{} {:.0}–{:.0}", class_name(r.class, r.period_n), r.lo_rpm, r.hi_rpm))
             .collect();
-        rows.push((format!("motion ({})", dir(d)), lines));
+        rows.push((format!("motion ({})", d.short()), lines));
     }
     let or_none = |v: Vec<String>| if v.is_empty() { vec!["none".to_string()] } else { v };
     rows.push((
@@ -406,7 +399,7 @@ fn cells(s: &SweepResult) -> Vec<(String, Vec<String>)> {
         or_none(
             s.chaotic_ranges
                 .iter()
-                .map(|r| format!("{} {:.0}–{:.0}", dir(r.direction), r.lo_rpm, r.hi_rpm))
+                .map(|r| format!("{} {:.0}–{:.0}", r.direction.short(), r.lo_rpm, r.hi_rpm))
                 .collect(),
         ),
     ));
@@ -433,7 +426,7 @@ fn cells(s: &SweepResult) -> Vec<(String, Vec<String>)> {
                     || format!("{:.0}–{:.0}", e.speed_lo_rpm, e.speed_hi_rpm),
                     |r| format!("{r:.1}"),
                 );
-                format!("{} {at} {:?}", dir(e.direction), e.change).to_lowercase()
+                format!("{} {at} {:?}", e.direction.short(), e.change).to_lowercase()
             })
             .collect();
         rows.push((format!("{name} events"), or_none(v)));
@@ -443,7 +436,9 @@ fn cells(s: &SweepResult) -> Vec<(String, Vec<String>)> {
         or_none(
             s.jumps
                 .iter()
-                .map(|j| format!("{} {:.0}→{:.0} {}", dir(j.direction), j.from_rpm, j.to_rpm, j.coordinate))
+                .map(|j| {
+                    format!("{} {:.0}→{:.0} {}", j.direction.short(), j.from_rpm, j.to_rpm, j.coordinate)
+                })
                 .collect(),
         ),
     ));
@@ -454,7 +449,7 @@ fn cells(s: &SweepResult) -> Vec<(String, Vec<String>)> {
             .filter(|m| m.quantity == q)
             .map(|m| {
                 let unit = if q.starts_with("support") { "N" } else { "µm" };
-                format!("{} {:.3} {unit} at {:.0}", dir(m.direction), m.value, m.speed_rpm)
+                format!("{} {:.3} {unit} at {:.0}", m.direction.short(), m.value, m.speed_rpm)
             })
             .collect();
         let label = if q.starts_with("support") { format!("max |F| {q}") } else { format!("max PPV {q}") };

@@ -340,13 +340,6 @@ pub fn class_label(c: MotionClass, n: Option<u32>) -> String {
     }
 }
 
-fn dir(d: Direction) -> &'static str {
-    match d {
-        Direction::Forward => "fwd",
-        Direction::Backward => "bwd",
-    }
-}
-
 fn word<T: Serialize>(v: T) -> String {
     serde_json::to_value(v).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default()
 }
@@ -375,7 +368,7 @@ pub fn render_text(c: &SweepCheck) -> String {
             .map(|r| format!("{} {} rpm", class_label(r.class, r.period_n), span(r.lo_rpm, r.hi_rpm)))
             .collect();
         if !r.is_empty() {
-            let _ = writeln!(o, "  motion {}   {}", dir(d), r.join("; "));
+            let _ = writeln!(o, "  motion {}   {}", d.short(), r.join("; "));
         }
     }
     let or_none = |v: Vec<String>| if v.is_empty() { "none".to_owned() } else { v.join("; ") };
@@ -385,7 +378,7 @@ pub fn render_text(c: &SweepCheck) -> String {
         or_none(
             s.chaotic_ranges
                 .iter()
-                .map(|r| format!("{} {} rpm", dir(r.direction), span(r.lo_rpm, r.hi_rpm)))
+                .map(|r| format!("{} {} rpm", r.direction.short(), span(r.lo_rpm, r.hi_rpm)))
                 .collect()
         )
     );
@@ -419,7 +412,7 @@ pub fn render_text(c: &SweepCheck) -> String {
         let _ = writeln!(
             o,
             "  event        {} {} {} rpm: {} of stability ({}), critical μ = {:.4}{:+.4}i (|μ| = {:.4}){refined}",
-            dir(e.direction),
+            e.direction.short(),
             word(e.bifurcation),
             span(e.speed_lo_rpm, e.speed_hi_rpm),
             word(e.change),
@@ -436,7 +429,7 @@ pub fn render_text(c: &SweepCheck) -> String {
         let _ = writeln!(
             o,
             "  jump         {} {}→{} rpm {}: {:.3} → {:.3} µm",
-            dir(j.direction),
+            j.direction.short(),
             j.from_rpm,
             j.to_rpm,
             j.coordinate,
@@ -448,7 +441,7 @@ pub fn render_text(c: &SweepCheck) -> String {
     let mut maxima: Vec<(&str, Vec<String>)> = Vec::new();
     for m in &s.maxima {
         let unit = if m.quantity.ends_with("_m") { "µm" } else { "N" };
-        let entry = format!("{} {:.4} {unit} at {} rpm", dir(m.direction), m.value, m.speed_rpm);
+        let entry = format!("{} {:.4} {unit} at {} rpm", m.direction.short(), m.value, m.speed_rpm);
         match maxima.iter_mut().find(|(q, _)| *q == m.quantity) {
             Some((_, v)) => v.push(entry),
             None => maxima.push((m.quantity.as_str(), vec![entry])),
