@@ -176,3 +176,46 @@ fn stability_prints_motion_lyapunov_and_floquet() {
         "gearsfd: error: --exponents = 17: must be in 1…16"
     );
 }
+
+/// A negative value to an integer flag gets the flag's range error (exit 2), not clap's "unexpected
+/// argument '-1'" (issue "Robustness, third round", item 13).
+#[test]
+fn a_negative_integer_flag_gets_its_range_error() {
+    for (args, message) in [
+        (
+            &["run", "--rpm", "6000", "--periods", "-1"][..],
+            "gearsfd: error: --periods = -1: must be an integer in [1, 100000]",
+        ),
+        (
+            &["stability", "--rpm", "6000", "--exponents", "-3"],
+            "gearsfd: error: --exponents = -3: must be in 1…16",
+        ),
+        (
+            &["stability", "--rpm", "6000", "--lyapunov-periods", "-5"],
+            "gearsfd: error: --lyapunov-periods = -5: must be an integer in [1, 1000000]",
+        ),
+        (
+            &["stability", "--rpm", "6000", "--max-period", "-1"],
+            "gearsfd: error: --max-period = -1: must be in 1…16",
+        ),
+        (&["study", "--threads", "-1"], "gearsfd: error: --threads = -1: must be in 1…1024"),
+        (
+            &["map", "--vary", "sfd.clearance_m=1e-4:2e-4:2", "--threads", "-2"],
+            "gearsfd: error: --threads = -2: must be in 1…1024",
+        ),
+        (
+            &["study", "--history-periods", "-4"],
+            "gearsfd: error: --history-periods = -4: must be in 1…100000",
+        ),
+    ] {
+        let o = gearsfd(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert_eq!(String::from_utf8_lossy(&o.stderr).trim(), message, "{args:?}");
+    }
+    let o = gearsfd(&["modes", "--orders", "-1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr)
+            .contains("invalid value '-1' for '--orders <ORDERS>': -1 is not in 1..=20")
+    );
+}

@@ -121,8 +121,7 @@ fn a_second_writer_to_the_same_file_is_refused_while_the_first_runs() {
     let second = gearsfd(&["run", "--rpm", "6000", "--periods", "2", "--out", out.to_str().unwrap()]);
     assert_eq!(second.status.code(), Some(1));
     assert!(
-        err(&second).contains("r.mcap.partial: an unfinished recording (.partial) exists")
-            && err(&second).contains("another gearsfd may be writing it"),
+        err(&second).contains(&format!("r.mcap.partial: process {} is writing this recording", first.id())),
         "{}",
         err(&second)
     );
@@ -255,7 +254,7 @@ fn a_closed_stdout_pipe_exits_0_and_a_full_device_is_an_error() {
     let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
     let o = bin().args(["params"]).stdout(full).output().unwrap();
     assert_eq!(o.status.code(), Some(1));
-    assert_eq!(err(&o).trim(), "gearsfd: error: No space left on device (os error 28)");
+    assert_eq!(err(&o).trim(), "gearsfd: error: writing stdout: No space left on device (os error 28)");
 }
 
 /// A tmpfs of `kib` KiB (root only; the CI runs as root).

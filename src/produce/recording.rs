@@ -91,6 +91,22 @@ impl Recording {
         })
     }
 
+    /// A resumed recording: written at `partial` (refused if it exists), renamed over `path` at finish.
+    pub fn start_beside(
+        path: &Path,
+        partial: &Path,
+        run: &RunInfo,
+        interrupt: &Interrupt,
+    ) -> Result<Self, RecordError> {
+        let options = WriterOptions::default().groups_only();
+        let writer = Writer::create_beside(path, partial, run, options)?.with_interrupt(interrupt.flag());
+        Ok(Self {
+            thread: WriterThread::spawn(writer, 8)?,
+            path: path.to_path_buf(),
+            interrupt: interrupt.clone(),
+        })
+    }
+
     /// The recording of `gearsfd run`: one case at `speed_rpm` (plan kind `run`), its metadata written,
     /// and the configuration's `/modes` as its first sweep-level message.
     pub fn start_run(
@@ -134,6 +150,12 @@ impl Recording {
     /// Hand over one group of messages (written contiguously, closing a chunk).
     pub fn emit(&self, group: Vec<AnyMessage>) -> Result<(), WriterStopped> {
         self.thread.send_group(group)
+    }
+
+    /// Abandon the recording: what was handed over is written, then the file is deleted, never renamed
+    /// into place (a failed resume).
+    pub fn discard(self) -> Result<(), ThreadError> {
+        self.thread.discard()
     }
 
     /// Finish the file and rename it into place.

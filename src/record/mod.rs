@@ -39,6 +39,7 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 pub mod equal;
+pub mod target;
 pub mod thread;
 
 pub use messages::{
@@ -53,7 +54,10 @@ pub use messages::{
 pub use reader::{RawMessage, Reader, StateHistory};
 pub use stream::{RecordingStream, ScanStop, StreamReport, TailCheck};
 pub use thread::{AnyMessage, WriterThread};
-pub use writer::{WriteSummary, Writer, WriterOptions, free_default_path, missing_recording, partial_path};
+pub use writer::{
+    WriteSummary, Writer, WriterOptions, free_default_path, missing_recording, partial_path, recording_path,
+    resume_partial_path,
+};
 
 /// Version of the message schemas in `schemas/`, stored in the `gearsfd` metadata record.
 /// Bump it on any incompatible schema change.
@@ -256,13 +260,37 @@ pub enum RecordError {
         "{}: {} exists; pass --force to replace it{}",
         path.display(),
         if *partial { "an unfinished recording (.partial)" } else { "the file" },
-        if *partial { ", or --resume to continue it (study); another gearsfd may be writing it" } else { "" }
+        if *partial { ", or --resume to continue it (study or map)" } else { "" }
     )]
     Exists {
         /// The existing file.
         path: PathBuf,
         /// It is the `.partial` of an open or killed recording.
         partial: bool,
+    },
+    /// The output path names something that is not a regular file; nothing replaces it.
+    #[error(
+        "{}: is {what}, not a regular file; gearsfd writes its outputs only to new or regular files and never \
+         replaces anything else, --force or not (choose another output path)",
+        path.display()
+    )]
+    NotRegular {
+        /// The path.
+        path: PathBuf,
+        /// What it is ("a directory", "a character device", …).
+        what: &'static str,
+    },
+    /// A recording's `.partial` is locked by the process writing it.
+    #[error(
+        "{}: process {pid} is writing this recording (it holds the file's lock); wait for it to finish, or \
+         stop it (Ctrl-C or kill -TERM {pid} leaves an interrupted file that --resume continues)",
+        path.display()
+    )]
+    Locked {
+        /// The `.partial` file.
+        path: PathBuf,
+        /// The holder's process id (0 if it left between the two looks).
+        pid: i32,
     },
     /// A copied message names a topic this build does not write.
     #[error("unknown topic {topic:?}")]
@@ -281,14 +309,20 @@ pub enum RecordError {
 /// An error with its chain of causes ("a: b: c"), for library errors whose message alone is generic
 /// (e.g. the MCAP writer's "I/O error from writing" around "No space left on device").
 fn with_causes(e: &dyn std::error::Error) -> String {
-    let mut text = e.to_string();
-    let mut cause = e.source();
-    while let Some(c) = cause {
-        let more = c.to_string();
-        if !text.contains(&more) {
-            text = format!("{text}: {more}");
+    chain_text(std::iter::successors(Some(e), |c| c.source()).map(ToString::to_string))
+}
+
+/// The messages of an error chain joined by ": ", each cause once: a cause whose text the message
+/// already holds (`{path}: {source}` errors repeat their source) is not printed again. What every
+/// gearsfd binary prints after `error: `.
+pub fn chain_text(messages: impl IntoIterator<Item = String>) -> String {
+    let mut text = String::new();
+    for m in messages {
+        if text.is_empty() {
+            text = m;
+        } else if !text.contains(&m) {
+            text = format!("{text}: {m}");
         }
-        cause = c.source();
     }
     text
 }

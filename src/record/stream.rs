@@ -34,6 +34,20 @@ use super::{
 /// Longest record the stream accepts (1 GiB plus a chunk header); the gearsfd writer's are ≈ 1 MiB.
 const MAX_RECORD_BYTES: u64 = MAX_CHUNK_UNCOMPRESSED_BYTES + 4096;
 
+/// The length a chunk record carries while it is being written: the MCAP writer puts u64::MAX there and
+/// patches it when the chunk closes (mcap 0.26, `write_placeholder_header`; MCAP spec, "Chunk"). A record
+/// with exactly this length is a chunk cut by a stopped producer — truncation, in every reader and in
+/// `tools/python/gearsfd_mcap.py` alike; any other length above [`MAX_RECORD_BYTES`] is damage.
+pub const LENGTH_PLACEHOLDER: u64 = u64::MAX;
+
+/// What a record with the length placeholder is.
+fn placeholder_what(offset: u64) -> String {
+    format!(
+        "the record at offset {offset} is a chunk still being written when the producer stopped (length \
+         placeholder)"
+    )
+}
+
 /// Opcode and length prefix of every record.
 const RECORD_PREFIX_BYTES: u64 = 9;
 
@@ -430,6 +444,12 @@ impl RecordingStream {
         }
         if let Some(crc) = self.crc.as_mut() {
             crc.update(&prefix);
+        }
+        if len == LENGTH_PLACEHOLDER {
+            // the writer's placeholder, patched when the chunk closes: a producer stopped while writing it
+            self.offset = self.file_len;
+            self.stop = Some(ScanStop::Truncated { offset: start, what: placeholder_what(start) });
+            return Ok(None);
         }
         if len > MAX_RECORD_BYTES {
             self.stop = Some(ScanStop::Damaged {

@@ -2,6 +2,8 @@
 //! thread encodes (JSON), compresses (zstd) and writes each group, then closes its chunk, so every
 //! finished group is one contiguous, self-contained piece of the file that survives a later kill.
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -105,10 +107,16 @@ pub struct ThreadError {
 #[derive(Debug)]
 pub struct WriterThread {
     tx: Option<SyncSender<Vec<AnyMessage>>>,
+    /// Set by [`WriterThread::discard`]: delete the file instead of finishing it.
+    discard: Arc<AtomicBool>,
     handle: Option<JoinHandle<Result<ThreadSummary, ThreadError>>>,
 }
 
-fn run(mut w: Writer, rx: Receiver<Vec<AnyMessage>>) -> Result<ThreadSummary, ThreadError> {
+fn run(
+    mut w: Writer,
+    rx: Receiver<Vec<AnyMessage>>,
+    discard: &AtomicBool,
+) -> Result<ThreadSummary, ThreadError> {
     let mut groups = 0;
     let mut busy = Duration::ZERO;
     for group in rx {
@@ -123,6 +131,10 @@ fn run(mut w: Writer, rx: Receiver<Vec<AnyMessage>>) -> Result<ThreadSummary, Th
         }
         groups += 1;
     }
+    if discard.load(Ordering::SeqCst) {
+        w.discard().map_err(|error| ThreadError { error, groups })?;
+        return Ok(ThreadSummary { summary: WriteSummary::default(), groups, busy });
+    }
     let start = Instant::now();
     let summary = w.finish().map_err(|error| ThreadError { error, groups })?;
     busy += start.elapsed();
@@ -133,11 +145,13 @@ impl WriterThread {
     /// Move `writer` to a new thread; at most `capacity` groups wait in the channel.
     pub fn spawn(writer: Writer, capacity: usize) -> Result<Self, RecordError> {
         let (tx, rx) = sync_channel(capacity.max(1));
+        let discard = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&discard);
         let handle = std::thread::Builder::new()
             .name("gearsfd-record".into())
-            .spawn(move || run(writer, rx))
+            .spawn(move || run(writer, rx, &flag))
             .map_err(|source| RecordError::Io { path: "recording thread".into(), source })?;
-        Ok(Self { tx: Some(tx), handle: Some(handle) })
+        Ok(Self { tx: Some(tx), discard, handle: Some(handle) })
     }
 
     /// Hand over one group: its messages are written contiguously and close a chunk.
@@ -146,6 +160,13 @@ impl WriterThread {
             Some(tx) => tx.send(group).map_err(|_| WriterStopped),
             None => Err(WriterStopped),
         }
+    }
+
+    /// Close the channel, wait for the thread and delete the file instead of finishing it (what was
+    /// handed over is still written first; see [`Writer::discard`]).
+    pub fn discard(self) -> Result<(), ThreadError> {
+        self.discard.store(true, Ordering::SeqCst);
+        self.finish().map(drop)
     }
 
     /// Close the channel, wait for the thread and finish the file.

@@ -61,6 +61,22 @@ pub fn partial_path(path: &Path) -> PathBuf {
     PathBuf::from(name)
 }
 
+/// The recording a path names: `FILE` for `FILE` and for `FILE.partial` (what `--resume` continues).
+pub fn recording_path(given: &Path) -> PathBuf {
+    match given.to_str().and_then(|s| s.strip_suffix(".partial")) {
+        Some(stem) if !stem.is_empty() && !stem.ends_with(".resume") => PathBuf::from(stem),
+        _ => given.to_path_buf(),
+    }
+}
+
+/// The file a resumed study or map writes while it runs: `FILE.resume.partial`, renamed over `FILE` once
+/// finished (so the source, `FILE` or `FILE.partial`, stays untouched until then).
+pub fn resume_partial_path(path: &Path) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".resume.partial");
+    PathBuf::from(name)
+}
+
 /// What a reader says of a recording path that does not exist: `no such file`, or, when the recording's
 /// `.partial` exists, that the recording is unfinished and which file to read instead.
 pub fn missing_recording(path: &Path) -> String {
@@ -102,7 +118,7 @@ struct Lifecycle {
 }
 
 /// What a finished recording holds.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct WriteSummary {
     /// Messages written.
     pub message_count: u64,
@@ -152,10 +168,13 @@ impl<W: Write + Seek> std::fmt::Debug for Writer<W> {
 
 impl Writer<BufWriter<File>> {
     /// Start the recording `path` (the recording lifecycle): the file written is `path.partial`, created
-    /// with create-new — that creation is the lock against a second writer. An existing `path` or
-    /// `path.partial` is refused ([`RecordError::Exists`]) unless `options.replace`. The header, the
-    /// `gearsfd` metadata record (with the plan) and the channels are written and fsynced before this
-    /// returns. [`Writer::finish`] fsyncs and renames `path.partial` to `path`.
+    /// with create-new and locked (`fcntl` write lock, [`super::target`]) for the writer's whole life. An
+    /// existing `path` or `path.partial` is refused ([`RecordError::Exists`]) unless `options.replace`; a
+    /// `.partial` that another process holds is refused naming it ([`RecordError::Locked`]), and a path that
+    /// is not a regular file (a directory, a device, a FIFO) is refused whatever `options.replace` says
+    /// ([`RecordError::NotRegular`]). The header, the `gearsfd` metadata record (with the plan) and the
+    /// channels are written and fsynced before this returns. [`Writer::finish`] fsyncs and renames
+    /// `path.partial` to `path`.
     pub fn create(
         path: impl AsRef<Path>,
         run: &RunInfo,
@@ -163,33 +182,69 @@ impl Writer<BufWriter<File>> {
     ) -> Result<Self, RecordError> {
         let target = path.as_ref().to_path_buf();
         let partial = partial_path(&target);
+        super::target::check_replaceable(&target, options.replace, false)?;
+        Self::create_beside(&target, &partial, run, options)
+    }
+
+    /// [`Writer::create`] with the file written at `partial` instead of `target.partial`; `target` is not
+    /// looked at (a resumed study replaces its source, checked by the caller). `partial` is refused if
+    /// another process holds it, replaced if `options.replace`, else refused when it exists.
+    pub fn create_beside(
+        target: &Path,
+        partial: &Path,
+        run: &RunInfo,
+        options: WriterOptions,
+    ) -> Result<Self, RecordError> {
         let io = |p: &Path| {
             let p = p.to_path_buf();
             move |source| RecordError::Io { path: p, source }
         };
-        if !options.replace {
-            for (p, is_partial) in [(&target, false), (&partial, true)] {
-                if p.exists() {
-                    return Err(RecordError::Exists { path: p.clone(), partial: is_partial });
-                }
+        match super::target::found(partial)? {
+            super::target::Found::Nothing => {}
+            super::target::Found::Special(what) => {
+                return Err(RecordError::NotRegular { path: partial.to_path_buf(), what });
             }
-        } else if partial.exists() {
-            std::fs::remove_file(&partial).map_err(io(&partial))?;
+            super::target::Found::Regular | super::target::Found::Symlink => {
+                super::target::refuse_locked(partial)?;
+                if !options.replace {
+                    return Err(RecordError::Exists { path: partial.to_path_buf(), partial: true });
+                }
+                std::fs::remove_file(partial).map_err(io(partial))?;
+            }
         }
         let file =
-            std::fs::OpenOptions::new().write(true).create_new(true).open(&partial).map_err(|source| {
+            std::fs::OpenOptions::new().write(true).create_new(true).open(partial).map_err(|source| {
                 if source.kind() == std::io::ErrorKind::AlreadyExists {
-                    RecordError::Exists { path: partial.clone(), partial: true }
+                    RecordError::Exists { path: partial.to_path_buf(), partial: true }
                 } else {
-                    RecordError::Io { path: partial.clone(), source }
+                    RecordError::Io { path: partial.to_path_buf(), source }
                 }
             })?;
-        let sync = file.try_clone().map_err(io(&partial))?;
-        let mut w = Self::new(BufWriter::new(file), &partial, run, options)?;
+        // The lock of this writer: held while `file` (and every descriptor of it) stays open.
+        if !super::target::lock(&file).map_err(io(partial))? {
+            let pid = super::target::lock_holder(partial)?.unwrap_or(0);
+            return Err(RecordError::Locked { path: partial.to_path_buf(), pid });
+        }
+        let sync = file.try_clone().map_err(io(partial))?;
+        let mut w = Self::new(BufWriter::new(file), partial, run, options)?;
         w.flush()?;
-        sync.sync_all().map_err(io(&partial))?;
-        w.lifecycle = Some(Lifecycle { file: sync, partial, target });
+        sync.sync_all().map_err(io(partial))?;
+        w.lifecycle =
+            Some(Lifecycle { file: sync, partial: partial.to_path_buf(), target: target.to_path_buf() });
         Ok(w)
+    }
+
+    /// Abandon the file: close it without an end record and delete it (a failed resume's new output,
+    /// whose source stays as it was). Files not from [`Writer::create`] are only closed.
+    pub fn discard(mut self) -> Result<(), RecordError> {
+        if let Some(l) = self.lifecycle.take() {
+            // deleted while still open (and locked), so no other process can take it over in between
+            std::fs::remove_file(&l.partial)
+                .map_err(|source| RecordError::Io { path: l.partial.clone(), source })?;
+            drop(self);
+            drop(l);
+        }
+        Ok(())
     }
 
     /// Finish the file: close the last chunk, write the end record, the summary section and
@@ -198,13 +253,16 @@ impl Writer<BufWriter<File>> {
         let path = self.path.clone();
         let lifecycle = self.lifecycle.take();
         let (buffered, summary) = self.finish_into_inner()?;
-        buffered
+        // the file stays open (and so locked, see `create`) until it has been renamed into place
+        let mut file = buffered
             .into_inner()
-            .map_err(|e| RecordError::Io { path: path.clone(), source: e.into_error() })?
-            .flush()
-            .map_err(|source| RecordError::Io { path: path.clone(), source })?;
+            .map_err(|e| RecordError::Io { path: path.clone(), source: e.into_error() })?;
+        file.flush().map_err(|source| RecordError::Io { path: path.clone(), source })?;
         if let Some(l) = lifecycle {
             l.file.sync_all().map_err(|source| RecordError::Io { path: l.partial.clone(), source })?;
+            // what the target names may have changed while the recording ran (a FIFO put there): a rename
+            // never replaces anything but a regular file or a symbolic link
+            super::target::check_replaceable(&l.target, true, false)?;
             std::fs::rename(&l.partial, &l.target)
                 .map_err(|source| RecordError::Io { path: l.target.clone(), source })?;
             // make the rename itself durable

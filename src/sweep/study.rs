@@ -15,7 +15,7 @@ use crate::record::thread::ThreadError;
 use crate::record::{
     AnyMessage, CaseFailure, CaseInfo, CaseSummary, FloquetResult, LyapunovResult, MapResult, PoincareSet,
     RawMessage, Reader, RecordError, RecordMessage, RunInfo, SfdPressure, StateBlock, SweepResult,
-    partial_path,
+    partial_path, recording_path, resume_partial_path,
 };
 use crate::results::messages::{map_messages, twins_message};
 use crate::results::plan::{Plan, PlanKind, Shard, ShardInfo, plan_digest};
@@ -63,6 +63,31 @@ pub enum StudyError {
     ResumeMissing {
         /// The file.
         path: PathBuf,
+    },
+    /// A file left by a resume that was killed (or, before this version, one that failed) is in the way.
+    #[error(
+        "--resume {}: {} is left by an earlier resume that was killed or failed; it is a recording of \
+         this study (it may hold more points than {}): to continue from it, rename it to {} (replacing \
+         the older file) and resume again, or delete it to resume from the older file",
+        path.display(), left.display(), path.display(), path.display()
+    )]
+    ResumeLeftOver {
+        /// The recording to resume.
+        path: PathBuf,
+        /// The left-over file.
+        left: PathBuf,
+    },
+    /// Both the recording and its `.partial` exist: which one to continue is the user's choice.
+    #[error(
+        "--resume {}: both {} (interrupted) and {} (unfinished: killed, or started afresh later) exist and \
+         disagree; delete the one not to continue (or rename it elsewhere) and resume again",
+        file.display(), file.display(), partial.display()
+    )]
+    ResumeBoth {
+        /// The interrupted recording.
+        file: PathBuf,
+        /// Its `.partial`.
+        partial: PathBuf,
     },
     /// A file operation of the resume failed.
     #[error("--resume {}: {source}", path.display())]
@@ -238,10 +263,46 @@ pub fn plan_results(
     Ok((sweeps, map_messages(plan, chains, &o)))
 }
 
-fn aside(path: &Path) -> PathBuf {
+/// Where gearsfd before this version moved a resumed study's source while it ran (`FILE.resume-source`);
+/// a failed resume left it there. Found and named, never continued silently.
+fn old_aside(path: &Path) -> PathBuf {
     let mut name = path.as_os_str().to_owned();
     name.push(".resume-source");
     PathBuf::from(name)
+}
+
+/// The file to resume `path` from: `path` (interrupted) or `path.partial` (killed), after refusing a
+/// recording being written or resumed by a live process, a file left by a killed or failed resume, and a
+/// `path` and `path.partial` that both exist (they disagree: the user says which to continue).
+fn resume_source(path: &Path) -> Result<PathBuf, StudyError> {
+    use crate::record::target::{Found, found, refuse_locked};
+    let partial = partial_path(path);
+    for left in [resume_partial_path(path), old_aside(path)] {
+        match found(&left)? {
+            Found::Nothing => {}
+            Found::Special(what) => return Err(RecordError::NotRegular { path: left, what }.into()),
+            Found::Regular | Found::Symlink => {
+                refuse_locked(&left)?;
+                return Err(StudyError::ResumeLeftOver { path: path.to_path_buf(), left });
+            }
+        }
+    }
+    let mut present = Vec::new();
+    for p in [path, partial.as_path()] {
+        match found(p)? {
+            Found::Nothing => {}
+            Found::Special(what) => {
+                return Err(RecordError::NotRegular { path: p.to_path_buf(), what }.into());
+            }
+            Found::Regular | Found::Symlink => present.push(p.to_path_buf()),
+        }
+    }
+    refuse_locked(&partial)?;
+    match present.as_slice() {
+        [] => Err(StudyError::ResumeMissing { path: path.to_path_buf() }),
+        [one] => Ok(one.clone()),
+        _ => Err(StudyError::ResumeBoth { file: path.to_path_buf(), partial }),
+    }
 }
 
 /// Run a recorded study (or sweep): create the file (or resume one), fsync its header, build the setup,
@@ -276,16 +337,13 @@ pub fn run_study(req: StudyRequest<'_>) -> Result<StudyResult, StudyError> {
         }),
     };
     let configs = ChainConfigs::resolve(cfg, plan)?;
-    // Resume: read the source, check it is this plan, move it aside.
+    // Resume: find the source, check it is this plan. It stays where it is until the new file is finished.
     let mut source: Option<(PathBuf, Reader)> = None;
-    if let Some(path) = &req.resume {
-        let from = if path.exists() {
-            path.clone()
-        } else if partial_path(path).exists() {
-            partial_path(path)
-        } else {
-            return Err(StudyError::ResumeMissing { path: path.clone() });
-        };
+    let mut target = req.out.clone();
+    if let Some(given) = &req.resume {
+        let path = recording_path(given);
+        target = path.clone();
+        let from = resume_source(&path)?;
         let reader = Reader::open(&from)?;
         let meta = reader.metadata().ok_or(StudyError::ResumeMismatch {
             path: path.clone(),
@@ -334,14 +392,79 @@ pub fn run_study(req: StudyRequest<'_>) -> Result<StudyResult, StudyError> {
                 ),
             });
         }
-        let moved = aside(&from);
-        std::fs::rename(&from, &moved)
-            .map_err(|source| StudyError::ResumeIo { path: from.clone(), source })?;
-        source = Some((moved, reader));
+        source = Some((from, reader));
     }
-    let rec = Recording::start(&req.out, &run, req.force, req.interrupt)?;
+    let rec = match &source {
+        // the resumed file is written beside its source and replaces it only once it is finished
+        Some(_) => Recording::start_beside(&target, &resume_partial_path(&target), &run, req.interrupt)?,
+        None => Recording::start(&target, &run, req.force, req.interrupt)?,
+    };
+    let resuming = source.is_some();
+    let computed = compute(&req, &configs, &selected, source.as_ref().map(|(_, r)| r), &rec);
+    let (outcome, setup_s, n_reused, sweeps, maps) = match computed {
+        Ok(c) => c,
+        Err(e) => {
+            // a stopped writer's own error (e.g. a full disk) is the one to report
+            let writer_error = matches!(e, StudyError::Produce(ProduceError::Recording(_)));
+            let closed = if resuming { rec.discard() } else { rec.finish().map(drop) };
+            if resuming {
+                // nothing of a failed resume stays: its source is untouched
+                let _ = std::fs::remove_file(resume_partial_path(&target));
+            }
+            return Err(match closed {
+                Err(t) if writer_error => StudyError::Thread(t),
+                _ => e,
+            });
+        }
+    };
+    let recording = match rec.finish() {
+        Ok(r) => r,
+        Err(e) => {
+            if resuming {
+                let _ = std::fs::remove_file(resume_partial_path(&target));
+            }
+            return Err(e.into());
+        }
+    };
+    // the finished file has replaced an interrupted source; a killed one's `.partial` goes now
+    if let Some((from, _)) = &source
+        && from != &target
+    {
+        std::fs::remove_file(from).map_err(|source| StudyError::ResumeIo { path: from.clone(), source })?;
+    }
+    let total: usize = outcome.chains.iter().map(Vec::len).sum();
+    let failed = outcome.chains.iter().flatten().filter(|p| p.summary.failed).count();
+    Ok(StudyResult {
+        recording,
+        sweeps,
+        maps,
+        chains: selected.len(),
+        planned_points: selected.iter().map(|&i| plan.chains[i as usize].case_ids.len()).sum(),
+        plan_digest: digest,
+        reused: n_reused,
+        computed: total - n_reused,
+        failed,
+        interrupted: outcome.interrupted,
+        threads_used: outcome.threads_used,
+        setup_s,
+    })
+}
+
+/// What a study computed into its open recording: the chains' outcome, the setup time, the number of
+/// reused points, and the `/sweep` and `/map` messages.
+type Computed = (super::schedule::ScheduleOutcome, f64, usize, Vec<SweepResult>, Vec<MapResult>);
+
+/// Build the setups, copy the reused points, run the chains and write the plan-level messages.
+fn compute(
+    req: &StudyRequest<'_>,
+    configs: &ChainConfigs,
+    selected: &[u32],
+    source: Option<&Reader>,
+    rec: &Recording,
+) -> Result<Computed, StudyError> {
+    let (cfg, plan) = (req.cfg, &req.plan);
     let start = std::time::Instant::now();
-    let setups = configs.setups(plan, &selected)?;
+    let setups = configs.setups(plan, selected)?;
     let setup_s = start.elapsed().as_secs_f64();
     let envs: Vec<Option<ChainEnv<'_>>> = (0..plan.chains.len())
         .map(|i| {
@@ -352,8 +475,8 @@ pub fn run_study(req: StudyRequest<'_>) -> Result<StudyResult, StudyError> {
                 .map(|setup| ChainEnv { cfg: &configs.configs[k], setup })
         })
         .collect();
-    let (starts, reused, copied) = match &source {
-        Some((_, reader)) => complete_points(reader, plan)?,
+    let (starts, reused, copied) = match source {
+        Some(reader) => complete_points(reader, plan)?,
         None => {
             (vec![ChainStart::default(); plan.chains.len()], vec![Vec::new(); plan.chains.len()], Vec::new())
         }
@@ -372,28 +495,12 @@ pub fn run_study(req: StudyRequest<'_>) -> Result<StudyResult, StudyError> {
         rec.emit(group).map_err(ProduceError::from)?;
     }
     let emit = |g: Vec<AnyMessage>| rec.emit(g);
-    let outcome = run_chains(&envs, plan, starts, reused, &emit, req.on_point, req.threads, req.interrupt);
-    let outcome = match outcome {
-        Ok(o) => o,
-        // A stopped writer's own error (e.g. a full disk) is the one to report.
-        Err(ProduceError::Recording(_)) => {
-            return Err(match rec.finish() {
-                Err(e) => StudyError::Thread(e),
-                Ok(_) => StudyError::Produce(ProduceError::Recording(crate::record::thread::WriterStopped)),
-            });
-        }
-        Err(e) => {
-            drop(rec.finish());
-            return Err(e.into());
-        }
-    };
-    let total: usize = outcome.chains.iter().map(Vec::len).sum();
-    let failed = outcome.chains.iter().flatten().filter(|p| p.summary.failed).count();
+    let outcome = run_chains(&envs, plan, starts, reused, &emit, req.on_point, req.threads, req.interrupt)?;
     let (sweeps, maps) = if outcome.interrupted || req.shard.is_some() {
         (Vec::new(), Vec::new())
     } else {
         let refine_with = cfg.study.refine.then_some(setups.as_slice());
-        let (sweeps, maps) = plan_results(&configs, plan, &outcome.chains, refine_with)?;
+        let (sweeps, maps) = plan_results(configs, plan, &outcome.chains, refine_with)?;
         for s in &sweeps {
             rec.emit(vec![AnyMessage::Sweep(s.clone())]).map_err(ProduceError::from)?;
         }
@@ -406,23 +513,5 @@ pub fn run_study(req: StudyRequest<'_>) -> Result<StudyResult, StudyError> {
     // messages, so an interrupted study and a shard carry them too
     let modes = configs.modes(plan)?.into_iter().map(AnyMessage::Modes).collect();
     rec.emit(modes).map_err(ProduceError::from)?;
-    let recording = rec.finish()?;
-    if let Some((moved, _)) = source {
-        std::fs::remove_file(&moved)
-            .map_err(|source| StudyError::ResumeIo { path: moved.clone(), source })?;
-    }
-    Ok(StudyResult {
-        recording,
-        sweeps,
-        maps,
-        chains: selected.len(),
-        planned_points: selected.iter().map(|&i| plan.chains[i as usize].case_ids.len()).sum(),
-        plan_digest: digest,
-        reused: n_reused,
-        computed: total - n_reused,
-        failed,
-        interrupted: outcome.interrupted,
-        threads_used: outcome.threads_used,
-        setup_s,
-    })
+    Ok((outcome, setup_s, n_reused, sweeps, maps))
 }

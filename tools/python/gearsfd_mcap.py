@@ -8,8 +8,11 @@ every inner record parsed) or not at all. The scan of the data section stops at 
 record, at the first damaged record, or where the file ends, and says which:
 
   * "data_end": the data section is whole (its stored CRC is compared with the bytes read);
-  * "truncated": the file ends inside a record or before the data end record (a killed producer);
-  * "damaged": a record does not parse, declares an impossible length, or a chunk fails its checks.
+  * "truncated": the file ends inside a record or before the data end record (a killed producer),
+    or a record's length is still the writer's placeholder 2^64 - 1 (a producer killed while it was
+    writing that chunk: the length is filled in only when the chunk is closed);
+  * "damaged": a record does not parse, declares an impossible length (any other length above
+    MAX_RECORD, such as a flipped bit), or a chunk fails its checks.
 
 So a killed or truncated file yields every message of its complete chunks instead of an exception.
 With check_tail=True, what follows the data end record is checked too: the summary section must
@@ -35,6 +38,10 @@ MAGIC = b"\x89MCAP0\r\n"
 PREFIX = 9  # opcode (1) + length (8)
 MAX_CHUNK_UNCOMPRESSED = 1 << 30
 MAX_RECORD = MAX_CHUNK_UNCOMPRESSED + 4096
+# The length a writer puts in a chunk's prefix while the chunk is open, overwritten when the chunk is
+# closed (MCAP spec https://mcap.dev/spec, "Chunk"; the Rust `mcap` crate writes the chunk opcode and
+# length !0 first, then seeks back). Exactly this value is a cut, not damage: see placeholder_what.
+LENGTH_PLACEHOLDER = 0xFFFF_FFFF_FFFF_FFFF
 ZSTD_MAX_RATIO = 32768
 END_OF_FILE = "the file ends before the data end record"
 
@@ -112,6 +119,19 @@ def parse(opcode: int, body: bytes):
         if zlib.crc32(body[:-4]) != record.crc:
             raise ValueError("attachment CRC mismatch")
     return record
+
+
+def placeholder_what(opcode: int, offset: int) -> str:
+    """What a record at `offset` whose length is LENGTH_PLACEHOLDER means: the producer stopped while
+    writing it (the record framing of the MCAP spec, https://mcap.dev/spec: opcode u8, length u64
+    little-endian, body). The scan then stops as "truncated", in the data section and in the summary
+    section alike (the same rule as gearsfd's Rust reader). Only exactly 2^64 - 1 counts: any other
+    length above MAX_RECORD (a flipped bit mid-file) stays damage."""
+    if opcode == Opcode.CHUNK:
+        return (f"the record at offset {offset} is a chunk still being written when the producer stopped "
+                "(length placeholder)")
+    return (f"the record at offset {offset} (opcode {opcode:#04x}) is a record still being written when the "
+            "producer stopped (length placeholder)")
 
 
 def _parse_any(opcode: int, body: bytes):
@@ -229,8 +249,10 @@ def partial_note(path: str) -> Optional[str]:
     name = os.path.basename(path)
     if not name.endswith(".partial"):
         return None
+    # a resumed study writes FILE.resume.partial beside its source
+    suffix = ".resume.partial" if name.endswith(".resume.partial") else ".partial"
     return (f"{path}: a .partial file is an unfinished recording (its producer is still writing it, or was "
-            f"killed or failed before renaming it to {name[:-len('.partial')]}); what it holds is read")
+            f"killed or failed before renaming it to {name[:-len(suffix)]}); what it holds is read")
 
 
 def _scan(f: _File, path: str, on_message, check_tail: bool, on_metadata=None) -> ScanResult:
@@ -274,6 +296,10 @@ def _scan(f: _File, path: str, on_message, check_tail: bool, on_metadata=None) -
                 stop("damaged", start, f"data end record: {e}")
             break
         crc = zlib.crc32(prefix, crc)
+        if length == LENGTH_PLACEHOLDER:
+            # checked before MAX_RECORD: the placeholder is a cut, every other impossible length damage
+            stop("truncated", start, placeholder_what(opcode, start))
+            break
         if length > MAX_RECORD:
             stop("damaged", start, f"record at offset {start} declares {length} bytes")
             break
@@ -342,6 +368,9 @@ def _check_tail(f: _File, res: ScanResult) -> None:
             return
         opcode, length = struct.unpack("<BQ", prefix)
         left = max(0, f.len - offset - PREFIX)
+        if length == LENGTH_PLACEHOLDER:
+            res.tail, res.tail_offset, res.tail_what = "truncated", offset, placeholder_what(opcode, offset)
+            return
         if length > left:
             res.tail, res.tail_offset = "truncated", offset
             res.tail_what = f"the summary record at offset {offset} declares {length} bytes, the file has {left} more"

@@ -10,9 +10,14 @@ order; a Rust test feeds both the same damaged files and compares):
   complete                                  0  whole, end record "complete", every case finished
   interrupted                               3  whole, end record "interrupted" (Ctrl-C)
   truncated: N complete chunks recovered    3  the file ends early (a killed producer, a partial
-                                               copy); every recovered message is valid
-  invalid                                   1  a message fails its schema or a cross-field rule,
-                                               comes before its /case, repeats a case id or breaks
+                                               copy; a chunk whose length is still the writer's
+                                               placeholder 2^64 - 1); every recovered message is
+                                               valid
+  invalid                                   1  a message is not JSON (also: a non-finite literal
+                                               NaN/Infinity/-Infinity, or arrays and objects nested
+                                               deeper than MAX_JSON_DEPTH = 64 levels), fails its
+                                               schema or a cross-field rule, comes before its
+                                               /case, repeats a case id or breaks
                                                the strict log_time order within its case; a damaged
                                                record or chunk; a damaged summary section or footer;
                                                bytes after the closing magic; a whole file without
@@ -51,6 +56,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import sys
 from collections import Counter
 
@@ -86,10 +92,49 @@ SCHEMA_DIRS = {
 FINISHING_TOPICS = ("/summary", "/failure")
 MAX_REPORTED = 20
 STATE_DIM = 16
+# Deepest nesting of arrays and objects accepted in a message (and in a schema). The gearsfd messages and
+# schemas nest fewer than 10 levels; the limit keeps json.loads and jsonschema, which both recurse once
+# per level, far from Python's recursion limit (a 100 000-deep array would raise RecursionError).
+MAX_JSON_DEPTH = 64
+# A JSON string (closing quote optional, so an unterminated string swallows the rest) or a bracket
+_JSON_TOKEN = re.compile(rb'"[^"\\]*(?:\\.[^"\\]*)*"?|[\[\]{}]', re.DOTALL)
+_OPEN = frozenset(b"[{")
+_CLOSE = frozenset(b"]}")
 
 
 def _reject_constant(name: str) -> float:
-    raise ValueError(f"non-finite number {name} in message")
+    """json.loads' parse_constant: the literals NaN, Infinity and -Infinity are not JSON."""
+    raise ValueError(f"non-finite literal {name} (JSON allows only finite numbers)")
+
+
+def nested_deeper_than(data: bytes, limit: int = MAX_JSON_DEPTH) -> bool:
+    """Whether the JSON text `data` nests arrays and objects more than `limit` levels deep, measured
+    iteratively on the raw bytes (no recursion): `[` and `{` outside strings open a level, `]` and `}`
+    close one. Malformed text is left to the parser."""
+    if data.count(b"[") + data.count(b"{") <= limit:
+        return False
+    depth = 0
+    for token in _JSON_TOKEN.finditer(data):
+        c = data[token.start()]
+        if c in _OPEN:
+            depth += 1
+            if depth > limit:
+                return True
+        elif c in _CLOSE:
+            depth = max(0, depth - 1)
+    return False
+
+
+def load_json(data: bytes):
+    """json.loads of a message or schema, refusing without recursion what the parser or jsonschema
+    cannot take: ValueError names a nesting deeper than MAX_JSON_DEPTH or a non-finite literal."""
+    if nested_deeper_than(data):
+        raise ValueError(f"arrays and objects nested deeper than {MAX_JSON_DEPTH} levels (the limit of this "
+                         "validator; the gearsfd messages need fewer than 10)")
+    try:
+        return json.loads(data, parse_constant=_reject_constant)
+    except RecursionError:  # not expected within MAX_JSON_DEPTH; never a traceback
+        raise ValueError("nested too deeply for the JSON parser") from None
 
 
 def invariant_problem(topic: str, doc: dict) -> str | None:
@@ -169,9 +214,12 @@ class Checker:
             text = m.schema_data
         v = self.validators.get(text)
         if v is None:
-            doc = json.loads(text)
+            doc = load_json(text)
             cls = jsonschema.validators.validator_for(doc)
-            cls.check_schema(doc)
+            try:
+                cls.check_schema(doc)
+            except RecursionError:  # not expected within MAX_JSON_DEPTH
+                raise ValueError("nested too deeply for jsonschema") from None
             v = cls(doc)
             self.validators[text] = v
         return v
@@ -191,9 +239,12 @@ class Checker:
             validator = self.validator(m, file)
         except (ValueError, jsonschema.SchemaError) as e:
             return f"embedded schema {m.schema_name} is not a valid JSON Schema: {e}"
-        for err in validator.iter_errors(doc):
-            where = "/".join(str(p) for p in err.absolute_path) or "(message)"
-            return f"{m.schema_name} at {where}: {err.message}"
+        try:
+            for err in validator.iter_errors(doc):
+                where = "/".join(str(p) for p in err.absolute_path) or "(message)"
+                return f"{m.schema_name} at {where}: {err.message}"
+        except RecursionError:  # not expected within MAX_JSON_DEPTH; never a traceback
+            return f"{m.schema_name}: nested too deeply for jsonschema"
         return invariant_problem(m.topic, doc)
 
     def __call__(self, m: G.RawMessage) -> None:
@@ -201,7 +252,7 @@ class Checker:
         where = f"{m.topic} message #{m.sequence} (log_time {m.log_time})"
         bad = []
         try:
-            doc = json.loads(m.data, parse_constant=_reject_constant)
+            doc = load_json(m.data)
         except ValueError as e:
             doc = None
             bad.append(f"not valid JSON: {e}")

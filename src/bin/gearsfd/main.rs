@@ -94,7 +94,7 @@ fn main() -> ExitCode {
         Ok(Outcome::Interrupted) => ExitCode::from(130),
         Err(e) if output::is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("gearsfd: error: {e:#}");
+            eprintln!("gearsfd: error: {}", gearsfd::record::chain_text(e.chain().map(ToString::to_string)));
             if e.downcast_ref::<Usage>().is_some() { ExitCode::from(2) } else { ExitCode::FAILURE }
         }
     }

@@ -49,8 +49,8 @@ pub struct MapArgs {
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
     /// Worker threads (default: the available cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
+    #[arg(long, allow_negative_numbers = true)]
+    pub threads: Option<i64>,
     /// No Lyapunov exponents (a quick map: no λ1 grid).
     #[arg(long)]
     pub no_lyapunov: bool,

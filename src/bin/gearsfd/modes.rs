@@ -14,7 +14,7 @@ pub struct Args {
     #[command(flatten)]
     pub config: ConfigArgs,
     /// Mesh harmonics considered (1 = the mesh frequencies only).
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=20))]
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=20), allow_negative_numbers = true)]
     pub orders: u32,
     /// Print JSON.
     #[arg(long)]

@@ -6,18 +6,15 @@ use std::io::Write;
 pub fn print_json<T: Serialize>(value: &T) -> anyhow::Result<()> {
     let mut text = serde_json::to_string_pretty(value)?;
     text.push('\n');
-    let mut out = std::io::stdout().lock();
-    out.write_all(text.as_bytes())?;
-    out.flush()?;
-    Ok(())
+    print_text(&text)
 }
 
-/// Print raw text to stdout.
+/// Print raw text to stdout; a failed write names the stream (`writing stdout: No space left on device`).
 pub fn print_text(text: &str) -> anyhow::Result<()> {
     let mut out = std::io::stdout().lock();
-    out.write_all(text.as_bytes())?;
-    out.flush()?;
-    Ok(())
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(|e| anyhow::Error::new(e).context("writing stdout"))
 }
 
 /// Whether `e` is a write to a closed pipe.

@@ -19,8 +19,8 @@ pub struct Args {
     pub case: CaseArgs,
     /// System periods analysed and recorded after the transient, 1 … 100000 (sets output.window_periods
     /// and output.recorded_periods).
-    #[arg(long)]
-    pub periods: Option<u32>,
+    #[arg(long, allow_negative_numbers = true)]
+    pub periods: Option<i64>,
     /// Start from the seed's initial state (0.1 in every dimensionless component) instead of the static one.
     #[arg(long)]
     pub seed_initial: bool,
@@ -53,11 +53,11 @@ const MAX_PERIOD: u32 = 8;
 pub fn main(a: Args) -> anyhow::Result<Outcome> {
     let (speed, cfg, preset) = a.case.resolve(|t| {
         if let Some(p) = a.periods {
-            if p == 0 || u64::from(p) > MAX_PERIODS {
+            let Some(p) = u32::try_from(p).ok().filter(|&p| p >= 1 && u64::from(p) <= MAX_PERIODS) else {
                 return Err(
                     Usage(format!("--periods = {p}: must be an integer in [1, {MAX_PERIODS}]")).into()
                 );
-            }
+            };
             let samples = u64::from(p) * u64::from(t.output.samples_per_period);
             if samples > MAX_RECORDED_SAMPLES {
                 return Err(Usage(format!(

@@ -3,6 +3,7 @@
 use crate::case_args::ConfigArgs;
 use crate::output::print_json;
 use crate::{Outcome, Usage};
+use anyhow::Context as _;
 use gearsfd::config::fmt_value;
 use gearsfd::sfd::{SfdForceModel, closed_form, film_state_from_polar};
 use std::io::Write;
@@ -134,30 +135,53 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
     });
     print_json(&out)?;
     if let Some(path) = a.csv {
-        // written to PATH.partial and renamed, so a failed write (a full disk) leaves no truncated file
-        let tmp = gearsfd::record::partial_path(&path);
-        let write = || -> std::io::Result<()> {
-            let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-            writeln!(w, "theta_rad,z_m,p_pa")?;
-            let nz = field.z_m.len();
-            for (i, th) in field.theta_rad.iter().enumerate() {
-                for (k, z) in field.z_m.iter().enumerate() {
-                    writeln!(
-                        w,
-                        "{},{},{}",
-                        th.rem_euclid(2.0 * std::f64::consts::PI),
-                        z,
-                        field.p_pa[i * nz + k]
-                    )?;
-                }
-            }
-            w.into_inner().map_err(std::io::IntoInnerError::into_error)?.sync_all()?;
-            std::fs::rename(&tmp, &path)
-        };
-        if let Err(e) = write() {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(anyhow::Error::new(e).context(format!("writing {}", path.display())));
-        }
+        write_csv(&path, &field)?;
     }
     Ok(Outcome::Complete)
+}
+
+/// The pressure field as CSV at `path`: an existing character device or FIFO (`/dev/stdout`, a pipe) is
+/// written in place; anything else is written to `PATH.partial` and renamed, so a failed write (a full
+/// disk) leaves no truncated file (`gearsfd::record::target`).
+fn write_csv(path: &std::path::Path, field: &gearsfd::sfd::PressureField) -> anyhow::Result<()> {
+    use gearsfd::record::target::{TextSink, text_sink};
+    let rows = |w: &mut dyn Write| -> std::io::Result<()> {
+        writeln!(w, "theta_rad,z_m,p_pa")?;
+        let nz = field.z_m.len();
+        for (i, th) in field.theta_rad.iter().enumerate() {
+            for (k, z) in field.z_m.iter().enumerate() {
+                writeln!(
+                    w,
+                    "{},{},{}",
+                    th.rem_euclid(2.0 * std::f64::consts::PI),
+                    z,
+                    field.p_pa[i * nz + k]
+                )?;
+            }
+        }
+        Ok(())
+    };
+    let context = || format!("writing {}", path.display());
+    match text_sink(path, false)? {
+        TextSink::InPlace => {
+            let mut w = std::io::BufWriter::new(
+                std::fs::OpenOptions::new().write(true).open(path).with_context(context)?,
+            );
+            rows(&mut w).and_then(|()| w.flush()).with_context(context)
+        }
+        TextSink::Replace => {
+            let tmp = gearsfd::record::partial_path(path);
+            gearsfd::record::target::check_replaceable(&tmp, true, false)?;
+            let write = || -> std::io::Result<()> {
+                let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+                rows(&mut w)?;
+                w.into_inner().map_err(std::io::IntoInnerError::into_error)?.sync_all()?;
+                std::fs::rename(&tmp, path)
+            };
+            write().map_err(|e| {
+                let _ = std::fs::remove_file(&tmp);
+                anyhow::Error::new(e).context(context())
+            })
+        }
+    }
 }

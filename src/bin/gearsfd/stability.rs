@@ -15,32 +15,36 @@ pub struct Args {
     #[command(flatten)]
     pub case: CaseArgs,
     /// System periods accumulated for the Lyapunov spectrum (after as many settling periods), 1 … 1000000.
-    #[arg(long, default_value_t = 1000)]
-    pub lyapunov_periods: u32,
+    #[arg(long, default_value_t = 1000, allow_negative_numbers = true)]
+    pub lyapunov_periods: i64,
     /// Compute only the first k Lyapunov exponents (default: all 16).
-    #[arg(long)]
-    pub exponents: Option<usize>,
+    #[arg(long, allow_negative_numbers = true)]
+    pub exponents: Option<i64>,
     /// Largest period multiple n tried by shooting.
-    #[arg(long, default_value_t = 8)]
-    pub max_period: u32,
+    #[arg(long, default_value_t = 8, allow_negative_numbers = true)]
+    pub max_period: i64,
 }
 
 pub fn main(a: Args) -> anyhow::Result<Outcome> {
-    if a.lyapunov_periods == 0 || a.lyapunov_periods > MAX_LYAPUNOV_PERIODS {
+    let Some(lyapunov_periods) =
+        u32::try_from(a.lyapunov_periods).ok().filter(|p| (1..=MAX_LYAPUNOV_PERIODS).contains(p))
+    else {
         return Err(Usage(format!(
             "--lyapunov-periods = {}: must be an integer in [1, {MAX_LYAPUNOV_PERIODS}]",
             a.lyapunov_periods
         ))
         .into());
-    }
-    if let Some(k) = a.exponents
-        && !(1..=16).contains(&k)
-    {
-        return Err(Usage(format!("--exponents = {k}: must be in 1…16")).into());
-    }
+    };
+    let exponents = match a.exponents {
+        Some(k) if !(1..=16).contains(&k) => {
+            return Err(Usage(format!("--exponents = {k}: must be in 1…16")).into());
+        }
+        k => k.map(|k| k as usize),
+    };
     if !(1..=16).contains(&a.max_period) {
         return Err(Usage(format!("--max-period = {}: must be in 1…16", a.max_period)).into());
     }
+    let max_period = a.max_period as u32;
     let (speed, cfg, _) = a.case.resolve(|_| Ok(()))?;
     // a speed the automatic step cannot resolve is a bad --rpm (exit 2), before the film tables are built
     Setup::check_speed_of(&cfg, speed).map_err(|e| Usage(e.to_string()))?;
@@ -52,10 +56,10 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
         Completion::Done(r) => r,
         Completion::Interrupted => return Ok(Outcome::Interrupted),
     };
-    let opts = StabilityOptions::single(a.lyapunov_periods, a.exponents, a.max_period);
+    let opts = StabilityOptions::single(lyapunov_periods, exponents, max_period);
     match analyse_case(&cfg, &setup, spec.damper, &r, None, &opts, &interrupt)? {
         Completion::Done(p) => {
-            print_json(&StabilityReport::of(&cfg, &r, &p, a.max_period))?;
+            print_json(&StabilityReport::of(&cfg, &r, &p, max_period))?;
             Ok(Outcome::Complete)
         }
         Completion::Interrupted => Ok(Outcome::Interrupted),

@@ -6,6 +6,7 @@ use crate::progress::Progress;
 use crate::{Outcome, Usage};
 use gearsfd::case::Interrupt;
 use gearsfd::config::{MAX_SWEEP_SPEEDS, RunConfig, fmt_value, presets};
+use gearsfd::record::recording_path;
 use gearsfd::record::{BifurcationKind, SweepResult, install_ctrl_c};
 use gearsfd::results::plan::{Plan, PlanKind, PointOptions};
 use gearsfd::sweep::study::{StudyRequest, run_study};
@@ -36,8 +37,8 @@ pub struct SweepArgs {
     #[arg(long)]
     pub resume: Option<PathBuf>,
     /// Worker threads (default: the available cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
+    #[arg(long, allow_negative_numbers = true)]
+    pub threads: Option<i64>,
     /// No Lyapunov exponents (a quick diagram).
     #[arg(long)]
     pub no_lyapunov: bool,
@@ -51,8 +52,8 @@ pub struct SweepArgs {
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub history_at: Vec<f64>,
     /// Periods of the long histories of `--history-at`.
-    #[arg(long, default_value_t = 2000)]
-    pub history_periods: u32,
+    #[arg(long, default_value_t = 2000, allow_negative_numbers = true)]
+    pub history_periods: i64,
     /// Speeds (rpm) re-run with twice the RK4 steps; the change of PPV, class and λ1 is reported.
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub check_convergence: Vec<f64>,
@@ -163,7 +164,7 @@ pub fn output_path(
 ) -> Result<PathBuf, Usage> {
     let out = match (resume, out) {
         // a resumed recording is finished where it is; an --out elsewhere would be ignored
-        (Some(r), Some(o)) if r != o && partial_of(r) != o => {
+        (Some(r), Some(o)) if recording_path(r) != recording_path(o) => {
             return Err(Usage(format!(
                 "--resume {} --out {}: a resumed recording is completed in place; drop --out (or give the same file)",
                 r.display(),
@@ -185,17 +186,14 @@ pub fn output_path(
     Ok(out)
 }
 
-fn partial_of(p: &std::path::Path) -> PathBuf {
-    gearsfd::record::partial_path(p)
-}
-
 /// `--threads`, default the available parallelism; 1…1024.
-pub fn worker_threads(threads: Option<usize>) -> Result<usize, Usage> {
-    let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    if threads == 0 || threads > 1024 {
+pub fn worker_threads(threads: Option<i64>) -> Result<usize, Usage> {
+    let threads =
+        threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get() as i64));
+    if !(1..=1024).contains(&threads) {
         return Err(Usage(format!("--threads = {threads}: must be in 1…1024")));
     }
-    Ok(threads)
+    Ok(threads as usize)
 }
 
 fn run(mode: PlanKind, s: &SweepArgs, dampers: Vec<DamperKind>) -> anyhow::Result<Outcome> {
@@ -232,7 +230,7 @@ fn run(mode: PlanKind, s: &SweepArgs, dampers: Vec<DamperKind>) -> anyhow::Resul
             None => e,
         })?;
     }
-    if s.history_periods == 0 || s.history_periods > MAX_HISTORY_PERIODS {
+    if !(1..=i64::from(MAX_HISTORY_PERIODS)).contains(&s.history_periods) {
         return Err(Usage(format!(
             "--history-periods = {}: must be in 1…{MAX_HISTORY_PERIODS}",
             s.history_periods
@@ -241,7 +239,7 @@ fn run(mode: PlanKind, s: &SweepArgs, dampers: Vec<DamperKind>) -> anyhow::Resul
     }
     let points = PointOptions {
         history_at_rpm: s.history_at.clone(),
-        history_periods: s.history_periods,
+        history_periods: s.history_periods as u32,
         full_spectrum_at_rpm: s.full_spectrum_at.clone(),
         pressure_at_rpm: s.pressure_at.clone(),
         check_convergence_at_rpm: s.check_convergence.clone(),

@@ -31,7 +31,7 @@ fn main() -> ExitCode {
     let _ = ctrlc::set_handler(|| {
         gearsfd_analyze::recording::INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst)
     });
-    let mut out = std::io::stdout().lock();
+    let mut out = Stdout(std::io::stdout().lock());
     match cmd::run(cli.command, &mut out).and_then(|code| out.flush().map(|()| code).map_err(Into::into)) {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
@@ -47,8 +47,27 @@ fn main() -> ExitCode {
                 eprintln!("gearsfd-analyze: interrupted");
                 return ExitCode::from(130);
             }
-            eprintln!("gearsfd-analyze: {e:#}");
+            eprintln!("gearsfd-analyze: {}", gearsfd::record::chain_text(e.chain().map(ToString::to_string)));
             ExitCode::from(1)
         }
+    }
+}
+
+/// Standard output whose write errors name the stream (`writing stdout: No space left on device`), with
+/// the error kind kept (a closed pipe is still recognised).
+struct Stdout<'a>(std::io::StdoutLock<'a>);
+
+impl Stdout<'_> {
+    fn named(e: std::io::Error) -> std::io::Error {
+        std::io::Error::new(e.kind(), format!("writing stdout: {e}"))
+    }
+}
+
+impl Write for Stdout<'_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.write(buf).map_err(Self::named)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.0.flush().map_err(Self::named)
     }
 }

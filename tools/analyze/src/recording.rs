@@ -48,6 +48,9 @@ pub enum AnalyzeError {
         /// Underlying error.
         source: std::io::Error,
     },
+    /// An output path names something that may not be replaced (a directory, a device, a FIFO).
+    #[error(transparent)]
+    Target(gearsfd::record::RecordError),
     /// A figure could not be drawn.
     #[error("figure {name}: {problem}")]
     Figure {
@@ -101,7 +104,8 @@ pub fn input_error(path: &Path, e: RecordError) -> AnalyzeError {
 /// is one.
 pub fn partial_note(path: &Path) -> Option<String> {
     let name = path.file_name()?.to_str()?;
-    let stem = name.strip_suffix(".partial")?;
+    // a resumed study writes FILE.resume.partial beside its source
+    let stem = name.strip_suffix(".resume.partial").or_else(|| name.strip_suffix(".partial"))?;
     Some(format!(
         "{}: a .partial file is an unfinished recording (its producer is still writing it, or was killed or \
          failed before renaming it to {stem}); what it holds is read",

@@ -143,6 +143,8 @@ pub fn report(path: &Path, dir: &Path, opts: &PlotOptions) -> Result<ReportOutpu
     std::fs::create_dir_all(dir)
         .map_err(|source| AnalyzeError::Output { path: dir.to_path_buf(), source })?;
     let index = dir.join("index.html");
-    std::fs::write(&index, h).map_err(|source| AnalyzeError::Output { path: index.clone(), source })?;
+    gearsfd::record::target::check_replaceable(&index, true, false).map_err(AnalyzeError::Target)?;
+    crate::figures::replace_file(&index, h.as_bytes())
+        .map_err(|source| AnalyzeError::Output { path: index.clone(), source })?;
     Ok(ReportOutput { index, figures: n, status: scan.status, warnings: scan.warnings() })
 }

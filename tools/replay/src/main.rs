@@ -49,7 +49,8 @@ struct Cli {
     #[arg(long, group = "sink")]
     spawn: bool,
     /// Replay only this case.
-    #[arg(long, value_name = "ID", conflicts_with_all = ["rpm", "damper", "direction"])]
+    #[arg(long, value_name = "ID", conflicts_with_all = ["rpm", "damper", "direction"],
+          allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(0..=i64::from(u32::MAX)))]
     case: Option<u32>,
     /// Replay the cases at this speed (within 0.5 rpm).
     #[arg(long, value_name = "N")]
@@ -106,7 +107,10 @@ fn main() -> ExitCode {
         Ok(Outcome::Recovered) => ExitCode::from(3),
         Ok(Outcome::Interrupted) => ExitCode::from(130),
         Err(Failure { code, error }) => {
-            eprintln!("gearsfd-replay: {error:#}");
+            eprintln!(
+                "gearsfd-replay: {}",
+                gearsfd::record::chain_text(error.chain().map(ToString::to_string))
+            );
             ExitCode::from(code)
         }
     }
@@ -222,6 +226,15 @@ fn run(cli: &Cli) -> Result<Outcome, Failure> {
         .context("cannot install the Ctrl-C handler")?;
     }
 
+    // an existing .rrd is replaced only if it is a regular file (or a symbolic link, replaced itself):
+    // checked before any work; the stream is saved beside it and renamed over it once complete
+    let saved = match &cli.save {
+        Some(out) => {
+            gearsfd::record::target::check_replaceable(out, true, false).map_err(anyhow::Error::new)?;
+            Some(Beside::new(out))
+        }
+        None => None,
+    };
     let reader = open(&cli.file)?;
     let shown = cli.file.display().to_string();
     for w in reader.warnings() {
@@ -248,9 +261,11 @@ fn run(cli: &Cli) -> Result<Outcome, Failure> {
     // The stream and its sink.
     let stem = cli.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let builder = rerun::RecordingStreamBuilder::new("gearsfd").recording_name(stem);
-    let (rec, sink_name) = if let Some(out) = &cli.save {
-        let rec = builder.save(out).with_context(|| format!("{}: cannot write the .rrd", out.display()))?;
-        (rec, out.display().to_string())
+    let (rec, sink_name) = if let Some(beside) = &saved {
+        let rec = builder
+            .save(&beside.tmp)
+            .with_context(|| format!("{}: cannot write the .rrd", beside.tmp.display()))?;
+        (rec, beside.target.display().to_string())
     } else if let Some(url) = &cli.connect {
         // The SDK's gRPC client waits forever for an absent viewer: look first.
         reachable(url)?;
@@ -333,6 +348,9 @@ fn run(cli: &Cli) -> Result<Outcome, Failure> {
         .into());
     }
     drop(rec);
+    if let Some(beside) = saved {
+        beside.commit().with_context(|| format!("{sink_name}: cannot rename the .rrd into place"))?;
+    }
 
     let n_rows: usize = rows.values().sum();
     let line = format!(
@@ -360,4 +378,37 @@ fn run(cli: &Cli) -> Result<Outcome, Failure> {
         return Ok(Outcome::Recovered);
     }
     Ok(Outcome::Complete)
+}
+
+/// A file written beside its target (`NAME.partial.rrd`) and renamed over it by [`Beside::commit`];
+/// dropped uncommitted (an error), the temporary file is deleted.
+struct Beside {
+    target: PathBuf,
+    tmp: PathBuf,
+    done: bool,
+}
+
+impl Beside {
+    fn new(target: &Path) -> Self {
+        let stem = target.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let ext = target.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
+        let tmp = target.with_file_name(format!("{stem}.partial{ext}"));
+        Self { target: target.to_path_buf(), tmp, done: false }
+    }
+
+    fn commit(mut self) -> std::io::Result<()> {
+        gearsfd::record::target::check_replaceable(&self.target, true, false)
+            .map_err(std::io::Error::other)?;
+        std::fs::rename(&self.tmp, &self.target)?;
+        self.done = true;
+        Ok(())
+    }
+}
+
+impl Drop for Beside {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
 }

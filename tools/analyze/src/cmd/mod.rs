@@ -64,7 +64,8 @@ pub struct Common {
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct SelectArgs {
     /// Case id.
-    #[arg(long, conflicts_with_all = ["rpm"])]
+    #[arg(long, conflicts_with_all = ["rpm"], allow_negative_numbers = true,
+          value_parser = clap::value_parser!(u32).range(0..=i64::from(u32::MAX)))]
     pub case: Option<u32>,
     /// Speed in rpm.
     #[arg(long)]

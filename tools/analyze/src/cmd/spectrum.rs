@@ -16,7 +16,8 @@ pub struct Args {
     #[arg(long, default_value = "x1_m")]
     pub coord: String,
     /// Peaks listed.
-    #[arg(long, default_value_t = DEFAULT_PEAKS)]
+    #[arg(long, default_value_t = DEFAULT_PEAKS, allow_negative_numbers = true,
+          value_parser = clap::builder::TypedValueParser::map(clap::value_parser!(u64).range(0..=100_000), |n| n as usize))]
     pub peaks: usize,
     /// Print JSON instead of text (with the whole spectrum).
     #[arg(long)]
