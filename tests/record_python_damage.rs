@@ -164,7 +164,7 @@ fn python_validator_reads_a_chunk_length_placeholder_as_truncated() {
 #[test]
 fn python_validator_reports_a_plain_cut_with_its_declared_length() {
     let (good, chunk_count) = recording();
-    let last = *frame(&good).iter().filter(|r| r.opcode == OP_CHUNK).last().unwrap();
+    let last = *frame(&good).iter().rfind(|r| r.opcode == OP_CHUNK).unwrap();
     let keep = usize::try_from(last.len).unwrap() / 2;
     let path = write_file("python-damage-plain-cut.mcap", &good[..last.offset + PREFIX + keep]);
     let v = validate(&path);

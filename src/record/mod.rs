@@ -52,7 +52,7 @@ pub use messages::{
     TransientEndedBy, TransientInfo,
 };
 pub use reader::{RawMessage, Reader, StateHistory};
-pub use stream::{RecordingStream, ScanStop, StreamReport, TailCheck};
+pub use stream::{RecordingStream, Resync, ScanStop, Skipped, StreamReport, TailCheck};
 pub use thread::{AnyMessage, WriterThread};
 pub use writer::{
     WriteSummary, Writer, WriterOptions, free_default_path, missing_recording, partial_path, recording_path,

@@ -58,7 +58,7 @@ pub struct Reader {
     warnings: Vec<String>,
 }
 
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Clone)]
 pub(super) struct ChannelTable {
     schemas: BTreeMap<u16, String>,
     channels: BTreeMap<u16, (String, u16)>,
@@ -106,6 +106,19 @@ impl Reader {
         let bytes =
             std::fs::read(path).map_err(|source| RecordError::Io { path: path.to_path_buf(), source })?;
         Self::from_bytes(&bytes, path)
+    }
+
+    /// A reader over messages another reader has already read and checked (the validated stream of the
+    /// tools: `gearsfd-replay` reads through it), in file order, with that reader's problems as warnings.
+    pub fn from_parts(
+        path: impl AsRef<Path>,
+        library: String,
+        metadata: Option<RecordingMetadata>,
+        end_status: Option<EndStatus>,
+        messages: Vec<RawMessage>,
+        warnings: Vec<String>,
+    ) -> Self {
+        Self { path: path.as_ref().to_path_buf(), library, metadata, end_status, messages, warnings }
     }
 
     /// Read a recording held in memory (`path` only labels errors and warnings).

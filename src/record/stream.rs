@@ -114,6 +114,47 @@ pub enum TailCheck {
     },
 }
 
+/// How the scan found its way back after damage.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Resync {
+    /// From the summary section's chunk index.
+    ChunkIndex,
+    /// By scanning the bytes after the damage for a chunk that parses with a matching CRC.
+    Scan,
+}
+
+/// Damage the scan skipped (or stopped at).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Skipped {
+    /// Offset of the damaged record.
+    pub offset: u64,
+    /// What is wrong with it.
+    pub what: String,
+    /// Where the scan went on (the next intact chunk); `None`: it stopped there.
+    pub resumed_at: Option<u64>,
+    /// How that chunk was found.
+    pub how: Option<Resync>,
+}
+
+impl Skipped {
+    /// The damage and the skip in words (what every reader prints).
+    pub fn describe(&self) -> String {
+        match (self.resumed_at, self.how) {
+            (Some(at), Some(how)) => format!(
+                "damaged record at offset {}: {}; skipped {} bytes to the intact chunk at offset {at} (found {})",
+                self.offset,
+                self.what,
+                at - self.offset,
+                match how {
+                    Resync::ChunkIndex => "through the summary's chunk index",
+                    Resync::Scan => "by scanning for the next chunk with a matching CRC",
+                }
+            ),
+            _ => format!("damaged record at offset {}: {}", self.offset, self.what),
+        }
+    }
+}
+
 /// Everything the stream learnt about the file, once read to the end.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StreamReport {
@@ -138,6 +179,9 @@ pub struct StreamReport {
     pub footer_ok: bool,
     /// Problems met while reading, as [`super::Reader::warnings`] reports them.
     pub warnings: Vec<String>,
+    /// Damage in the data section, in file order: each skipped to the next intact chunk, the last one
+    /// possibly where the scan stopped (then also in `stop`).
+    pub skipped: Vec<Skipped>,
 }
 
 /// A gearsfd recording read from disk record by record (see the module docs).
@@ -160,6 +204,9 @@ pub struct RecordingStream {
     crc: Option<crc32fast::Hasher>,
     stop: Option<ScanStop>,
     warnings: Vec<String>,
+    skipped: Vec<Skipped>,
+    /// The summary's chunk start offsets, read at the first damage.
+    chunk_index: Option<Vec<u64>>,
 }
 
 impl std::fmt::Debug for RecordingStream {
@@ -231,6 +278,8 @@ impl RecordingStream {
             crc: Some(crc),
             stop: None,
             warnings: Vec::new(),
+            skipped: Vec::new(),
+            chunk_index: None,
         };
         let mut metadata_map = None;
         while metadata_map.is_none() && stream.pending.is_empty() && stream.stop.is_none() {
@@ -250,7 +299,8 @@ impl RecordingStream {
             None => {
                 // As `Reader`: a file cut or damaged before its metadata record may still be ours (its
                 // header says so); anything else without the record is another producer's.
-                let damaged = !matches!(stream.stop, None | Some(ScanStop::DataEnd { .. }));
+                let damaged = !stream.skipped.is_empty()
+                    || !matches!(stream.stop, None | Some(ScanStop::DataEnd { .. }));
                 let ours = !stream.saw_header || stream.library.starts_with("gearsfd");
                 if !(damaged && ours) {
                     return Err(RecordError::ForeignProducer { path: stream.path, library: stream.library });
@@ -331,28 +381,33 @@ impl RecordingStream {
         let n = self.messages;
         let path = self.path.display().to_string();
         let mut warnings = std::mem::take(&mut self.warnings);
-        let damaged = match &stop {
-            ScanStop::DataEnd { .. } => {
-                if !footer_ok {
-                    warnings.push(format!(
+        // every skip but one the scan stopped at (that one is the stop's warning below)
+        for s in self.skipped.iter().filter(|s| s.resumed_at.is_some()) {
+            warnings.push(format!("{path}: {}", s.describe()));
+        }
+        let damaged = !self.skipped.is_empty()
+            | match &stop {
+                ScanStop::DataEnd { .. } => {
+                    if !footer_ok {
+                        warnings.push(format!(
                         "{path}: summary section or footer missing or damaged (truncated after the data); all {n} messages were read"
                     ));
+                    }
+                    !footer_ok
                 }
-                !footer_ok
-            }
-            ScanStop::Truncated { what, .. } if what == END_OF_FILE => {
-                warnings.push(format!(
-                    "{path}: recording ends without a data end record (truncated); read {n} messages"
-                ));
-                true
-            }
-            ScanStop::Truncated { what, .. } | ScanStop::Damaged { what, .. } => {
-                warnings.push(format!(
+                ScanStop::Truncated { what, .. } if what == END_OF_FILE => {
+                    warnings.push(format!(
+                        "{path}: recording ends without a data end record (truncated); read {n} messages"
+                    ));
+                    true
+                }
+                ScanStop::Truncated { what, .. } | ScanStop::Damaged { what, .. } => {
+                    warnings.push(format!(
                     "{path}: recording is truncated or damaged ({what}); read the {n} messages before the damage"
                 ));
-                true
-            }
-        };
+                    true
+                }
+            };
         if self.metadata.is_none() {
             warnings.push(format!("{path}: the `gearsfd` metadata record is missing (file cut before it)"));
         }
@@ -372,6 +427,7 @@ impl RecordingStream {
             tail,
             footer_ok,
             warnings,
+            skipped: self.skipped,
         })
     }
 
@@ -452,13 +508,11 @@ impl RecordingStream {
             return Ok(None);
         }
         if len > MAX_RECORD_BYTES {
-            self.stop = Some(ScanStop::Damaged {
-                offset: start,
-                what: format!(
-                    "damaged or incomplete record after chunk {}: record at offset {start} declares {len} bytes",
-                    self.complete_chunks
-                ),
-            });
+            let what = format!(
+                "damaged or incomplete record after chunk {}: record at offset {start} declares {len} bytes",
+                self.complete_chunks
+            );
+            self.damaged(start, what)?;
             return Ok(None);
         }
         if len > left {
@@ -494,10 +548,8 @@ impl RecordingStream {
         let record = match mcap::parse_record(opcode, body) {
             Ok(r) => r,
             Err(e) => {
-                self.stop = Some(ScanStop::Damaged {
-                    offset: start,
-                    what: format!("damaged or incomplete record after chunk {}: {e}", self.complete_chunks),
-                });
+                let what = format!("damaged or incomplete record after chunk {}: {e}", self.complete_chunks);
+                self.damaged(start, what)?;
                 return Ok(None);
             }
         };
@@ -523,25 +575,154 @@ impl RecordingStream {
             }
             Record::Message { header, data } => match self.table.message(&header, &data) {
                 Ok(m) => self.pending.push_back(m),
-                Err(e) => self.stop = Some(ScanStop::Damaged { offset: start, what: e }),
+                Err(e) => self.damaged(start, e)?,
             },
             Record::Chunk { header, data } => {
-                match decode_chunk(header, &data, &mut self.table, &mut self.zstd) {
+                let decoded = match chunk_fills(&header, body.len()) {
+                    Err(e) => Err(e),
+                    Ok(()) => decode_chunk(header, &data, &mut self.table, &mut self.zstd),
+                };
+                match decoded {
                     Ok(msgs) => {
                         self.pending.extend(msgs);
                         self.complete_chunks += 1;
                     }
                     Err(e) => {
-                        self.stop = Some(ScanStop::Damaged {
-                            offset: start,
-                            what: format!("chunk {} is damaged: {e}", self.complete_chunks),
-                        })
+                        self.damaged(start, format!("chunk {} is damaged: {e}", self.complete_chunks))?
                     }
                 }
             }
             _ => {}
         }
         Ok(None)
+    }
+
+    /// Damage in the data section at `offset`: note it, and go on from the next intact chunk after it — the
+    /// first of the summary's chunk index that is whole (when the summary section parses), else the first
+    /// offset where a chunk record frames, parses, fills its record and decompresses with a matching CRC —
+    /// or, when there is none, end the scan there ([`ScanStop::Damaged`]). Every skip is in
+    /// [`StreamReport::skipped`]; a file with one is damage whatever follows.
+    fn damaged(&mut self, offset: u64, what: String) -> Result<(), RecordError> {
+        let resume = self.resync_after(offset)?;
+        self.skipped.push(Skipped {
+            offset,
+            what: what.clone(),
+            resumed_at: resume.map(|(at, _)| at),
+            how: resume.map(|(_, h)| h),
+        });
+        match resume {
+            Some((at, _)) => {
+                use std::io::{Seek, SeekFrom};
+                self.file.seek(SeekFrom::Start(at)).map_err(|e| io_error(&self.path, e))?;
+                self.offset = at;
+                // the data section's CRC cannot be checked any more
+                self.crc = None;
+            }
+            None => self.stop = Some(ScanStop::Damaged { offset, what }),
+        }
+        Ok(())
+    }
+
+    /// The next intact chunk after `offset` and how it was found.
+    fn resync_after(&mut self, offset: u64) -> Result<Option<(u64, Resync)>, RecordError> {
+        if self.chunk_index.is_none() {
+            self.chunk_index = Some(self.read_chunk_index()?);
+        }
+        let indexed: Vec<u64> =
+            self.chunk_index.iter().flatten().copied().filter(|&at| at > offset).collect();
+        for at in indexed {
+            if self.chunk_at(at)? {
+                return Ok(Some((at, Resync::ChunkIndex)));
+            }
+        }
+        // scan the bytes after the damage for a chunk record, a window at a time
+        const WINDOW: u64 = 1 << 20;
+        let mut from = offset + 1;
+        while from + RECORD_PREFIX_BYTES <= self.file_len {
+            let buf = read_at(&self.path, from, WINDOW + RECORD_PREFIX_BYTES)?;
+            let last = buf.len().saturating_sub(RECORD_PREFIX_BYTES as usize - 1).min(WINDOW as usize);
+            for i in 0..last {
+                if buf[i] != op::CHUNK {
+                    continue;
+                }
+                let mut len_bytes = [0u8; 8];
+                len_bytes.copy_from_slice(&buf[i + 1..i + RECORD_PREFIX_BYTES as usize]);
+                let len = u64::from_le_bytes(len_bytes);
+                let at = from + i as u64;
+                if len <= MAX_RECORD_BYTES
+                    && at + RECORD_PREFIX_BYTES + len <= self.file_len
+                    && self.chunk_at(at)?
+                {
+                    return Ok(Some((at, Resync::Scan)));
+                }
+            }
+            from += WINDOW;
+        }
+        Ok(None)
+    }
+
+    /// Whether a whole, intact chunk record starts at `at` (checked on a copy of the channel table).
+    fn chunk_at(&mut self, at: u64) -> Result<bool, RecordError> {
+        let prefix = read_at(&self.path, at, RECORD_PREFIX_BYTES)?;
+        if prefix.len() < RECORD_PREFIX_BYTES as usize || prefix[0] != op::CHUNK {
+            return Ok(false);
+        }
+        let mut len_bytes = [0u8; 8];
+        len_bytes.copy_from_slice(&prefix[1..]);
+        let len = u64::from_le_bytes(len_bytes);
+        if len > MAX_RECORD_BYTES || at + RECORD_PREFIX_BYTES + len > self.file_len {
+            return Ok(false);
+        }
+        let body = read_at(&self.path, at + RECORD_PREFIX_BYTES, len)?;
+        let Ok(Record::Chunk { header, data }) = mcap::parse_record(op::CHUNK, &body) else {
+            return Ok(false);
+        };
+        if chunk_fills(&header, body.len()).is_err() {
+            return Ok(false);
+        }
+        let mut table = self.table.clone();
+        Ok(decode_chunk(header, &data, &mut table, &mut self.zstd).is_ok())
+    }
+
+    /// The chunk start offsets of the summary's chunk index records, if the footer and the summary section
+    /// parse (MCAP spec, "Footer", "Chunk Index"); empty otherwise.
+    fn read_chunk_index(&mut self) -> Result<Vec<u64>, RecordError> {
+        let tail_len = RECORD_PREFIX_BYTES + FOOTER_BODY_BYTES + 8;
+        if self.file_len < 8 + tail_len {
+            return Ok(Vec::new());
+        }
+        let tail = read_at(&self.path, self.file_len - tail_len, tail_len)?;
+        let footer_at = self.file_len - tail_len;
+        let summary_start = match mcap::parse_record(
+            op::FOOTER,
+            tail.get(RECORD_PREFIX_BYTES as usize..tail.len() - 8).unwrap_or_default(),
+        ) {
+            Ok(Record::Footer(f))
+                if tail[0] == op::FOOTER && f.summary_start != 0 && f.summary_start < footer_at =>
+            {
+                f.summary_start
+            }
+            _ => return Ok(Vec::new()),
+        };
+        let summary = read_at(&self.path, summary_start, footer_at - summary_start)?;
+        let mut starts = Vec::new();
+        let mut rest: &[u8] = &summary;
+        while let Some((&opcode, after)) = rest.split_first() {
+            let Some((len_bytes, body)) = after.split_first_chunk::<8>() else { return Ok(Vec::new()) };
+            let Some(len) = usize::try_from(u64::from_le_bytes(*len_bytes)).ok().filter(|&l| l <= body.len())
+            else {
+                return Ok(Vec::new());
+            };
+            if opcode == op::CHUNK_INDEX {
+                match mcap::parse_record(opcode, &body[..len]) {
+                    Ok(Record::ChunkIndex(ix)) => starts.push(ix.chunk_start_offset),
+                    _ => return Ok(Vec::new()),
+                }
+            }
+            rest = &body[len..];
+        }
+        starts.sort_unstable();
+        Ok(starts)
     }
 
     /// Whether the last bytes of the file are a footer record and the closing magic (what
@@ -677,6 +858,18 @@ impl RecordingStream {
             summary_crc.update(&self.body);
             offset += RECORD_PREFIX_BYTES + len;
         }
+    }
+}
+
+/// A chunk record's fields must fill its record: message start and end time, uncompressed size (u64),
+/// uncompressed CRC (u32), compression (u32 length + bytes) and records (u64 length + bytes) (MCAP spec,
+/// "Chunk"). Bytes left over (a zeroed body parses as an empty chunk) are damage.
+fn chunk_fills(header: &mcap::records::ChunkHeader, record_len: usize) -> Result<(), String> {
+    let fields = 8 + 8 + 8 + 4 + 4 + header.compression.len() as u64 + 8 + header.compressed_size;
+    if fields == record_len as u64 {
+        Ok(())
+    } else {
+        Err(format!("its fields take {fields} of the {record_len} bytes its record declares"))
     }
 }
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Validate a gearsfd recording with the official MCAP record parsers and jsonschema.
 
-Usage: validate_recording.py FILE.mcap
+Usage: validate_recording.py FILE.mcap [FILE.mcap …]  (several files: each reported in turn; exit code the worst)
 
 Prints the message count per topic and, as the last line on stdout, `FILE: VERDICT`. The
 verdicts and exit codes are the ones of `gearsfd-analyze verify` (the same rules, in the same
@@ -386,10 +386,15 @@ def exit_code(verdict: str) -> int:
 
 
 def main(argv: list[str]) -> int:
-    if len(argv) != 2:
+    if len(argv) < 2:
         print(__doc__, file=sys.stderr)
         return 2
-    path = argv[1]
+    # several files: each is reported as one would be; the exit code is the worst (1 over 3 over 0)
+    codes = [validate_one(path) for path in argv[1:]]
+    return 1 if 1 in codes else max(codes)
+
+
+def validate_one(path: str) -> int:
     note = G.partial_note(path)
     if note:
         print(f"note: {note}", file=sys.stderr)

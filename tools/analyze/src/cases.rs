@@ -28,7 +28,7 @@ use gearsfd::results::point::{PointMessages, PointSummary};
 use serde_json::Value;
 
 use crate::progress::Progress;
-use crate::recording::{AnalyzeError, Status, interrupted, open, partial_note};
+use crate::recording::{AnalyzeError, Status, interrupted, partial_note};
 use crate::select::Selector;
 
 /// Topic of a failed point (schema version 2).
@@ -80,8 +80,6 @@ pub struct ScanOptions {
     /// Build every finished case's sweep-level [`PointSummary`] with the library's
     /// `gearsfd::results::point::PointMessages::point` (no rows kept: see [`CaseData::point`]).
     pub points: bool,
-    /// Check the summary section and footer too (for `verify`).
-    pub check_tail: bool,
     /// No progress output.
     pub quiet: bool,
 }
@@ -361,11 +359,9 @@ impl Scan {
         self.metadata.as_ref().map(|m| m.schema_version.as_str())
     }
 
-    /// All warnings (stream and scan).
+    /// All warnings: the problems of the validated read (`verify`'s lines), then the scan's notes.
     pub fn warnings(&self) -> Vec<String> {
-        let mut w = self.report.warnings.clone();
-        w.extend(self.notes.iter().cloned());
-        w
+        self.notes.clone()
     }
 }
 
@@ -387,7 +383,7 @@ pub fn scan(
     opts: &ScanOptions,
     on_finished: &mut dyn FnMut(&mut CaseData) -> Result<(), AnalyzeError>,
 ) -> Result<Scan, AnalyzeError> {
-    let mut stream = open(path)?;
+    let mut stream = crate::validated::Validated::open(path)?;
     let metadata = stream.metadata().cloned();
     let v1 = crate::schemas::is_v1(metadata.as_ref().map(|m| m.schema_version.as_str()));
     let mut progress = Progress::new(&format!("reading {}", path.display()), stream.file_len(), opts.quiet);
@@ -401,7 +397,7 @@ pub fn scan(
     let mut notes: Vec<String> = partial_note(path).into_iter().collect();
     let mut unknown_case_messages = 0u64;
     let mut n = 0u64;
-    while let Some(raw) = stream.next_message().map_err(|e| crate::recording::input_error(path, e))? {
+    while let Some(raw) = stream.next_message()? {
         n += 1;
         if n.is_multiple_of(64) {
             if interrupted() {
@@ -490,8 +486,13 @@ pub fn scan(
             path.display()
         ));
     }
-    let report = stream.finish(opts.check_tail).map_err(|e| crate::recording::input_error(path, e))?;
-    let status = Status::of(&report);
+    let checked = stream.finish()?;
+    let status = Status::of(checked.verdict);
+    // what the validated read found first (the verdict's reasons), then the scan's own notes
+    let mut problems = checked.problems;
+    problems.append(&mut notes);
+    let notes = problems;
+    let report = checked.stream;
     Ok(Scan {
         path: path.to_path_buf(),
         metadata,

@@ -30,6 +30,7 @@ pub mod select;
 pub mod spectrum;
 pub mod summary;
 pub mod sweep;
+pub mod validated;
 pub mod verify;
 
 pub use cases::{CaseData, Keep, Scan, ScanOptions, scan};

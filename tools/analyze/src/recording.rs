@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use gearsfd::record::{EndStatus, RecordError, RecordingStream, ScanStop, StreamReport};
+use gearsfd::record::{RecordError, RecordingStream};
 
 /// Set by the Ctrl-C handler of the binary; long loops poll it and stop with [`AnalyzeError::Interrupted`].
 pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
@@ -118,7 +118,7 @@ pub fn open(path: &Path) -> Result<RecordingStream, AnalyzeError> {
     RecordingStream::open(path).map_err(|e| input_error(path, e))
 }
 
-/// How complete the input was.
+/// How complete the input was: the verdict of [`crate::validated::Validated`], as `verify` gives it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(tag = "status", rename_all = "snake_case")]
 pub enum Status {
@@ -126,26 +126,25 @@ pub enum Status {
     Complete,
     /// Finished by the producer after an interruption (Ctrl-C): what was computed is there.
     Interrupted,
-    /// Cut or damaged (a killed producer, a partial copy): every complete chunk was read.
+    /// Cut (a killed producer, a partial copy): every complete chunk was read.
     Truncated {
         /// Chunks read completely.
         complete_chunks: usize,
     },
-    /// Structurally whole, but without the producer's end record (its writer failed).
-    Unfinished,
+    /// Breaks the contract (damage, a message that fails its schema, no end record): what passed every
+    /// check was read, the rest is named in the warnings.
+    Invalid,
 }
 
 impl Status {
-    /// From what the stream saw.
-    pub fn of(report: &StreamReport) -> Self {
-        let data_whole = matches!(report.stop, ScanStop::DataEnd { .. });
-        if !data_whole || !report.footer_ok {
-            return Self::Truncated { complete_chunks: report.complete_chunks };
-        }
-        match report.end_status {
-            Some(EndStatus::Complete) => Self::Complete,
-            Some(EndStatus::Interrupted) => Self::Interrupted,
-            None => Self::Unfinished,
+    /// From the verdict of the validated read (an unreadable file never gets this far).
+    pub fn of(verdict: crate::validated::Verdict) -> Self {
+        use crate::validated::Verdict;
+        match verdict {
+            Verdict::Complete => Self::Complete,
+            Verdict::Interrupted => Self::Interrupted,
+            Verdict::Truncated { complete_chunks } => Self::Truncated { complete_chunks },
+            Verdict::Invalid | Verdict::Unreadable => Self::Invalid,
         }
     }
 
@@ -157,15 +156,17 @@ impl Status {
             Self::Truncated { complete_chunks } => {
                 format!("truncated: {complete_chunks} complete chunks recovered")
             }
-            Self::Unfinished => "unfinished: no end record (the producer did not finish the file)".into(),
+            Self::Invalid => "invalid (what passed every check was read; see the warnings)".into(),
         }
     }
 
-    /// Exit code of a command that finished on this input: 0 complete, 3 recovered input.
+    /// Exit code of a command that finished on this input, as `verify`'s: 0 complete, 3 recovered input
+    /// (interrupted, truncated), 1 invalid.
     pub fn exit_code(&self) -> u8 {
         match self {
             Self::Complete => 0,
-            _ => 3,
+            Self::Interrupted | Self::Truncated { .. } => 3,
+            Self::Invalid => 1,
         }
     }
 }

@@ -1,5 +1,7 @@
 //! `gearsfd::record::RecordingStream` (bounded memory, from disk) yields exactly the messages of the
-//! in-memory `Reader` on whole, cut and damaged files.
+//! in-memory `Reader` on whole and cut files; on a damaged file it yields the `Reader`'s messages (which
+//! stop at the first damage) followed by those of the intact chunks after the damage, and says where it
+//! skipped.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod support;
@@ -54,6 +56,19 @@ fn same_as_reader(bytes: &[u8], path: &std::path::Path) {
     let streamed = stream_messages(path);
     match (reader, streamed) {
         (Ok(r), Some((msgs, report))) => {
+            let resynced = report.skipped.iter().any(|s| s.resumed_at.is_some());
+            if resynced {
+                // the stream went on after the damage: the Reader's messages are its prefix
+                assert!(msgs.len() >= r.message_count());
+                assert_eq!(
+                    r.all_messages(),
+                    &msgs[..r.message_count()],
+                    "prefix differs for {} bytes",
+                    bytes.len()
+                );
+                assert!(!r.warnings().is_empty() && !report.warnings.is_empty());
+                return;
+            }
             assert_eq!(r.all_messages(), msgs.as_slice(), "messages differ for {} bytes", bytes.len());
             assert_eq!(r.end_status(), report.end_status);
             assert_eq!(r.metadata(), report.metadata.as_ref());

@@ -12,7 +12,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use clap::Parser;
-use gearsfd::record::{EndStatus, Reader, RecordError};
+use gearsfd::record::{EndStatus, RecordError};
+use gearsfd_analyze::validated::Verdict;
 use gearsfd_replay::items::rows_per_path;
 use gearsfd_replay::mapping::{self, CaseView};
 use gearsfd_replay::select::{self, Selection};
@@ -73,6 +74,8 @@ struct Cli {
 enum Outcome {
     Complete,
     Recovered,
+    /// The input breaks the contract (`verify` says `invalid`): what passed every check was replayed.
+    Invalid,
     Interrupted,
 }
 
@@ -105,6 +108,7 @@ fn main() -> ExitCode {
     match run(&cli) {
         Ok(Outcome::Complete) => ExitCode::SUCCESS,
         Ok(Outcome::Recovered) => ExitCode::from(3),
+        Ok(Outcome::Invalid) => ExitCode::from(1),
         Ok(Outcome::Interrupted) => ExitCode::from(130),
         Err(Failure { code, error }) => {
             eprintln!(
@@ -114,28 +118,6 @@ fn main() -> ExitCode {
             ExitCode::from(code)
         }
     }
-}
-
-/// Open the input with a message that names the file and the problem.
-fn open(path: &Path) -> Result<Reader, Failure> {
-    let shown = path.display();
-    let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::NotFound => {
-            anyhow::anyhow!("{shown}: {}", gearsfd::record::missing_recording(path))
-        }
-        _ => anyhow::anyhow!("{shown}: cannot read: {e}"),
-    })?;
-    if meta.is_dir() {
-        return Err(anyhow::anyhow!("{shown}: is a directory, not an MCAP recording").into());
-    }
-    Reader::open(path).map_err(|e| match e {
-        RecordError::Io { source, .. } => anyhow::anyhow!("{shown}: cannot read: {source}").into(),
-        RecordError::SchemaVersion { found, supported } => anyhow::anyhow!(
-            "{shown}: recording schema_version {found:?} is not supported (this gearsfd-replay reads {supported:?})"
-        )
-        .into(),
-        other => Failure::from(other),
-    })
 }
 
 /// Progress on stderr (house style: a bar on a terminal, else one line per finished tenth).
@@ -235,7 +217,7 @@ fn run(cli: &Cli) -> Result<Outcome, Failure> {
         }
         None => None,
     };
-    let reader = open(&cli.file)?;
+    let (reader, verdict) = gearsfd_replay::input::open(&cli.file)?;
     let shown = cli.file.display().to_string();
     for w in reader.warnings() {
         eprintln!("gearsfd-replay: warning: {w}");
@@ -243,7 +225,7 @@ fn run(cli: &Cli) -> Result<Outcome, Failure> {
     if let Some(notice) = mapping::unknown_topics_notice(&reader) {
         eprintln!("gearsfd-replay: notice: {notice}");
     }
-    let recovered = !reader.warnings().is_empty() || reader.end_status() == Some(EndStatus::Interrupted);
+    let recovered = matches!(verdict, Verdict::Interrupted | Verdict::Truncated { .. });
 
     let views = mapping::case_views(&reader).with_context(|| format!("{shown}: cannot read the cases"))?;
     let selection = Selection {
@@ -376,6 +358,15 @@ fn run(cli: &Cli) -> Result<Outcome, Failure> {
         };
         eprintln!("gearsfd-replay: {shown}: recovered input: {why}; replayed what is complete");
         return Ok(Outcome::Recovered);
+    }
+    if !matches!(verdict, Verdict::Complete) {
+        eprintln!(
+            "gearsfd-replay: {shown}: invalid input ({} problems, listed above as warnings); replayed the {} \
+             messages that passed every check",
+            reader.warnings().len(),
+            reader.message_count()
+        );
+        return Ok(Outcome::Invalid);
     }
     Ok(Outcome::Complete)
 }

@@ -110,6 +110,9 @@ fn truncated_recording_replays_the_complete_chunks_and_exits_3() {
     let reader = gearsfd::record::Reader::open(&cut).unwrap();
     let n = reader.message_count();
     let cases = reader.cases().unwrap().len();
+    // the replay reads through the validated stream: its warnings are `verify`'s problems
+    let verified = gearsfd_analyze::verify::verify(&cut, true).unwrap();
+    assert_eq!(verified.verdict.exit_code(), 3);
     assert!(n > 0 && cases < 12, "{n} messages, {cases} cases");
     let rrd = tmp("truncated.rrd");
     let out = replay(&[s(&cut), "--save", s(&rrd), "--quiet"]);
@@ -117,8 +120,9 @@ fn truncated_recording_replays_the_complete_chunks_and_exits_3() {
     let stderr = text(&out.stderr);
     let lines: Vec<&str> = stderr.lines().collect();
     assert_eq!(lines.len(), 2, "{stderr}");
-    assert_eq!(lines[0], format!("gearsfd-replay: warning: {}", reader.warnings()[0]));
-    assert!(lines[0].contains("truncated"), "{stderr}");
+    assert_eq!(verified.problems.len(), 1, "{:?}", verified.problems);
+    assert_eq!(lines[0], format!("gearsfd-replay: warning: {}", verified.problems[0]));
+    assert!(lines[0].contains("the file is cut"), "{stderr}");
     assert_eq!(
         lines[1],
         format!(

@@ -844,7 +844,7 @@ fn as_map(src: &Path, dst: &Path, value: impl Fn(u64) -> f64) {
             doc["chain"] = serde_json::json!({"key": "sfd.clearance_m", "value": value(chain)});
             message.data = std::borrow::Cow::Owned(serde_json::to_vec(&doc).unwrap());
         },
-        |_, _| {},
+        |_, _| 0,
     );
 }
 

@@ -530,13 +530,13 @@ pub fn real_study() -> PathBuf {
 pub const FUTURE_MAP_MESSAGES: usize = 2;
 
 /// Copy the recording `src` to `dst` record by record: metadata, then every message after `edit`
-/// has seen it, then what `append` writes (given the largest sequence and log time so far), then the
-/// end record. Nothing else changes.
+/// has seen it, then what `append` writes (given the largest sequence and log time so far; it returns how
+/// many messages it wrote), then the end record, whose `message_count` counts them. Nothing else changes.
 pub fn rewrite(
     src: &Path,
     dst: &Path,
     mut edit: impl FnMut(&mut mcap::Message<'_>),
-    append: impl FnOnce(&mut mcap::Writer<std::io::BufWriter<std::fs::File>>, (u32, u64)),
+    append: impl FnOnce(&mut mcap::Writer<std::io::BufWriter<std::fs::File>>, (u32, u64)) -> u64,
 ) {
     let bytes = std::fs::read(src).unwrap();
     let mut library = String::new();
@@ -561,9 +561,13 @@ pub fn rewrite(
         edit(&mut message);
         w.write(&message).unwrap();
     }
-    append(&mut w, last);
+    let added = append(&mut w, last);
     for m in &end {
-        w.write_metadata(m).unwrap();
+        let mut m = m.clone();
+        if let Some(c) = m.metadata.get_mut("message_count") {
+            *c = (c.parse::<u64>().unwrap() + added).to_string();
+        }
+        w.write_metadata(&m).unwrap();
     }
     w.finish().unwrap();
 }
@@ -609,6 +613,7 @@ pub fn write_future(src: &Path, dst: &Path) {
                 })
                 .unwrap();
             }
+            FUTURE_MAP_MESSAGES as u64
         },
     );
 }
