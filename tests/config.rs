@@ -130,10 +130,10 @@ fn each_class_of_bad_value_gives_the_documented_error() {
             "integrator",
             "steps_per_period",
             "0",
-            "integrator.steps_per_period = 0: must be an integer in [1, 1e6]",
+            "integrator.steps_per_period = 0: must be an integer in [1, 1000000]",
         ),
         ("integrator", "abstol", "0.0", "integrator.abstol = 0: must be in [1e-14, 0.01]"),
-        ("output", "window_periods", "0", "output.window_periods = 0: must be an integer in [1, 1e5]"),
+        ("output", "window_periods", "0", "output.window_periods = 0: must be an integer in [1, 100000]"),
         ("study", "lyapunov_exponents", "17", "study.lyapunov_exponents = 17: must be an integer in [1, 16]"),
         (
             "study",
@@ -194,7 +194,7 @@ fn unknown_keys_wrong_types_and_missing_keys_are_errors_naming_the_key() {
     );
     assert_eq!(
         err(&with("gears", "teeth", "[25, -50, 25, 50]")),
-        "gears.teeth[1] = -50: must be a non-negative integer"
+        "gears.teeth[1] = -50: must be an integer in [5, 1000]"
     );
     assert_eq!(
         err(&format!("unknown = 1\n{}", default_text())).split(':').next(),

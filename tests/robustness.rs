@@ -214,7 +214,7 @@ fn item_2_gearsfd_params_documents_the_range_of_every_key() {
 #[test]
 fn item_3_unbounded_work_is_refused_with_the_bound() {
     for (section, key, expected) in [
-        ("output", "window_periods", "output.window_periods = 4294967295: must be an integer in [1, 1e5]"),
+        ("output", "window_periods", "output.window_periods = 4294967295: must be an integer in [1, 100000]"),
         (
             "output",
             "samples_per_period",
@@ -223,9 +223,13 @@ fn item_3_unbounded_work_is_refused_with_the_bound() {
         (
             "integrator",
             "steps_per_period",
-            "integrator.steps_per_period = 4294967295: must be an integer in [1, 1e6]",
+            "integrator.steps_per_period = 4294967295: must be an integer in [1, 1000000]",
         ),
-        ("study", "lyapunov_periods", "study.lyapunov_periods = 4294967295: must be an integer in [1, 1e6]"),
+        (
+            "study",
+            "lyapunov_periods",
+            "study.lyapunov_periods = 4294967295: must be an integer in [1, 1000000]",
+        ),
     ] {
         assert_eq!(err(&with(section, key, "4294967295")), expected);
     }
@@ -418,11 +422,11 @@ fn item_6_no_sfd_validates_the_configuration_that_runs() {
 fn item_7_messages_name_the_flag_or_key_the_value_and_the_range() {
     assert_eq!(
         err(&with("integrator", "steps_per_period", "\"many\"")),
-        "integrator.steps_per_period = \"many\": must be a positive integer or \"auto\""
+        "integrator.steps_per_period = \"many\": must be an integer in [1, 1000000] or \"auto\""
     );
     assert_eq!(
         err(&with("integrator", "steps_per_period", "1.5")),
-        "integrator.steps_per_period = 1.5: must be a positive integer or \"auto\""
+        "integrator.steps_per_period = 1.5: must be an integer in [1, 1000000] or \"auto\""
     );
     assert_eq!(
         err(&with("integrator", "transient_s", "\"long\"")),
@@ -609,4 +613,95 @@ fn item_21_a_non_positive_clearance_is_refused_with_or_without_the_film() {
         format!("gearsfd: error: in {}: sfd.clearance_m = -0.0001: must be in [1e-6, 0.01] m", cfg.display())
     );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Third round, item 12: an integer key given a float says how to write it (TOML reads `1e7` as a float,
+/// so the documented bounds are written out in digits), an out-of-range or negative integer gets the key's
+/// range (not "not an integer"), and a word key given a number lists its words.
+#[test]
+fn third_round_item_12_integer_and_word_keys_name_their_range_or_words() {
+    for (section, key, value, message) in [
+        (
+            "integrator",
+            "max_steps",
+            "1e7",
+            "integrator.max_steps = 1e7: must be an integer in [1, 10000000000] (write it as 10000000: TOML reads 1e7 \
+             as a float)",
+        ),
+        (
+            "output",
+            "samples_per_period",
+            "1e4",
+            "output.samples_per_period = 1e4: must be an integer in [1, 4096]",
+        ),
+        (
+            "output",
+            "samples_per_period",
+            "32.5",
+            "output.samples_per_period = 32.5: must be an integer in [1, 4096]",
+        ),
+        (
+            "output",
+            "samples_per_period",
+            "4294967296",
+            "output.samples_per_period = 4294967296: must be an integer in [1, 4096]",
+        ),
+        (
+            "integrator",
+            "max_steps",
+            "-1",
+            "integrator.max_steps = -1: must be an integer in [1, 10000000000]",
+        ),
+        (
+            "sfd",
+            "mode",
+            "3",
+            "sfd.mode = 3: must be \"fast\" (tables built from the FEM at start-up) or \"exact\" (one FEM solve per call)",
+        ),
+        ("integrator", "method", "1.5", "integrator.method = 1.5: must be \"rk4\" or \"dopri5\""),
+    ] {
+        assert_eq!(err(&with(section, key, value)), message, "{section}.{key} = {value}");
+    }
+    // the comments of `gearsfd params` give integer bounds in digits, as a user must write them
+    let text = default_text();
+    assert!(text.contains("# RK4 steps per system period; an integer in [1, 1000000];"), "{text}");
+}
+
+/// Third round, item 10: `mesh.damping_in_backlash = false` (a discontinuous vector field, no saltation
+/// matrices) is warned about at start-up, and the commands that shoot or compute Floquet multipliers or
+/// Lyapunov exponents refuse it unless `--allow-discontinuous`.
+#[test]
+fn third_round_item_10_a_discontinuous_mesh_is_warned_about_and_refused_by_the_analyses() {
+    let d = tmp_dir("discontinuous");
+    let cfg = write_config(&d, &with("mesh", "damping_in_backlash", "false"));
+    let c = cfg.to_str().unwrap();
+    let warning = "gearsfd: warning: mesh.damping_in_backlash = false switches the mesh damping off where the \
+                   teeth separate: the vector field jumps there, and shooting, Floquet multipliers and Lyapunov \
+                   exponents, which need a smooth flow (no saltation matrices are applied), can be wrong without a \
+                   sign";
+    let run = gearsfd(&["run", "--config", c, "--rpm", "6000", "--periods", "2", "--no-sfd"]);
+    assert_eq!(run.status.code(), Some(0), "{}", stderr(&run));
+    assert_eq!(stderr(&run).trim(), warning);
+    for (args, command) in [
+        (vec!["stability", "--config", c, "--rpm", "6000", "--no-sfd"], "stability"),
+        (vec!["run", "--config", c, "--rpm", "6000", "--stability", "--no-sfd"], "run --stability"),
+        (vec!["study", "--config", c, "--rpm", "6000:7000:1000", "--dampers", "none"], "study"),
+        (vec!["map", "--config", c, "--vary", "sfd.clearance_m=1e-4:2e-4:2", "--dampers", "none"], "map"),
+    ] {
+        let o = gearsfd(&args);
+        assert_eq!(o.status.code(), Some(2), "{command}: {}", stderr(&o));
+        assert!(
+            stderr(&o).trim().ends_with(&format!(
+                "can be wrong without a sign; `gearsfd {command}` computes them: pass --allow-discontinuous to run it \
+                 anyway, or set mesh.damping_in_backlash = true"
+            )),
+            "{command}: {}",
+            stderr(&o)
+        );
+    }
+    let allowed =
+        gearsfd(&["stability", "--config", c, "--rpm", "6000", "--no-sfd", "--allow-discontinuous"]);
+    assert_eq!(allowed.status.code(), Some(0), "{}", stderr(&allowed));
+    assert_eq!(stderr(&allowed).trim(), warning);
+    std::fs::remove_dir_all(&d).ok();
 }

@@ -208,6 +208,34 @@ fn keyed(text: &str, e: serde_path_to_error::Error<toml::de::Error>) -> ConfigEr
         );
     }
     let key = if path == "." || path.is_empty() { "(top level)".to_string() } else { path };
+    // an integer or word key given another kind of value: its own range or words, not serde's type name
+    if !msg.starts_with("must ")
+        && let Some(d) = super::keys::key_doc(key.split('[').next().unwrap_or(&key))
+    {
+        let value = value_text(text, inner.span());
+        match d.allowed {
+            super::keys::Allowed::Int { lo, hi } => {
+                let hint = match value.parse::<f64>() {
+                    Ok(x)
+                        if x.fract() == 0.0
+                            && x >= lo as f64
+                            && x <= hi as f64
+                            && value.parse::<i64>().is_err() =>
+                    {
+                        format!(" (write it as {}: TOML reads {value} as a float)", x as u64)
+                    }
+                    _ => String::new(),
+                };
+                // a key that also takes "auto" says so (serde's expectation names it)
+                let auto = if msg.contains("\"auto\"") { " or \"auto\"" } else { "" };
+                return invalid(key, value, format!("must be {}{auto}{hint}", d.allowed.describe()));
+            }
+            super::keys::Allowed::Words(words) if !msg.contains("unknown variant") => {
+                return invalid(key, value, format!("must be {words}"));
+            }
+            _ => {}
+        }
+    }
     let allowed = if msg.starts_with("must ") {
         msg
     } else if let Some((_, expected)) = msg.split_once(", expected ") {

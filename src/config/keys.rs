@@ -88,7 +88,8 @@ impl Allowed {
                 let unit = if unit.is_empty() { String::new() } else { format!(" {unit}") };
                 format!("in {open}{}, {}{close}{unit}", fmt_value(lo), fmt_value(hi))
             }
-            Self::Int { lo, hi } => format!("an integer in [{}, {}]", fmt_int(lo), fmt_int(hi)),
+            // written out in digits: TOML reads 1e6 as a float, so the bounds are given as a user must write them
+            Self::Int { lo, hi } => format!("an integer in [{lo}, {hi}]"),
             Self::Words(w) => w.to_string(),
         }
     }

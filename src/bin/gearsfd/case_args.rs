@@ -60,6 +60,9 @@ impl ConfigArgs {
 
     /// Validate the configuration that will run (after the flags' edits); errors name the file.
     pub fn validate(&self, t: ConfigToml) -> anyhow::Result<RunConfig> {
+        if !t.mesh.damping_in_backlash {
+            eprintln!("gearsfd: warning: {DISCONTINUOUS}");
+        }
         match &self.config {
             Some(p) => RunConfig::from_toml(t).with_context(|| format!("in {}", p.display())),
             None => Ok(RunConfig::from_toml(t)?),
@@ -108,4 +111,21 @@ pub fn command_line() -> String {
 /// uses the exact bytes).
 pub fn arguments() -> impl Iterator<Item = String> {
     std::env::args_os().skip(1).map(|a| a.to_string_lossy().into_owned())
+}
+
+/// What `mesh.damping_in_backlash = false` does to the analyses.
+pub const DISCONTINUOUS: &str = "mesh.damping_in_backlash = false switches the mesh damping off where the teeth \
+     separate: the vector field jumps there, and shooting, Floquet multipliers and Lyapunov exponents, which \
+     need a smooth flow (no saltation matrices are applied), can be wrong without a sign";
+
+/// `stability`, `study`, `sweep`, `map` and `run --stability` refuse a discontinuous vector field unless
+/// `--allow-discontinuous` (exit 2).
+pub fn refuse_discontinuous(damping_in_backlash: bool, allow: bool, command: &str) -> Result<(), Usage> {
+    if damping_in_backlash || allow {
+        return Ok(());
+    }
+    Err(Usage(format!(
+        "{DISCONTINUOUS}; `gearsfd {command}` computes them: pass --allow-discontinuous to run it anyway, or set \
+         mesh.damping_in_backlash = true"
+    )))
 }

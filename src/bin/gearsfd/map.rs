@@ -54,6 +54,10 @@ pub struct MapArgs {
     /// No Lyapunov exponents (a quick map: no λ1 grid).
     #[arg(long)]
     pub no_lyapunov: bool,
+    /// Run although `mesh.damping_in_backlash = false` makes the vector field discontinuous (shooting,
+    /// Floquet multipliers and Lyapunov exponents may then be wrong).
+    #[arg(long)]
+    pub allow_discontinuous: bool,
     /// Print the results as JSON (with the /map grids).
     #[arg(long)]
     pub json: bool,
@@ -152,6 +156,7 @@ pub fn main_map(a: MapArgs) -> anyhow::Result<Outcome> {
         t.supports.damper = dampers.first().copied().unwrap_or(DamperKind::None);
     }
     let directions = t.study.directions.clone();
+    crate::case_args::refuse_discontinuous(t.mesh.damping_in_backlash, a.allow_discontinuous, "map")?;
     // every value validated here, before anything is created or computed
     let (cfg, plan) = map_plan(&t, key.trim(), grid.trim(), &dampers, &directions, PointOptions::default())
         .map_err(|e| Usage(e.to_string()))?;

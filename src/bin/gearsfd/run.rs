@@ -34,6 +34,10 @@ pub struct Args {
     /// Also analyse stability (motion class, Lyapunov spectrum, Floquet multipliers); recorded with --out.
     #[arg(long)]
     pub stability: bool,
+    /// Run although `mesh.damping_in_backlash = false` makes the vector field discontinuous (shooting,
+    /// Floquet multipliers and Lyapunov exponents may then be wrong).
+    #[arg(long)]
+    pub allow_discontinuous: bool,
 }
 
 #[derive(Serialize)]
@@ -70,6 +74,13 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
             t.output.periods = None;
             t.output.window_periods = Some(p);
             t.output.recorded_periods = Some(p);
+        }
+        if a.stability {
+            crate::case_args::refuse_discontinuous(
+                t.mesh.damping_in_backlash,
+                a.allow_discontinuous,
+                "run --stability",
+            )?;
         }
         if a.seed_initial {
             t.integrator.initial_state = InitialState::Seed;

@@ -23,6 +23,10 @@ pub struct Args {
     /// Largest period multiple n tried by shooting.
     #[arg(long, default_value_t = 8, allow_negative_numbers = true)]
     pub max_period: i64,
+    /// Run although `mesh.damping_in_backlash = false` makes the vector field discontinuous (shooting,
+    /// Floquet multipliers and Lyapunov exponents may then be wrong).
+    #[arg(long)]
+    pub allow_discontinuous: bool,
 }
 
 pub fn main(a: Args) -> anyhow::Result<Outcome> {
@@ -45,7 +49,11 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
         return Err(Usage(format!("--max-period = {}: must be in 1…16", a.max_period)).into());
     }
     let max_period = a.max_period as u32;
-    let (speed, cfg, _) = a.case.resolve(|_| Ok(()))?;
+    let allow = a.allow_discontinuous;
+    let (speed, cfg, _) = a.case.resolve(|t| {
+        crate::case_args::refuse_discontinuous(t.mesh.damping_in_backlash, allow, "stability")?;
+        Ok(())
+    })?;
     // a speed the automatic step cannot resolve is a bad --rpm (exit 2), before the film tables are built
     Setup::check_speed_of(&cfg, speed).map_err(|e| Usage(e.to_string()))?;
     let setup = Setup::new(&cfg)?;

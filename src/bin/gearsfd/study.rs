@@ -42,6 +42,10 @@ pub struct SweepArgs {
     /// No Lyapunov exponents (a quick diagram).
     #[arg(long)]
     pub no_lyapunov: bool,
+    /// Run although `mesh.damping_in_backlash = false` makes the vector field discontinuous (shooting,
+    /// Floquet multipliers and Lyapunov exponents may then be wrong).
+    #[arg(long)]
+    pub allow_discontinuous: bool,
     /// Speeds (rpm, comma-separated) with all 16 Lyapunov exponents (λmin as well as λ1).
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub full_spectrum_at: Vec<f64>,
@@ -222,6 +226,11 @@ fn run(mode: PlanKind, s: &SweepArgs, dampers: Vec<DamperKind>) -> anyhow::Resul
     if !dampers.contains(&DamperKind::Sfd) {
         t.supports.damper = dampers.first().copied().unwrap_or(DamperKind::None);
     }
+    crate::case_args::refuse_discontinuous(
+        t.mesh.damping_in_backlash,
+        s.allow_discontinuous,
+        if mode == PlanKind::Study { "study" } else { "sweep" },
+    )?;
     let cfg = s.config.validate(t)?;
     // every damper variant that will run gets its own cross-field check (the film's static load)
     for d in &dampers {
