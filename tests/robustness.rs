@@ -705,3 +705,37 @@ fn third_round_item_10_a_discontinuous_mesh_is_warned_about_and_refused_by_the_a
     assert_eq!(stderr(&allowed).trim(), warning);
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// Third round, item 11: a documented-slow setting says at start-up what the case will cost, and the run
+/// shows that it works (a line every 10 s on a pipe); a cheap run prints neither.
+#[test]
+fn third_round_item_11_a_slow_case_prints_its_estimate_at_start_up() {
+    use std::io::BufRead;
+    let d = tmp_dir("estimate");
+    let cfg = write_config(&d, &with("sfd", "mode", "\"exact\""));
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gearsfd"))
+        .args(["run", "--config", cfg.to_str().unwrap(), "--rpm", "8000"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = std::io::BufReader::new(child.stderr.take().unwrap()).lines();
+    let first = lines.next().unwrap().unwrap();
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let prefix = "gearsfd: this case: estimated ≈ ";
+    assert!(first.starts_with(prefix), "{first}");
+    assert!(
+        first.ends_with(" ms each)")
+            && first.contains("RK4 steps at 8000 rpm, the film solved by FEM at every call"),
+        "{first}"
+    );
+    // 1.76e4 RK4 steps × 14 solves' worth of 0.38–0.6 ms each: minutes
+    let minutes: f64 = first[prefix.len()..].split(' ').next().unwrap().parse().unwrap();
+    assert!(first[prefix.len()..].contains(" min on one core"), "{first}");
+    assert!((1.0..10.0).contains(&minutes), "{first}");
+    let cheap = gearsfd(&["run", "--rpm", "8000", "--stability"]);
+    assert_eq!(cheap.status.code(), Some(0));
+    assert_eq!(stderr(&cheap), "", "a run of a second or two prints no estimate");
+    std::fs::remove_dir_all(&d).ok();
+}

@@ -6,6 +6,7 @@
 //! phase 0. Its end state is where the next speed of a continuation chain starts (the hand-over).
 
 pub mod core;
+pub mod cost;
 pub mod sink;
 pub mod stability;
 mod window;

@@ -129,3 +129,62 @@ pub fn refuse_discontinuous(damping_in_backlash: bool, allow: bool, command: &st
          mesh.damping_in_backlash = true"
     )))
 }
+
+/// The start-up estimate of one case (`run`, `stability`) and its heartbeat, if it is above a few seconds.
+pub fn announce_case(
+    cfg: &gearsfd::config::RunConfig,
+    speed_rpm: f64,
+    stability: Option<gearsfd::case::cost::StabilityWork>,
+) -> Option<crate::progress::Heartbeat> {
+    let o = &cfg.output;
+    let span = o.window_periods.max(o.recorded_periods).max(if stability.is_some() { 200 } else { 1 });
+    let c = gearsfd::case::cost::case_cost(cfg, speed_rpm, cfg.damper, span, stability).ok()?;
+    let film = match (cfg.damper, cfg.sfd.mode) {
+        (gearsfd::vocab::DamperKind::Sfd, gearsfd::sfd::EvaluatorMode::Exact) => {
+            format!(
+                ", the film solved by FEM at every call: ≈ {:.2} ms each",
+                cfg.sfd.mesh_cost().solve_s * 1e3
+            )
+        }
+        _ => String::new(),
+    };
+    let detail = format!("{:.2e} RK4 steps at {} rpm{film}", c.steps, gearsfd::config::fmt_value(speed_rpm));
+    crate::progress::Heartbeat::announce("this case", c.seconds, &detail, false)
+}
+
+/// The start-up estimate of a study, sweep or map (`plan` on `threads` threads), if it is above a few
+/// seconds; its progress is the per-point progress of the command.
+pub fn announce_plan(
+    cfg: &gearsfd::config::RunConfig,
+    plan: &gearsfd::results::plan::Plan,
+    threads: usize,
+    what: &str,
+) {
+    let st = &cfg.study;
+    let span = st.window_periods.max(st.recorded_periods).max(st.poincare_points);
+    let work = st.lyapunov.then_some(gearsfd::case::cost::StabilityWork {
+        settle_periods: st.lyapunov_settle_periods,
+        periods: st.lyapunov_periods,
+        exponents: st.lyapunov_exponents as usize,
+        max_period: st.max_period,
+    });
+    let mut total = 0.0;
+    for c in &plan.cases {
+        let damper = plan.chains[c.chain as usize].damper;
+        match gearsfd::case::cost::case_cost(cfg, c.speed_rpm, damper, span, work) {
+            Ok(cost) => total += cost.seconds,
+            Err(_) => return,
+        }
+    }
+    let per_thread = total / threads.max(1) as f64;
+    if per_thread > crate::progress::NOTICE_S {
+        eprintln!(
+            "gearsfd: {what} of {}: estimated ≈ {} on {} ({} of work on one core; the transients are priced in \
+             full, so a continued study usually takes less)",
+            crate::study::counted(plan.cases.len(), "point"),
+            crate::progress::duration(per_thread),
+            crate::study::counted(threads, "thread"),
+            crate::progress::duration(total),
+        );
+    }
+}

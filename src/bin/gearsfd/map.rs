@@ -168,6 +168,9 @@ pub fn main_map(a: MapArgs) -> anyhow::Result<Outcome> {
         std::path::Path::new("recordings/map.mcap"),
     )?;
     let threads = worker_threads(a.threads)?;
+    if a.resume.is_none() && a.shard.is_none() && !a.quiet {
+        crate::case_args::announce_plan(&cfg, &plan, threads, "map");
+    }
     let todo: usize = match shard {
         Some(s) => plan.shard(s).iter().map(|&c| plan.chains[c as usize].case_ids.len()).sum(),
         None => plan.cases.len(),

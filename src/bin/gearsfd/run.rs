@@ -90,6 +90,13 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
     // a speed the automatic step cannot resolve is a bad --rpm (exit 2), before any file or table exists
     Setup::check_speed_of(&cfg, speed).map_err(|e| Usage(e.to_string()))?;
     let opts = StabilityOptions::single(STABILITY_PERIODS, None, MAX_PERIOD);
+    let work = a.stability.then_some(gearsfd::case::cost::StabilityWork {
+        settle_periods: STABILITY_PERIODS,
+        periods: STABILITY_PERIODS,
+        exponents: 16,
+        max_period: MAX_PERIOD,
+    });
+    let _heartbeat = crate::case_args::announce_case(&cfg, speed, work);
     let spec_of = |setup: &Setup| {
         let mut spec = CaseSpec::single(&cfg, setup, speed);
         if a.stability {

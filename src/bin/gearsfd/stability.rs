@@ -56,6 +56,13 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
     })?;
     // a speed the automatic step cannot resolve is a bad --rpm (exit 2), before the film tables are built
     Setup::check_speed_of(&cfg, speed).map_err(|e| Usage(e.to_string()))?;
+    let work = gearsfd::case::cost::StabilityWork {
+        settle_periods: lyapunov_periods,
+        periods: lyapunov_periods,
+        exponents: exponents.unwrap_or(16),
+        max_period,
+    };
+    let _heartbeat = crate::case_args::announce_case(&cfg, speed, Some(work));
     let setup = Setup::new(&cfg)?;
     let mut spec = CaseSpec::single(&cfg, &setup, speed);
     spec.window.poincare_points = spec.window.poincare_points.max(200);

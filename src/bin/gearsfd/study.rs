@@ -262,6 +262,14 @@ fn run(mode: PlanKind, s: &SweepArgs, dampers: Vec<DamperKind>) -> anyhow::Resul
     });
     let out = output_path(s.resume.as_deref(), s.out.as_deref(), s.config.config.as_deref(), &default)?;
     let threads = worker_threads(s.threads)?;
+    if s.resume.is_none() && !s.quiet {
+        crate::case_args::announce_plan(
+            &cfg,
+            &plan,
+            threads,
+            if mode == PlanKind::Study { "study" } else { "sweep" },
+        );
+    }
     let interrupt = Interrupt::from_flag(install_ctrl_c()?);
     let progress = Progress::new(plan.cases.len(), 0, "points", s.quiet);
     let tick = || progress.tick();
