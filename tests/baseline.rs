@@ -34,7 +34,9 @@ fn rerun(stem: &str, modes: usize) {
     assert_eq!(old.metadata().unwrap().schema_version, "3");
     assert_eq!(new.metadata().unwrap().schema_version, gearsfd::record::SCHEMA_VERSION);
     assert_eq!(new.modes().unwrap().len(), modes, "{stem}: one /modes per configuration");
-    let except = Except { topics: &["/modes"], metadata: &["schema_version"] };
+    // plan_digest: since the third robustness round it hashes the configuration's settings, not the
+    // recorded text with its range comments (which that round rewrote: integer bounds in digits)
+    let except = Except { topics: &["/modes"], metadata: &["schema_version", "plan_digest"] };
     compare_except(&old, &new, &except).unwrap_or_else(|d| panic!("{stem}: the re-run differs: {d}"));
     // the comparison is not vacuous: without the exceptions the files differ
     assert!(compare(&old, &new).is_err());

@@ -132,7 +132,7 @@ fn each_class_of_bad_value_gives_the_documented_error() {
             "0",
             "integrator.steps_per_period = 0: must be an integer in [1, 1000000]",
         ),
-        ("integrator", "abstol", "0.0", "integrator.abstol = 0: must be in [1e-14, 0.01]"),
+        ("integrator", "abstol", "0.0", "integrator.abstol = 0: must be in [1e-14, 1e-8]"),
         ("output", "window_periods", "0", "output.window_periods = 0: must be an integer in [1, 100000]"),
         ("study", "lyapunov_exponents", "17", "study.lyapunov_exponents = 17: must be an integer in [1, 16]"),
         (

@@ -178,7 +178,7 @@ fn item_2_every_numeric_key_at_1e300_is_refused_naming_that_key() {
             "integrator",
             "settle_tolerance",
             "1e300",
-            "integrator.settle_tolerance = 1e300: must be in [1e-15, 0.1]",
+            "integrator.settle_tolerance = 1e300: must be in [1e-15, 1e-6]",
         ),
         ("sweep", "speed_step_rpm", "1e300", "sweep.speed_step_rpm = 1e300: must be in (0, 1e6] rpm"),
     ] {

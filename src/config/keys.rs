@@ -258,8 +258,12 @@ pub(crate) const KEYS: &[KeyDoc] = &[
         int(4, 1000),
         "",
     ),
-    doc("integrator.abstol", "dopri5 absolute tolerance (dimensionless state)", closed(1e-14, 1e-2, ""), ""),
-    doc("integrator.reltol", "dopri5 relative tolerance", closed(1e-14, 1e-2, ""), ""),
+    // Measured on the three presets at 2000, 8000 and 14000 rpm, with and without the film (18 periodic
+    // points, `run --stability` against 1e-9): 1e-7 keeps PPV and dynamic factor within 0.1 % but turns 2 of
+    // the 18 orbits "unresolved" (14000 rpm with film); 1e-5 moves a PPV by 4 %, 1e-2 by up to 2.6x. So the
+    // bound is the seed's value, 1e-8.
+    doc("integrator.abstol", "dopri5 absolute tolerance (dimensionless state)", closed(1e-14, 1e-8, ""), ""),
+    doc("integrator.reltol", "dopri5 relative tolerance", closed(1e-14, 1e-8, ""), ""),
     doc(
         "integrator.transient_s",
         "transient discarded before the analysis",
@@ -270,7 +274,10 @@ pub(crate) const KEYS: &[KeyDoc] = &[
     doc(
         "integrator.settle_tolerance",
         "the transient also ends when successive stroboscopic points agree to this (relative)",
-        closed(1e-15, 0.1, ""),
+        // measured as the dopri5 bound (18 periodic points against 1e-9): 1e-6 keeps PPV and dynamic factor
+        // within 0.01 % and λ1 within 0.6 % (its own sampling spread); 1e-4 moves a PPV by 1.45 %, 0.1
+        // doubles one
+        closed(1e-15, 1e-6, ""),
         "",
     ),
     doc(

@@ -1,7 +1,8 @@
 //! Equality of two recordings (resume, thread count, shards + merge): their messages ordered by
 //! (log_time, topic) have byte-identical JSON, their schemas are identical, and their `gearsfd` metadata
-//! agree except `command_line`. Chunking, compression, MCAP sequence numbers and file order are not
-//! compared.
+//! agree except `command_line`; the configurations agree setting by setting ([`config_settings`]: the
+//! comments that document each key's range are not part of it). Chunking, compression, MCAP sequence
+//! numbers and file order are not compared.
 
 use super::Reader;
 
@@ -49,6 +50,16 @@ fn ordered<'a>(r: &'a Reader, skip: &[&str]) -> Vec<(u64, &'a str, &'a str, &'a 
     v
 }
 
+/// The settings of a recorded configuration: its lines without comments and blank lines. The comments
+/// (each key's documented range) change with the build that wrote them, the settings do not.
+pub fn config_settings(text: &str) -> String {
+    text.lines()
+        .map(str::trim_end)
+        .filter(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty())
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
 /// Compare two recordings under the equality above.
 pub fn compare(a: &Reader, b: &Reader) -> Result<(), Difference> {
     compare_except(a, b, &Except::default())
@@ -72,7 +83,7 @@ pub fn compare_except(a: &Reader, b: &Reader, except: &Except<'_>) -> Result<(),
             (None, _) => "(missing)".into(),
             (Some(m), "software_version") => m.software_version.clone(),
             (Some(m), "schema_version") => m.schema_version.clone(),
-            (Some(m), "config_toml") => m.config_toml.clone(),
+            (Some(m), "config_toml") => config_settings(&m.config_toml),
             (Some(m), "preset") => m.preset.clone().unwrap_or_default(),
             (Some(m), "plan_digest") => m.plan_digest.clone().unwrap_or_default(),
             (Some(m), "shard") => m.shard_json.clone().unwrap_or_default(),

@@ -472,13 +472,16 @@ impl Plan {
     }
 }
 
-/// The plan digest: SHA-256 (FIPS 180-4) of the canonical resolved configuration (its TOML text as
-/// recorded), the plan (JSON: key, grid, speeds, dampers, directions, chains) and the software version,
-/// each preceded by its length, as lower-case hex. Shards of one map carry the same digest.
+/// The plan digest: SHA-256 (FIPS 180-4) of the settings of the canonical resolved configuration (its TOML
+/// text as recorded, without the comments that document each key's range:
+/// [`crate::record::equal::config_settings`]), the plan (JSON: key, grid, speeds, dampers, directions,
+/// chains) and the software version, each preceded by its length, as lower-case hex. Shards of one map carry
+/// the same digest.
 pub fn plan_digest(config_toml: &str, plan_json: &str, software_version: &str) -> String {
     let mut h = Sha256::new();
-    h.update(b"gearsfd plan digest 1\n");
-    for part in [software_version, config_toml, plan_json] {
+    h.update(b"gearsfd plan digest 2\n");
+    let settings = crate::record::equal::config_settings(config_toml);
+    for part in [software_version, settings.as_str(), plan_json] {
         h.update((part.len() as u64).to_le_bytes());
         h.update(part.as_bytes());
     }

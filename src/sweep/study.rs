@@ -357,7 +357,10 @@ pub fn run_study(req: StudyRequest<'_>) -> Result<StudyResult, StudyError> {
                 .find(|(x, y)| x != y)
                 .map_or_else(|| "(one is longer)".to_string(), |(x, y)| format!("{x:?} vs {y:?}"))
         };
-        if meta.config_toml != run.config_toml {
+        // setting by setting: the comments (documented ranges) may come from another build
+        if crate::record::equal::config_settings(&meta.config_toml)
+            != crate::record::equal::config_settings(&run.config_toml)
+        {
             return Err(StudyError::ResumeMismatch {
                 path: path.clone(),
                 what: "the configuration",
