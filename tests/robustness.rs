@@ -739,3 +739,20 @@ fn third_round_item_11_a_slow_case_prints_its_estimate_at_start_up() {
     assert_eq!(stderr(&cheap), "", "a run of a second or two prints no estimate");
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// Third round, item 10: the measured tolerance bounds, one value inside and one outside each.
+#[test]
+fn third_round_item_10_tolerances_are_bounded_where_the_results_stay_within_1_percent() {
+    assert!(RunConfig::from_toml_str(&with("integrator", "settle_tolerance", "1e-6")).is_ok());
+    assert_eq!(
+        err(&with("integrator", "settle_tolerance", "1e-5")),
+        "integrator.settle_tolerance = 1e-5: must be in [1e-15, 1e-6]"
+    );
+    for key in ["abstol", "reltol"] {
+        assert!(RunConfig::from_toml_str(&with("integrator", key, "1e-8")).is_ok(), "{key}");
+        assert_eq!(
+            err(&with("integrator", key, "1e-7")),
+            format!("integrator.{key} = 1e-7: must be in [1e-14, 1e-8]")
+        );
+    }
+}

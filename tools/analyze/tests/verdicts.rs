@@ -149,6 +149,24 @@ fn rust_and_python_verdicts_agree_on_damaged_recordings() {
     add("cut-in-footer.mcap", &good[..len - 20], "truncated");
     add("cut-in-magic.mcap", &good[..len - 3], "truncated");
     add("cut-in-header.mcap", &good[..12], "unreadable");
+    // a kill while a chunk is written leaves its length at the writer's placeholder, 2^64 − 1: a cut in
+    // both tools, while any other impossible length is damage
+    let chunk_at = {
+        let mut at = 8;
+        loop {
+            let len = u64::from_le_bytes(good[at + 1..at + 9].try_into().unwrap()) as usize;
+            if good[at] == 0x06 {
+                break at;
+            }
+            at += 9 + len;
+        }
+    };
+    let mut placeholder = good[..chunk_at + 9 + 100].to_vec();
+    placeholder[chunk_at + 1..chunk_at + 9].copy_from_slice(&u64::MAX.to_le_bytes());
+    add("chunk-length-placeholder.mcap", &placeholder, "truncated");
+    let mut huge = good.clone();
+    huge[chunk_at + 1..chunk_at + 9].copy_from_slice(&(1u64 << 40).to_le_bytes());
+    add("chunk-length-bit-flip.mcap", &huge, "invalid");
 
     // flipped bytes: leading magic, header library ('g' of "gearsfd"), middle of the first chunk, summary
     add("flip-magic.mcap", &flip(&good, 0), "unreadable");

@@ -406,6 +406,74 @@ fn damage_is_skipped_named_and_reported_invalid_by_every_reader() {
     assert_eq!(reader.cases().unwrap().len(), 8, "the repeated /case is not replayed as a ninth case");
 }
 
+/// Item 8: `verify` names causes, each on its own line: a `/summary` that names a case no `/case`
+/// announced, and a topic that is not gearsfd's.
+#[test]
+fn verify_names_an_unknown_case_id_and_a_foreign_topic() {
+    let d = dir("causes");
+    let (src, _) = source(&d);
+    let stray = d.join("stray-summary.mcap");
+    let edited = std::cell::Cell::new(None);
+    support::rewrite(
+        &src,
+        &stray,
+        |m| {
+            if m.channel.topic == "/summary" && edited.get().is_none() {
+                let mut doc: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+                doc["case_id"] = serde_json::json!(99);
+                m.data = Cow::Owned(serde_json::to_vec(&doc).unwrap());
+                edited.set(Some(m.sequence));
+            }
+        },
+        |_, _| 0,
+    );
+    let v = verify(&stray, true).unwrap();
+    assert_eq!(v.verdict.label(), "invalid");
+    let named: Vec<&String> = v
+        .problems
+        .iter()
+        .filter(|l| l.ends_with("names case 99, which no /case message before it announces"))
+        .collect();
+    assert_eq!(named.len(), 1, "{:?}", v.problems);
+    assert!(named[0].starts_with(&format!("/summary message #{} ", edited.get().unwrap())), "{}", named[0]);
+
+    let foreign = d.join("foreign-topic.mcap");
+    support::rewrite(
+        &src,
+        &foreign,
+        |_| {},
+        |w, last| {
+            let channel = Arc::new(mcap::Channel {
+                id: 200,
+                topic: "/telemetry".to_owned(),
+                schema: None,
+                message_encoding: "json".to_owned(),
+                metadata: BTreeMap::new(),
+            });
+            w.write(&mcap::Message {
+                channel,
+                sequence: last.0 + 1,
+                log_time: last.1 + 1,
+                publish_time: last.1 + 1,
+                data: Cow::Borrowed(b"{}"),
+            })
+            .unwrap();
+            1
+        },
+    );
+    let v = verify(&foreign, true).unwrap();
+    assert_eq!(v.verdict.label(), "invalid");
+    assert_eq!(
+        v.problems
+            .iter()
+            .filter(|l| l.contains("unknown topic /telemetry (not a gearsfd topic of this schema version)"))
+            .count(),
+        1,
+        "{:?}",
+        v.problems
+    );
+}
+
 /// `verify` refuses a metadata record whose configuration is not TOML or whose plan is not JSON.
 #[test]
 fn verify_names_metadata_that_is_not_toml_or_not_json() {
