@@ -286,6 +286,9 @@ pub struct PointMessages<'a> {
     pub case: Option<&'a CaseInfo>,
     /// `/state` blocks.
     pub states: Vec<&'a StateBlock>,
+    /// The range of state blocks already folded away (a streaming reader that does not keep the rows):
+    /// widened by [`Self::states`].
+    pub folded_history: Option<StateRange>,
     /// `/poincare`.
     pub poincare: Option<&'a PoincareSet>,
     /// `/stability/floquet`.
@@ -337,7 +340,7 @@ impl<'a> PointMessages<'a> {
             })
         });
         let family_end = self.role(FloquetRole::FamilyEnd).and_then(|f| Some((f.at_speed_rpm?, first(f)?)));
-        let mut history = StateRange::default();
+        let mut history = self.folded_history.clone().unwrap_or_default();
         self.states.iter().flat_map(|b| b.rows.iter()).for_each(|x| history.add(x));
         let max_multiplier = match (self.role(FloquetRole::Attractor), self.role(FloquetRole::SteadyState)) {
             (Some(f), _) => Some((f.max_modulus, MultiplierRole::Attractor)),

@@ -4,18 +4,24 @@
 //! that reruns them. Each point's messages are copied unchanged (with their log_time), and the `/sweep` and
 //! `/map` messages are computed by [`plan_results`] — the function the unsharded run calls — from the same
 //! recorded messages, so the merged recording equals the unsharded one (`record::equal`).
+//!
+//! Memory stays flat whatever the shards' size: each shard is streamed twice, record by record
+//! ([`RecordingStream`]) — once to check it and keep each finished point's summary (what `/sweep` and
+//! `/map` need, a few hundred bytes per point), once to copy its points — and only the messages of the cases
+//! still open in the stream (one point, for the gearsfd writer, which writes a point as one group) are held.
 
 use super::map::{ChainConfigs, MapError};
-use super::study::{complete_points, plan_results};
+use super::study::{plan_results, typed};
 use crate::case::{CaseError, Interrupt};
 use crate::config::{ConfigError, RunConfig};
 use crate::produce::{ProduceError, Recording, RecordingReport};
 use crate::record::thread::ThreadError;
 use crate::record::{
-    AnyMessage, EndStatus, MapResult, RawMessage, Reader, RecordError, RunInfo, SweepResult,
+    AnyMessage, CaseFailure, CaseSummary, EndStatus, MapResult, RecordError, RecordMessage,
+    RecordingMetadata, RecordingStream, RunInfo, SweepResult,
 };
 use crate::results::plan::{Plan, Shard, ShardInfo, plan_digest};
-use crate::results::point::GearPoint;
+use crate::results::point::{GearPoint, PointMessages, StateRange};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -202,14 +208,89 @@ fn same_file(a: &Path, b: &Path) -> bool {
     matches!((canon(a), canon(b)), (Some(x), Some(y)) if x == y)
 }
 
-/// A complete shard: its position among the inputs, its points per chain, its raw messages per point.
-type ShardPoints = (usize, Vec<Vec<GearPoint>>, Vec<Vec<RawMessage>>);
-
 struct Input {
     path: PathBuf,
-    reader: Reader,
+    meta: RecordingMetadata,
     info: ShardInfo,
     digest: String,
+}
+
+/// The first pass over a shard: every finished point's summary, with the shard's end status. A point's
+/// small messages are kept until its `/summary` or `/failure` arrives; its `/state` blocks are folded into
+/// their range at once and its pressure fields skipped, so memory does not grow with a point's history.
+fn shard_points(
+    path: &Path,
+    cases: usize,
+) -> Result<(BTreeMap<u32, GearPoint>, Option<EndStatus>), MergeError> {
+    let mut stream = RecordingStream::open(path)?;
+    let mut open: BTreeMap<u32, (Vec<AnyMessage>, StateRange)> = BTreeMap::new();
+    let mut points = BTreeMap::new();
+    while let Some(raw) = stream.next_message()? {
+        let Some(id) = raw.case_id.filter(|&id| (id as usize) < cases) else { continue };
+        let entry = open.entry(id).or_default();
+        match typed(&raw)? {
+            Some(AnyMessage::State(block)) => block.rows.iter().for_each(|x| entry.1.add(x)),
+            Some(AnyMessage::Pressure(_)) | None => {}
+            Some(m) => {
+                let finishing = matches!(m, AnyMessage::Summary(_) | AnyMessage::Failure(_));
+                entry.0.push(m);
+                if finishing && let Some((group, history)) = open.remove(&id) {
+                    let mut m = PointMessages::of(&group);
+                    m.folded_history = Some(history);
+                    let finished = m.case.is_some() && (m.summary.is_some() || m.failed);
+                    if let Some(p) = finished.then(|| m.point()).flatten() {
+                        points.insert(id, p);
+                    }
+                }
+            }
+        }
+    }
+    Ok((points, stream.finish(false)?.end_status))
+}
+
+/// Largest group of copied messages handed to the writer at once (JSON bytes): the copy holds at most the
+/// writer's queue of such groups, whatever the size of a point.
+const COPY_GROUP_BYTES: usize = 1 << 20;
+
+/// The second pass: copy every message of the shard's cases unchanged (with its log_time) in groups of at
+/// most [`COPY_GROUP_BYTES`]; `keep_going` is asked before each group. Returns the points copied (cases
+/// whose `/summary` or `/failure` was copied) and whether the writer stopped.
+fn copy_shard(
+    path: &Path,
+    cases: usize,
+    rec: &Recording,
+    keep_going: impl Fn() -> bool,
+) -> Result<(usize, bool), MergeError> {
+    let mut stream = RecordingStream::open(path)?;
+    let (mut group, mut bytes, mut points) = (Vec::new(), 0usize, 0usize);
+    let flush = |group: &mut Vec<AnyMessage>, bytes: &mut usize| -> bool {
+        *bytes = 0;
+        group.is_empty() || rec.emit(std::mem::take(group)).is_ok()
+    };
+    while let Some(r) = stream.next_message()? {
+        if r.case_id.is_none_or(|id| id as usize >= cases) {
+            continue;
+        }
+        if r.topic == CaseSummary::TOPIC || r.topic == CaseFailure::TOPIC {
+            points += 1;
+        }
+        bytes += r.data.len();
+        group.push(AnyMessage::Raw {
+            topic: r.topic,
+            log_time_ns: r.log_time_ns,
+            case_id: r.case_id,
+            data: r.data,
+        });
+        if bytes >= COPY_GROUP_BYTES {
+            if !keep_going() {
+                return Ok((points, false));
+            }
+            if !flush(&mut group, &mut bytes) {
+                return Ok((points, true));
+            }
+        }
+    }
+    Ok((points, !flush(&mut group, &mut bytes)))
 }
 
 /// Merge the shards of one map (module docs).
@@ -221,9 +302,10 @@ pub fn merge(req: MergeRequest<'_>) -> Result<MergeResult, MergeError> {
     let ours = env!("CARGO_PKG_VERSION");
     let mut inputs: Vec<Input> = Vec::new();
     for path in &req.inputs {
-        let reader = Reader::open(path)?;
+        // the metadata record comes first: opening the stream reads no further
+        let stream = RecordingStream::open(path)?;
         let not = |why: &str| MergeError::NotAShard { path: path.clone(), why: why.to_string() };
-        let meta = reader.metadata().ok_or_else(|| not("no gearsfd metadata"))?;
+        let meta = stream.metadata().cloned().ok_or_else(|| not("no gearsfd metadata"))?;
         let shard = meta.shard_json.as_deref().ok_or_else(|| not("no shard metadata"))?;
         let info: ShardInfo = serde_json::from_str(shard)
             .map_err(|e| MergeError::Corrupt { path: path.clone(), why: format!("shard metadata: {e}") })?;
@@ -242,19 +324,19 @@ pub fn merge(req: MergeRequest<'_>) -> Result<MergeResult, MergeError> {
                 why: "its plan digest does not match its configuration, plan and version".into(),
             });
         }
-        inputs.push(Input { path: path.clone(), reader, info, digest });
+        inputs.push(Input { path: path.clone(), meta, info, digest });
     }
     // one map: same digest (configuration, plan, version) and shard count
     let base = &inputs[0];
     for other in &inputs[1..] {
         if other.digest != base.digest {
-            let (ma, mb) = (base.reader.metadata(), other.reader.metadata());
-            let what = match (ma, mb) {
-                (Some(a), Some(b)) if a.config_toml != b.config_toml => "the configuration",
-                (Some(a), Some(b)) if a.plan_json != b.plan_json => {
-                    "the plan (key, grid, speeds, dampers, directions)"
-                }
-                _ => "the software version",
+            let (a, b) = (&base.meta, &other.meta);
+            let what = if a.config_toml != b.config_toml {
+                "the configuration"
+            } else if a.plan_json != b.plan_json {
+                "the plan (key, grid, speeds, dampers, directions)"
+            } else {
+                "the software version"
             };
             return Err(MergeError::DigestMismatch {
                 a: base.path.clone(),
@@ -277,21 +359,19 @@ pub fn merge(req: MergeRequest<'_>) -> Result<MergeResult, MergeError> {
             });
         }
     }
-    let meta = base.reader.metadata().ok_or_else(|| MergeError::NotAShard {
-        path: base.path.clone(),
-        why: "no gearsfd metadata".into(),
-    })?;
+    let meta = &base.meta;
     let plan: Plan = serde_json::from_str(meta.plan_json.as_deref().unwrap_or_default())
         .map_err(|e| MergeError::Corrupt { path: base.path.clone(), why: format!("plan metadata: {e}") })?;
     let cfg = RunConfig::from_toml_str(&meta.config_toml)
         .map_err(|e: ConfigError| MergeError::Corrupt { path: base.path.clone(), why: e.to_string() })?;
     let count = base.info.count;
     // each shard once, complete, holding its chains
-    let mut by_index: BTreeMap<u32, ShardPoints> = BTreeMap::new();
+    // shard index → (position among the inputs, its points per chain)
+    let mut by_index: BTreeMap<u32, (usize, Vec<Vec<GearPoint>>)> = BTreeMap::new();
     let mut missing: BTreeMap<u32, String> = BTreeMap::new();
     for (k, inp) in inputs.iter().enumerate() {
         let i = inp.info.index;
-        if let Some((j, _, _)) = by_index.get(&i) {
+        if let Some((j, _)) = by_index.get(&i) {
             return Err(MergeError::Duplicate {
                 index: i,
                 count,
@@ -317,10 +397,21 @@ pub fn merge(req: MergeRequest<'_>) -> Result<MergeResult, MergeError> {
                 ),
             });
         }
-        let (_, points, raws) = complete_points(&inp.reader, &plan)?;
+        // first pass: every finished point's summary; the messages go
+        let (mut finished, end) = shard_points(&inp.path, plan.cases.len())?;
+        // per chain, the finished points in chain order up to the first one missing
+        let mut points: Vec<Vec<GearPoint>> = vec![Vec::new(); plan.chains.len()];
+        for &c in &expected {
+            for id in &plan.chains[c as usize].case_ids {
+                match finished.remove(id) {
+                    Some(p) => points[c as usize].push(p),
+                    None => break,
+                }
+            }
+        }
         let done: usize = expected.iter().map(|&c| points[c as usize].len()).sum();
         let planned: usize = expected.iter().map(|&c| plan.chains[c as usize].case_ids.len()).sum();
-        let status = match inp.reader.end_status() {
+        let status = match end {
             Some(EndStatus::Complete) => None,
             Some(EndStatus::Interrupted) => Some("interrupted"),
             None => Some("not finished (killed or truncated)"),
@@ -333,7 +424,7 @@ pub fn merge(req: MergeRequest<'_>) -> Result<MergeResult, MergeError> {
                 missing.insert(i, format!("{}: {done} of {planned} points", inp.path.display()));
             }
             None => {
-                by_index.insert(i, (k, points, raws));
+                by_index.insert(i, (k, points));
             }
         }
     }
@@ -364,29 +455,21 @@ pub fn merge(req: MergeRequest<'_>) -> Result<MergeResult, MergeError> {
     let rec = Recording::start(&req.out, &run, req.force, req.interrupt)?;
     let mut chains: Vec<Vec<GearPoint>> = vec![Vec::new(); plan.chains.len()];
     let mut points = 0;
-    for (i, (_, pts, raws)) in by_index {
+    for (i, (k, mut pts)) in by_index {
         for c in plan.shard(Shard { index: i, count }) {
-            chains[c as usize] = pts[c as usize].clone();
+            chains[c as usize] = std::mem::take(&mut pts[c as usize]);
         }
-        for group in raws {
-            if req.interrupt.is_set() {
-                break;
-            }
-            points += 1;
-            let group = group
-                .into_iter()
-                .map(|r| AnyMessage::Raw {
-                    topic: r.topic,
-                    log_time_ns: r.log_time_ns,
-                    case_id: r.case_id,
-                    data: r.data,
-                })
-                .collect();
-            if rec.emit(group).is_err() {
-                return Err(rec.finish().map_or_else(MergeError::Thread, |_| {
-                    MergeError::Produce(ProduceError::Recording(crate::record::thread::WriterStopped))
-                }));
-            }
+        // second pass: the points' messages, copied unchanged
+        let (copied, stopped) =
+            copy_shard(&inputs[k].path, plan.cases.len(), &rec, || !req.interrupt.is_set())?;
+        points += copied;
+        if stopped {
+            return Err(rec.finish().map_or_else(MergeError::Thread, |_| {
+                MergeError::Produce(ProduceError::Recording(crate::record::thread::WriterStopped))
+            }));
+        }
+        if req.interrupt.is_set() {
+            break;
         }
     }
     let interrupted = req.interrupt.is_set();

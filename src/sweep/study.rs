@@ -166,7 +166,7 @@ pub struct StudyResult {
 }
 
 /// Decode one stored message into its typed form.
-fn typed(raw: &RawMessage) -> Result<Option<AnyMessage>, RecordError> {
+pub(super) fn typed(raw: &RawMessage) -> Result<Option<AnyMessage>, RecordError> {
     use crate::record::reader::decode;
     Ok(Some(match raw.topic.as_str() {
         t if t == CaseInfo::TOPIC => AnyMessage::Case(decode(raw)?),
