@@ -340,7 +340,7 @@ impl<'a> PointMessages<'a> {
             })
         });
         let family_end = self.role(FloquetRole::FamilyEnd).and_then(|f| Some((f.at_speed_rpm?, first(f)?)));
-        let mut history = self.folded_history.clone().unwrap_or_default();
+        let mut history = self.folded_history.unwrap_or_default();
         self.states.iter().flat_map(|b| b.rows.iter()).for_each(|x| history.add(x));
         let max_multiplier = match (self.role(FloquetRole::Attractor), self.role(FloquetRole::SteadyState)) {
             (Some(f), _) => Some((f.max_modulus, MultiplierRole::Attractor)),
