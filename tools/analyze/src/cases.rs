@@ -22,9 +22,9 @@ use gearsfd::record::reader::decode;
 use gearsfd::record::{
     CaseFailure, CaseInfo, CaseSummary, FloquetMethod, FloquetResult, FloquetRole, LyapunovResult, MapResult,
     ModesResult, PoincareSet, RawMessage, RecordMessage, RecordingMetadata, STATE_DIM, STATE_NAMES,
-    SfdPressure, StateBlock, StateNames, StateRow, StreamReport, SweepResult,
+    SfdPressure, StateBlock, StateRow, StreamReport, SweepResult,
 };
-use gearsfd::results::point::{PointMessages, PointSummary};
+use gearsfd::results::point::{PointMessages, PointSummary, StateRange};
 use serde_json::Value;
 
 use crate::progress::Progress;
@@ -278,22 +278,18 @@ impl CaseData {
     }
 
     /// The case's sweep-level summary by the library's rules (`PointMessages::point`). Of the
-    /// `/state` rows only their per-component range enters (the attractor size), so the rows are stood for
-    /// by two: the running minima and maxima of the history. Dividing by the positive scales of `/case` is
-    /// monotone in IEEE arithmetic, so the dimensionless range, and the summary, are bit for bit those of
-    /// all rows (the real-study tests compare the resulting `/sweep` with the producer's).
+    /// `/state` rows only their per-component range enters (the attractor size), so the running minima and
+    /// maxima of the history stand for them (`PointMessages::folded_history`, as `gearsfd merge` does).
+    /// Dividing by the positive scales of `/case` is monotone in IEEE arithmetic, so the dimensionless range,
+    /// and the summary, are bit for bit those of all rows (the real-study tests compare the resulting `/sweep`
+    /// with the producer's).
     fn point_summary(&self) -> Option<PointSummary> {
         let info = self.info.as_ref()?;
-        let block = (self.history.samples > 0).then(|| StateBlock {
-            case_id: info.case_id,
-            t0_s: self.history.t0_s,
-            dt_s: self.history.dt_s,
-            state_names: StateNames,
-            rows: vec![self.history.min, self.history.max],
-        });
         let m = PointMessages {
             case: Some(info),
-            states: block.iter().collect(),
+            states: Vec::new(),
+            folded_history: (self.history.samples > 0)
+                .then_some(StateRange { lo: self.history.min, hi: self.history.max }),
             poincare: self.poincare.as_ref(),
             floquet: self.floquet.iter().collect(),
             summary: self.summary.as_ref(),
