@@ -248,6 +248,43 @@ fn shard_points(
     Ok((points, stream.finish(false)?.end_status))
 }
 
+/// [`shard_points`] of every input, in input order, on up to as many threads as there are cores.
+#[allow(clippy::type_complexity)]
+fn shard_scans(
+    inputs: &[Input],
+    cases: usize,
+) -> Result<Vec<(BTreeMap<u32, GearPoint>, Option<EndStatus>)>, MergeError> {
+    let threads = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get).max(1);
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results: Vec<std::sync::Mutex<Option<Result<_, MergeError>>>> =
+        inputs.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    std::thread::scope(|s| {
+        for _ in 0..threads.min(inputs.len()) {
+            s.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                    let Some(inp) = inputs.get(i) else { break };
+                    let r = shard_points(&inp.path, cases);
+                    if let Ok(mut slot) = results[i].lock() {
+                        *slot = Some(r);
+                    }
+                }
+            });
+        }
+    });
+    results
+        .into_iter()
+        .map(|m| {
+            m.into_inner().ok().flatten().unwrap_or_else(|| {
+                Err(MergeError::Corrupt {
+                    path: PathBuf::new(),
+                    why: "a shard reader thread panicked".into(),
+                })
+            })
+        })
+        .collect()
+}
+
 /// Largest group of copied messages handed to the writer at once (JSON bytes): the copy holds at most the
 /// writer's queue of such groups, whatever the size of a point.
 const COPY_GROUP_BYTES: usize = 1 << 20;
@@ -369,6 +406,8 @@ pub fn merge(req: MergeRequest<'_>) -> Result<MergeResult, MergeError> {
     // shard index → (position among the inputs, its points per chain)
     let mut by_index: BTreeMap<u32, (usize, Vec<Vec<GearPoint>>)> = BTreeMap::new();
     let mut missing: BTreeMap<u32, String> = BTreeMap::new();
+    // the first passes, one thread per core: each shard is decoded independently
+    let mut scans = shard_scans(&inputs, plan.cases.len())?.into_iter();
     for (k, inp) in inputs.iter().enumerate() {
         let i = inp.info.index;
         if let Some((j, _)) = by_index.get(&i) {
@@ -398,7 +437,7 @@ pub fn merge(req: MergeRequest<'_>) -> Result<MergeResult, MergeError> {
             });
         }
         // first pass: every finished point's summary; the messages go
-        let (mut finished, end) = shard_points(&inp.path, plan.cases.len())?;
+        let (mut finished, end) = scans.next().unwrap_or_default();
         // per chain, the finished points in chain order up to the first one missing
         let mut points: Vec<Vec<GearPoint>> = vec![Vec::new(); plan.chains.len()];
         for &c in &expected {
