@@ -32,6 +32,10 @@ const SPAWN_TIMEOUT: Duration = Duration::from_secs(10);
 /// How long a connected or spawned viewer gets to take the data before giving up.
 const FLUSH_TIMEOUT: Duration = Duration::from_secs(60);
 
+/// JSON bytes of replayed cases after which the replay waits for the SDK to write what it queued (see the
+/// case loop): about 20 cases of a study.
+const FLUSH_EVERY_JSON_BYTES: usize = 4 << 20;
+
 /// Replay a gearsfd MCAP recording in the Rerun viewer: state histories, orbits, Poincaré
 /// sections, Floquet multipliers, SFD pressure fields, summaries and the sweep plots.
 #[derive(Debug, Parser)]
@@ -217,17 +221,19 @@ fn run(cli: &Cli) -> Result<Outcome, Failure> {
         }
         None => None,
     };
-    let (reader, verdict) = gearsfd_replay::input::open(&cli.file)?;
+    let input = gearsfd_replay::input::open(&cli.file)?;
+    let (reader, verdict) = (&input.reader, input.verdict);
     let shown = cli.file.display().to_string();
     for w in reader.warnings() {
         eprintln!("gearsfd-replay: warning: {w}");
     }
-    if let Some(notice) = mapping::unknown_topics_notice(&reader) {
+    if let Some(notice) = mapping::unknown_topics_notice(reader) {
         eprintln!("gearsfd-replay: notice: {notice}");
     }
     let recovered = matches!(verdict, Verdict::Interrupted | Verdict::Truncated { .. });
 
-    let views = mapping::case_views(&reader).with_context(|| format!("{shown}: cannot read the cases"))?;
+    let views = mapping::case_views_sized(reader, &input.state_bytes)
+        .with_context(|| format!("{shown}: cannot read the cases"))?;
     let selection = Selection {
         case: cli.case,
         rpm: cli.rpm,
@@ -274,7 +280,7 @@ fn run(cli: &Cli) -> Result<Outcome, Failure> {
         (rec, format!("spawned viewer at {url}"))
     };
 
-    let info_items = mapping::map_recording_info(&reader, &views)?;
+    let info_items = mapping::map_recording_info(reader, &views)?;
     let sweep_documents: Vec<String> =
         info_items.iter().filter(|i| i.path.starts_with("sweep_results/")).map(|i| i.path.clone()).collect();
     let first = chosen.iter().min_by_key(|v| v.info.case_id).copied();
@@ -300,21 +306,37 @@ fn run(cli: &Cli) -> Result<Outcome, Failure> {
     };
     send_all(info_items)?;
     let mut cases_done = 0;
-    for view in &chosen {
+    let mut flushed_bytes = 0usize;
+    // each case with its state history, streamed from the file one case at a time (gearsfd_replay::input)
+    let wanted: std::collections::BTreeSet<u32> = chosen.iter().map(|v| v.info.case_id).collect();
+    input.cases(&wanted, |id, case_reader| {
         if interrupted.load(Ordering::SeqCst) {
-            break;
+            return Ok(false);
         }
-        send_all(
-            mapping::map_case(&reader, view)
-                .with_context(|| format!("{shown}: case {}", view.info.case_id))?,
-        )?;
+        let Some(view) = chosen.iter().find(|v| v.info.case_id == id) else { return Ok(true) };
+        let items = mapping::map_case(case_reader, view).with_context(|| format!("{shown}: case {id}"))?;
+        send_all(items).map_err(|f| f.error)?;
         cases_done += 1;
         progress.advance(view.json_bytes as u64, true);
-    }
+        // The SDK queues what is logged for its encoder and sink threads without a bound: waiting for them
+        // now and then keeps the replay's memory flat (a study's cases would otherwise pile up in the queue).
+        flushed_bytes += view.json_bytes;
+        if flushed_bytes >= FLUSH_EVERY_JSON_BYTES {
+            flushed_bytes = 0;
+            if cli.save.is_some() {
+                rec.flush_blocking().with_context(|| format!("{sink_name}: cannot write the .rrd"))?;
+            } else {
+                rec.flush_with_timeout(FLUSH_TIMEOUT).map_err(|e| {
+                    anyhow::anyhow!(
+                        "{sink_name}: the viewer did not take the data within {FLUSH_TIMEOUT:?}: {e}"
+                    )
+                })?;
+            }
+        }
+        Ok(true)
+    })?;
     if !interrupted.load(Ordering::SeqCst) {
-        send_all(
-            mapping::map_sweep_level(&reader, &views).with_context(|| format!("{shown}: sweep level"))?,
-        )?;
+        send_all(mapping::map_sweep_level(reader, &views).with_context(|| format!("{shown}: sweep level"))?)?;
         progress.advance(sweep_units, false);
     }
     progress.finish();
@@ -354,7 +376,7 @@ fn run(cli: &Cli) -> Result<Outcome, Failure> {
     if recovered {
         let why = match reader.end_status() {
             Some(EndStatus::Interrupted) => "the producer was interrupted".to_owned(),
-            _ => format!("only the complete chunks were read ({} messages)", reader.message_count()),
+            _ => format!("only the complete chunks were read ({} messages)", input.message_count()),
         };
         eprintln!("gearsfd-replay: {shown}: recovered input: {why}; replayed what is complete");
         return Ok(Outcome::Recovered);
@@ -364,7 +386,7 @@ fn run(cli: &Cli) -> Result<Outcome, Failure> {
             "gearsfd-replay: {shown}: invalid input ({} problems, listed above as warnings); replayed the {} \
              messages that passed every check",
             reader.warnings().len(),
-            reader.message_count()
+            input.message_count()
         );
         return Ok(Outcome::Invalid);
     }

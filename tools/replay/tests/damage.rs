@@ -76,16 +76,22 @@ fn scan_class(p: &Path) -> u8 {
     }
 }
 
-/// `gearsfd-replay`'s input, and its mapping of every case (which must not panic).
+/// `gearsfd-replay`'s input, and its mapping of every case as the replay streams them (which must not
+/// panic), and of the sweep level.
 fn replay_class(p: &Path) -> u8 {
     match gearsfd_replay::input::open(p) {
-        Ok((reader, verdict)) => {
-            let views = gearsfd_replay::mapping::case_views(&reader);
-            if let Ok(views) = views {
-                let ids: Vec<u32> = views.iter().map(|v| v.info.case_id).collect();
-                let _ = gearsfd_replay::mapping::map_recording(&reader, &ids);
+        Ok(input) => {
+            if let Ok(views) = gearsfd_replay::mapping::case_views_sized(&input.reader, &input.state_bytes) {
+                let wanted = views.iter().map(|v| v.info.case_id).collect();
+                let _ = input.cases(&wanted, |id, r| {
+                    if let Some(v) = views.iter().find(|v| v.info.case_id == id) {
+                        let _ = gearsfd_replay::mapping::map_case(r, v);
+                    }
+                    Ok(true)
+                });
+                let _ = gearsfd_replay::mapping::map_sweep_level(&input.reader, &views);
             }
-            verdict.exit_code()
+            input.verdict.exit_code()
         }
         Err(_) => 1,
     }
@@ -401,9 +407,9 @@ fn damage_is_skipped_named_and_reported_invalid_by_every_reader() {
         "{:?}",
         v.problems
     );
-    let (reader, verdict) = gearsfd_replay::input::open(&rep).unwrap();
-    assert_eq!(verdict.exit_code(), 1);
-    assert_eq!(reader.cases().unwrap().len(), 8, "the repeated /case is not replayed as a ninth case");
+    let input = gearsfd_replay::input::open(&rep).unwrap();
+    assert_eq!(input.verdict.exit_code(), 1);
+    assert_eq!(input.reader.cases().unwrap().len(), 8, "the repeated /case is not replayed as a ninth case");
 }
 
 /// Item 8: `verify` names causes, each on its own line: a `/summary` that names a case no `/case`

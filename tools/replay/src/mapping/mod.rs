@@ -180,7 +180,13 @@ fn of_case<'a>(reader: &'a Reader, topic: &'a str, id: u32) -> impl Iterator<Ite
 
 /// The cases of the recording, in file order (for a study: the order in which they finished).
 pub fn case_views(reader: &Reader) -> Result<Vec<CaseView>, MapError> {
-    let mut bytes: BTreeMap<u32, usize> = BTreeMap::new();
+    case_views_sized(reader, &BTreeMap::new())
+}
+
+/// [`case_views`] of a reader some of whose messages were left out (a streamed replay keeps the `/state`
+/// blocks out of memory): `extra` holds their JSON bytes per case.
+pub fn case_views_sized(reader: &Reader, extra: &BTreeMap<u32, usize>) -> Result<Vec<CaseView>, MapError> {
+    let mut bytes: BTreeMap<u32, usize> = extra.clone();
     let mut failures: BTreeMap<u32, String> = BTreeMap::new();
     for m in reader.all_messages() {
         if let Some(id) = m.case_id {
