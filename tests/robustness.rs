@@ -730,10 +730,10 @@ fn third_round_item_11_a_slow_case_prints_its_estimate_at_start_up() {
             && first.contains("RK4 steps at 8000 rpm, the film solved by FEM at every call"),
         "{first}"
     );
-    // 1.76e4 RK4 steps × 14 solves' worth of 0.38–0.6 ms each: minutes
-    let minutes: f64 = first[prefix.len()..].split(' ').next().unwrap().parse().unwrap();
-    assert!(first[prefix.len()..].contains(" min on one core"), "{first}");
-    assert!((1.0..10.0).contains(&minutes), "{first}");
+    // 1.76e4 RK4 steps × 5.4 solves' worth of ≈ 0.5 ms each: tens of seconds (30 s measured, release)
+    let seconds: f64 = first[prefix.len()..].split(' ').next().unwrap().parse().unwrap();
+    assert!(first[prefix.len()..].contains(" s on one core"), "{first}");
+    assert!((20.0..120.0).contains(&seconds), "{first}");
     let cheap = gearsfd(&["run", "--rpm", "8000", "--stability"]);
     assert_eq!(cheap.status.code(), Some(0));
     assert_eq!(stderr(&cheap), "", "a run of a second or two prints no estimate");

@@ -20,10 +20,11 @@ pub const STEP_S: f64 = 0.26e-6;
 /// takes 0.25 ms at 8000 rpm (79 steps).
 pub const FAST_FILM_STEP_S: f64 = 2.9e-6;
 
-/// FEM solves' worth of time per RK4 step with `sfd.mode = "exact"`: 4 stages × 2 dampers = 8 calls, and
-/// what surrounds each solve (assembly of the right-hand side, the force integral) brings the measured
-/// 426 ms per period at 8000 rpm (79 steps, 0.38 ms per Gümbel solve) to 14 solves' worth.
-pub const FILM_CALLS_PER_STEP: f64 = 14.0;
+/// Estimated FEM solves (`SfdParams::mesh_cost`) per RK4 step with `sfd.mode = "exact"`: 4 stages × 2
+/// dampers = 8 calls, each cheaper than the mesh's cost estimate. Measured: `gearsfd run --rpm 8000` of the
+/// default set in exact mode, release build, 30.3 s for 10 981 RK4 steps at an estimated 0.51 ms per solve,
+/// 5.4 estimated solves per step.
+pub const FILM_CALLS_PER_STEP: f64 = 5.4;
 
 /// The tangent integration of one Lyapunov exponent, per RK4 step (s): 16 exponents over 1000 + 1000
 /// periods at 8000 rpm without film take 0.53 s, 3.35 µs per step of which 0.26 µs is the state's.
