@@ -11,6 +11,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::Duration;
 
+mod common;
+
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_gearsfd"))
 }
@@ -150,19 +152,6 @@ fn a_text_output_is_written_into_a_fifo_or_device_and_refused_for_a_socket() {
     std::fs::remove_dir_all(&d).ok();
 }
 
-fn wait_for(path: &Path, what: impl Fn(&Reader) -> bool) {
-    for _ in 0..1500 {
-        if let Ok(bytes) = std::fs::read(path)
-            && let Ok(r) = Reader::from_bytes(&bytes, path)
-            && what(&r)
-        {
-            return;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    panic!("{} never reached the expected state", path.display());
-}
-
 const STUDY: [&str; 8] =
     ["study", "--preset", "default", "--rpm", "2000:20000:1000", "--threads", "1", "--quiet"];
 
@@ -174,7 +163,7 @@ fn a_live_partial_is_refused_to_a_second_writer_to_force_and_to_resume_naming_it
     let mut child =
         bin().args(STUDY).args(["--out", o]).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
     let pid = child.id();
-    wait_for(&partial_path(&out), |r| r.cases().is_ok_and(|c| !c.is_empty()));
+    common::wait_for(&partial_path(&out), |r| r.cases().is_ok_and(|c| !c.is_empty()));
     let held = format!(
         "gearsfd: error: {o}.partial: process {pid} is writing this recording (it holds the file's lock); wait \
          for it to finish, or stop it (Ctrl-C or kill -TERM {pid} leaves an interrupted file that --resume \
@@ -268,28 +257,6 @@ fn resume_refuses_a_file_and_partial_that_disagree_and_names_left_overs_of_earli
     std::fs::remove_dir_all(&d).ok();
 }
 
-/// A tmpfs of `kib` KiB (root only; the CI runs as root).
-struct Tmpfs(PathBuf);
-
-impl Tmpfs {
-    fn mount(name: &str, kib: u64) -> Self {
-        let p = dir(name).join("mnt");
-        std::fs::create_dir_all(&p).unwrap();
-        let ok = Command::new("mount")
-            .args(["-t", "tmpfs", "-o", &format!("size={kib}k"), "tmpfs", p.to_str().unwrap()])
-            .status()
-            .is_ok_and(|s| s.success());
-        assert!(ok, "this test mounts a small tmpfs to fill a disk: it needs root");
-        Self(p)
-    }
-}
-
-impl Drop for Tmpfs {
-    fn drop(&mut self) {
-        let _ = Command::new("umount").arg(&self.0).status();
-    }
-}
-
 #[test]
 fn a_resume_that_fails_on_a_full_disk_leaves_its_source_and_the_next_resume_succeeds() {
     let scratch = dir("resume-full");
@@ -299,7 +266,7 @@ fn a_resume_that_fails_on_a_full_disk_leaves_its_source_and_the_next_resume_succ
     let original = std::fs::read(&made).unwrap();
     let size_kib = original.len() as u64 / 1024 + 1;
     // room for the source and 64 KiB more: the resumed file (a copy of its points) cannot be finished
-    let fs = Tmpfs::mount("resume-full-fs", size_kib * 2 + 256);
+    let fs = common::Tmpfs::mount(&dir("resume-full-fs"), size_kib * 2 + 256);
     let out = fs.0.join("s.mcap");
     std::fs::write(&out, &original).unwrap();
     let filler = fs.0.join("filler");
@@ -328,7 +295,7 @@ fn a_resume_that_fails_on_a_full_disk_leaves_its_source_and_the_next_resume_succ
 
 #[test]
 fn an_os_error_is_printed_once_with_its_path() {
-    let fs = Tmpfs::mount("readonly", 64);
+    let fs = common::Tmpfs::mount(&dir("readonly"), 64);
     assert!(
         Command::new("mount").args(["-o", "remount,ro", fs.0.to_str().unwrap()]).status().unwrap().success()
     );

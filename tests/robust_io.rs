@@ -99,25 +99,12 @@ fn long_run(out: &Path) -> std::process::Child {
         .unwrap()
 }
 
-fn wait_for(path: &Path, what: impl Fn(&Reader) -> bool) {
-    for _ in 0..1500 {
-        if let Ok(bytes) = std::fs::read(path)
-            && let Ok(r) = Reader::from_bytes(&bytes, path)
-            && what(&r)
-        {
-            return;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    panic!("{} never reached the expected state", path.display());
-}
-
 #[test]
 fn a_second_writer_to_the_same_file_is_refused_while_the_first_runs() {
     let d = dir("lock");
     let out = d.join("r.mcap");
     let mut first = long_run(&out);
-    wait_for(&partial_path(&out), |r| r.cases().is_ok_and(|c| c.len() == 1));
+    common::wait_for(&partial_path(&out), |r| r.cases().is_ok_and(|c| c.len() == 1));
     let second = gearsfd(&["run", "--rpm", "6000", "--periods", "2", "--out", out.to_str().unwrap()]);
     assert_eq!(second.status.code(), Some(1));
     assert!(
@@ -154,7 +141,7 @@ fn a_study_ended_by_sigterm_is_interrupted_and_resumes() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    wait_for(&partial_path(&out), |r| r.topic_counts().get("/summary").copied().unwrap_or(0) >= 2);
+    common::wait_for(&partial_path(&out), |r| r.topic_counts().get("/summary").copied().unwrap_or(0) >= 2);
     assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(130), "{}", err(&o));
@@ -175,7 +162,7 @@ fn interrupted_by(signal: &str) {
     let out = d.join("r.mcap");
     let child = long_run(&out);
     // the window is written (its /poincare set closes it); the stability analysis is running
-    wait_for(&partial_path(&out), |r| r.topic_counts().get("/poincare").copied() == Some(1));
+    common::wait_for(&partial_path(&out), |r| r.topic_counts().get("/poincare").copied() == Some(1));
     let t = std::time::Instant::now();
     assert!(
         Command::new("kill")
@@ -257,31 +244,9 @@ fn a_closed_stdout_pipe_exits_0_and_a_full_device_is_an_error() {
     assert_eq!(err(&o).trim(), "gearsfd: error: writing stdout: No space left on device (os error 28)");
 }
 
-/// A tmpfs of `kib` KiB (root only; the CI runs as root).
-struct Tmpfs(PathBuf);
-
-impl Tmpfs {
-    fn mount(name: &str, kib: u32) -> Self {
-        let p = dir(name).join("mnt");
-        std::fs::create_dir_all(&p).unwrap();
-        let ok = Command::new("mount")
-            .args(["-t", "tmpfs", "-o", &format!("size={kib}k"), "tmpfs", p.to_str().unwrap()])
-            .status()
-            .is_ok_and(|s| s.success());
-        assert!(ok, "this test mounts a small tmpfs to fill a disk: it needs root");
-        Self(p)
-    }
-}
-
-impl Drop for Tmpfs {
-    fn drop(&mut self) {
-        let _ = Command::new("umount").arg(&self.0).status();
-    }
-}
-
 #[test]
 fn a_full_disk_keeps_the_results_and_says_what_the_file_kept() {
-    let fs = Tmpfs::mount("full", 96);
+    let fs = common::Tmpfs::mount(&dir("full"), 96);
     let out = fs.0.join("r.mcap");
     let o = gearsfd(&["run", "--rpm", "8000", "--periods", "64", "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));

@@ -81,6 +81,34 @@ pub fn check_replaceable(path: &Path, replace: bool, partial: bool) -> Result<()
     }
 }
 
+/// The file an output is written to before it is renamed over `path`: `NAME.partial.EXT`, the extension
+/// kept last so that writers choosing the format by extension (the PNG encoder) still do.
+pub fn beside(path: &Path) -> std::path::PathBuf {
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let ext = path.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
+    path.with_file_name(format!("{stem}.partial{ext}"))
+}
+
+/// Write `path` by `write` into [`beside`]`(path)`, fsync it and rename it over `path` (the caller has
+/// checked that `path` may be replaced); on any error the file beside is removed, so nothing truncated
+/// is left.
+pub fn write_replacing(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<File>) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    let tmp = beside(path);
+    let result = (|| {
+        let mut w = std::io::BufWriter::new(File::create(&tmp)?);
+        write(&mut w)?;
+        w.into_inner().map_err(std::io::IntoInnerError::into_error)?.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
 /// How a text output is to be written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TextSink {

@@ -68,3 +68,40 @@ pub fn analyse(
     };
     StabilityReport::of(cfg, &r, &p, 8)
 }
+
+/// Poll the recording at `path` (a live `.partial` too) until `what` holds of it; panics after 30 s.
+pub fn wait_for(path: &std::path::Path, what: impl Fn(&gearsfd::record::Reader) -> bool) {
+    for _ in 0..1500 {
+        if let Ok(bytes) = std::fs::read(path)
+            && let Ok(r) = gearsfd::record::Reader::from_bytes(&bytes, path)
+            && what(&r)
+        {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    panic!("{} never reached the expected state", path.display());
+}
+
+/// A tmpfs of `kib` KiB mounted at `DIR/mnt` (root only; the CI runs as root), unmounted when dropped.
+pub struct Tmpfs(pub std::path::PathBuf);
+
+impl Tmpfs {
+    /// Mount it; fails the test (naming why) when mounting is not possible.
+    pub fn mount(dir: &std::path::Path, kib: u64) -> Self {
+        let p = dir.join("mnt");
+        std::fs::create_dir_all(&p).unwrap();
+        let ok = std::process::Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={kib}k"), "tmpfs", p.to_str().unwrap()])
+            .status()
+            .is_ok_and(|s| s.success());
+        assert!(ok, "this test mounts a small tmpfs to fill a disk: it needs root");
+        Self(p)
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("umount").arg(&self.0).status();
+    }
+}

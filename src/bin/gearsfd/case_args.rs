@@ -149,7 +149,7 @@ pub fn announce_case(
         _ => String::new(),
     };
     let detail = format!("{:.2e} RK4 steps at {} rpm{film}", c.steps, gearsfd::config::fmt_value(speed_rpm));
-    crate::progress::Heartbeat::announce("this case", c.seconds, &detail, false)
+    crate::progress::Heartbeat::announce("this case", c.seconds, &detail)
 }
 
 /// The start-up estimate of a study, sweep or map (`plan` on `threads` threads), if it is above a few

@@ -65,15 +65,12 @@ pub const HEARTBEAT_S: u64 = 10;
 
 impl Heartbeat {
     /// Print the start-up estimate of `what` and start the heartbeat, if the estimate is above
-    /// [`NOTICE_S`] (nothing with `quiet`, except the estimate line).
-    pub fn announce(what: &str, estimate_s: f64, detail: &str, quiet: bool) -> Option<Self> {
+    /// [`NOTICE_S`].
+    pub fn announce(what: &str, estimate_s: f64, detail: &str) -> Option<Self> {
         if estimate_s <= NOTICE_S {
             return None;
         }
         eprintln!("gearsfd: {what}: estimated ≈ {} on one core ({detail})", duration(estimate_s));
-        if quiet {
-            return None;
-        }
         let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
         let flag = std::sync::Arc::clone(&stop);
         let what = what.to_owned();

@@ -141,8 +141,8 @@ pub fn main(a: Args) -> anyhow::Result<Outcome> {
 }
 
 /// The pressure field as CSV at `path`: an existing character device or FIFO (`/dev/stdout`, a pipe) is
-/// written in place; anything else is written to `PATH.partial` and renamed, so a failed write (a full
-/// disk) leaves no truncated file (`gearsfd::record::target`).
+/// written in place; anything else is written beside it and renamed, so a failed write (a full disk)
+/// leaves no truncated file (`gearsfd::record::target`).
 fn write_csv(path: &std::path::Path, field: &gearsfd::sfd::PressureField) -> anyhow::Result<()> {
     use gearsfd::record::target::{TextSink, text_sink};
     let rows = |w: &mut dyn Write| -> std::io::Result<()> {
@@ -170,18 +170,8 @@ fn write_csv(path: &std::path::Path, field: &gearsfd::sfd::PressureField) -> any
             rows(&mut w).and_then(|()| w.flush()).with_context(context)
         }
         TextSink::Replace => {
-            let tmp = gearsfd::record::partial_path(path);
-            gearsfd::record::target::check_replaceable(&tmp, true, false)?;
-            let write = || -> std::io::Result<()> {
-                let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-                rows(&mut w)?;
-                w.into_inner().map_err(std::io::IntoInnerError::into_error)?.sync_all()?;
-                std::fs::rename(&tmp, path)
-            };
-            write().map_err(|e| {
-                let _ = std::fs::remove_file(&tmp);
-                anyhow::Error::new(e).context(context())
-            })
+            gearsfd::record::target::check_replaceable(&gearsfd::record::target::beside(path), true, false)?;
+            gearsfd::record::target::write_replacing(path, |w| rows(w)).with_context(context)
         }
     }
 }

@@ -483,7 +483,7 @@ pub fn scan(
         ));
     }
     let checked = stream.finish()?;
-    let status = Status::of(checked.verdict);
+    let status = checked.verdict;
     // what the validated read found first (the verdict's reasons), then the scan's own notes
     let mut problems = checked.problems;
     problems.append(&mut notes);

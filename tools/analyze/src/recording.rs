@@ -118,55 +118,6 @@ pub fn open(path: &Path) -> Result<RecordingStream, AnalyzeError> {
     RecordingStream::open(path).map_err(|e| input_error(path, e))
 }
 
-/// How complete the input was: the verdict of [`crate::validated::Validated`], as `verify` gives it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(tag = "status", rename_all = "snake_case")]
-pub enum Status {
-    /// Finished by the producer, complete.
-    Complete,
-    /// Finished by the producer after an interruption (Ctrl-C): what was computed is there.
-    Interrupted,
-    /// Cut (a killed producer, a partial copy): every complete chunk was read.
-    Truncated {
-        /// Chunks read completely.
-        complete_chunks: usize,
-    },
-    /// Breaks the contract (damage, a message that fails its schema, no end record): what passed every
-    /// check was read, the rest is named in the warnings.
-    Invalid,
-}
-
-impl Status {
-    /// From the verdict of the validated read (an unreadable file never gets this far).
-    pub fn of(verdict: crate::validated::Verdict) -> Self {
-        use crate::validated::Verdict;
-        match verdict {
-            Verdict::Complete => Self::Complete,
-            Verdict::Interrupted => Self::Interrupted,
-            Verdict::Truncated { complete_chunks } => Self::Truncated { complete_chunks },
-            Verdict::Invalid | Verdict::Unreadable => Self::Invalid,
-        }
-    }
-
-    /// The status in words, as printed.
-    pub fn label(&self) -> String {
-        match self {
-            Self::Complete => "complete".into(),
-            Self::Interrupted => "interrupted".into(),
-            Self::Truncated { complete_chunks } => {
-                format!("truncated: {complete_chunks} complete chunks recovered")
-            }
-            Self::Invalid => "invalid (what passed every check was read; see the warnings)".into(),
-        }
-    }
-
-    /// Exit code of a command that finished on this input, as `verify`'s: 0 complete, 3 recovered input
-    /// (interrupted, truncated), 1 invalid.
-    pub fn exit_code(&self) -> u8 {
-        match self {
-            Self::Complete => 0,
-            Self::Interrupted | Self::Truncated { .. } => 3,
-            Self::Invalid => 1,
-        }
-    }
-}
+/// How complete the input was: the verdict of [`crate::validated::Validated`], the one `verify` prints
+/// (an unreadable file never gets as far as a status: opening it is the error).
+pub type Status = crate::validated::Verdict;

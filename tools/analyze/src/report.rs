@@ -144,7 +144,7 @@ pub fn report(path: &Path, dir: &Path, opts: &PlotOptions) -> Result<ReportOutpu
         .map_err(|source| AnalyzeError::Output { path: dir.to_path_buf(), source })?;
     let index = dir.join("index.html");
     gearsfd::record::target::check_replaceable(&index, true, false).map_err(AnalyzeError::Target)?;
-    crate::figures::replace_file(&index, h.as_bytes())
+    gearsfd::record::target::write_replacing(&index, |w| std::io::Write::write_all(w, h.as_bytes()))
         .map_err(|source| AnalyzeError::Output { path: index.clone(), source })?;
     Ok(ReportOutput { index, figures: n, status: scan.status, warnings: scan.warnings() })
 }

@@ -129,7 +129,7 @@ pub struct PlanInfo {
 pub struct Summary {
     /// File.
     pub path: String,
-    /// Status: complete, interrupted, truncated: N complete chunks recovered, unfinished.
+    /// Status, `verify`'s verdict: complete, interrupted, truncated: N complete chunks recovered, invalid.
     pub status: String,
     /// Producer version.
     pub software_version: Option<String>,

@@ -403,10 +403,7 @@ struct Beside {
 
 impl Beside {
     fn new(target: &Path) -> Self {
-        let stem = target.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        let ext = target.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
-        let tmp = target.with_file_name(format!("{stem}.partial{ext}"));
-        Self { target: target.to_path_buf(), tmp, done: false }
+        Self { target: target.to_path_buf(), tmp: gearsfd::record::target::beside(target), done: false }
     }
 
     fn commit(mut self) -> std::io::Result<()> {

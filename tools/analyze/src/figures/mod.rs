@@ -539,7 +539,7 @@ pub fn write(f: &Figure, dir: &Path) -> Result<Written, String> {
         gearsfd::record::target::check_replaceable(p, true, false).map_err(|e| e.to_string())?;
     }
     // the image format follows the extension: the temporary name keeps `.png`
-    let png_tmp = dir.join(format!("{}.partial.png", f.name));
+    let png_tmp = gearsfd::record::target::beside(&png);
     let layout = draw_figure(BitMapBackend::new(&png_tmp, size).into_drawing_area(), f)
         .and_then(|l| {
             std::fs::rename(&png_tmp, &png).map(|()| l).map_err(|e| format!("{}: {e}", png.display()))
@@ -547,24 +547,9 @@ pub fn write(f: &Figure, dir: &Path) -> Result<Written, String> {
         .inspect_err(|_| drop(std::fs::remove_file(&png_tmp)))?;
     let mut text = String::new();
     draw_figure(SVGBackend::with_string(&mut text, size).into_drawing_area(), f)?;
-    replace_file(&svg, text.as_bytes()).map_err(|e| format!("{}: {e}", svg.display()))?;
+    gearsfd::record::target::write_replacing(&svg, |w| std::io::Write::write_all(w, text.as_bytes()))
+        .map_err(|e| format!("{}: {e}", svg.display()))?;
     Ok(Written { name: f.name.clone(), caption: f.caption.clone(), png, svg, layout })
-}
-
-/// Write `bytes` to `NAME.partial.EXT` beside `path`, fsync and rename it over `path` (the caller has
-/// checked that `path` may be replaced); nothing is left behind on failure.
-pub fn replace_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    use std::io::Write as _;
-    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let ext = path.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
-    let tmp = path.with_file_name(format!("{stem}.partial{ext}"));
-    let write = || -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    };
-    write().inspect_err(|_| drop(std::fs::remove_file(&tmp)))
 }
 
 /// The SVG of `f` as a string (for the report).
