@@ -54,6 +54,7 @@ fn handover(p: &Point, speed: f64) -> CaseSpec {
         start: Start::Handover(p.steady.end_state),
         transient: TransientSpec::continuation(&p.cfg, &p.setup, speed),
         window: WindowSpec::study(&p.cfg),
+        continued_orbit: None,
     }
 }
 

@@ -11,6 +11,8 @@
 //! - [`Direction`]: the sense of a sweep (forward = increasing speed). A case outside any sweep has no
 //!   direction: `Option<Direction>`, written as `"none"` in `/case` ([`direction_or_none`]).
 //! - [`DamperKind`]: the damper model at both damper locations.
+//! - [`ExponentMethod`]: how a point's Lyapunov exponents were obtained (QR spectrum or Floquet
+//!   multipliers of a certified orbit).
 //!
 //! `analysis::poincare::Direction` (the sense in which a trajectory crosses a section surface) is another
 //! concept and stays there.
@@ -168,6 +170,28 @@ impl DamperKind {
             "none" => Some(Self::None),
             "linear" => Some(Self::Linear),
             _ => None,
+        }
+    }
+}
+
+/// How a point's Lyapunov exponents were obtained (`/stability/lyapunov.method`, schema version 5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ExponentMethod {
+    /// The QR spectrum of the tangent flow (Benettin et al. 1980), with its history, spread and
+    /// accumulation; every file before version 5.
+    Qr,
+    /// ln|μ_i|/(nT) of the Floquet multipliers of a certified stable period-n orbit (the Lyapunov
+    /// exponents of a periodic orbit, exact up to the monodromy's integration error).
+    Floquet,
+}
+
+impl ExponentMethod {
+    /// The name in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Qr => "qr",
+            Self::Floquet => "floquet",
         }
     }
 }

@@ -84,14 +84,20 @@ fn unsupported_schema_version_is_rejected() {
             assert_eq!(found, "999");
             assert_eq!(
                 supported,
-                &vec!["1".to_owned(), "2".to_owned(), "3".to_owned(), SCHEMA_VERSION.to_owned()]
+                &vec![
+                    "1".to_owned(),
+                    "2".to_owned(),
+                    "3".to_owned(),
+                    "4".to_owned(),
+                    SCHEMA_VERSION.to_owned()
+                ]
             );
         }
         other => panic!("expected SchemaVersion, got {other:?}"),
     }
     assert_eq!(
         err.to_string(),
-        "unsupported recording schema_version \"999\" (this gearsfd reads [\"1\", \"2\", \"3\", \"4\"])"
+        "unsupported recording schema_version \"999\" (this gearsfd reads [\"1\", \"2\", \"3\", \"4\", \"5\"])"
     );
 }
 

@@ -58,7 +58,7 @@ fn every_kind_of_field_is_located() {
     assert_eq!(non_finite(w.write(&m).unwrap_err()).1, "mesh_force_stage2.dynamic_factor");
 
     let mut l = s::lyapunov(1);
-    l.history.exponents_1_s[1][2] = f64::NAN;
+    l.history.as_mut().unwrap().exponents_1_s[1][2] = f64::NAN;
     assert_eq!(
         non_finite(w.write(&l).unwrap_err()),
         ("/stability/lyapunov", "history.exponents_1_s[1][2]".to_owned())

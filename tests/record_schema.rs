@@ -65,6 +65,12 @@ fn assert_mirrors(root: &Value, node: &Value, value: &Value, at: &str) {
 
 /// The schema's own checks, the struct-vs-schema field mirror, and three generic breakages.
 fn check_type<M: RecordMessage>(full: &M) -> Value {
+    check_type_with(full, &[])
+}
+
+/// As [`check_type`], for a type whose fields are exclusive by a variant (`/stability/lyapunov` by
+/// `method`): `others` hold the fields `full` cannot, and the union of all is mirrored.
+fn check_type_with<M: RecordMessage>(full: &M, others: &[&M]) -> Value {
     let schema = schema_of::<M>();
     assert!(jsonschema::meta::is_valid(&schema), "{} is not a valid JSON Schema", M::SCHEMA_NAME);
     assert_eq!(schema["$schema"], "https://json-schema.org/draft/2020-12/schema");
@@ -80,7 +86,13 @@ fn check_type<M: RecordMessage>(full: &M) -> Value {
     let value = assert_valid(full);
     // Struct fields (with every optional field present) are exactly the schema's properties, at
     // every level of nesting.
-    assert_mirrors(&schema, &schema, &value, M::SCHEMA_NAME);
+    let mut union = value.clone();
+    for other in others {
+        for (k, v) in assert_valid(*other).as_object().unwrap() {
+            union.as_object_mut().unwrap().entry(k.clone()).or_insert_with(|| v.clone());
+        }
+    }
+    assert_mirrors(&schema, &schema, &union, M::SCHEMA_NAME);
     // Every property is documented.
     for (name, prop) in schema["properties"].as_object().unwrap() {
         let documented = prop.get("description").is_some() || prop.get("$ref").is_some();
@@ -172,7 +184,42 @@ fn floquet_validates_and_breaks() {
 
 #[test]
 fn lyapunov_validates_and_breaks() {
-    let v = check_type(&s::lyapunov(1));
+    let floquet = check_type_with(&s::lyapunov_floquet(1), &[&s::lyapunov(1)]);
+    let v = check_type_with(&s::lyapunov(1), &[&s::lyapunov_floquet(1)]);
+    // the QR fields are required by method "qr" and refused by method "floquet", field by field
+    for name in [
+        "settle_periods",
+        "accumulated_periods",
+        "convergence_1_s",
+        "history",
+        "spread_1_s",
+        "extensions",
+        "from_orbit",
+    ] {
+        let mut b = v.clone();
+        b.as_object_mut().unwrap().remove(name);
+        assert_invalid::<LyapunovResult>(b, &format!("a QR spectrum without {name}"));
+        let mut b = floquet.clone();
+        b[name] = v[name].clone();
+        assert_invalid::<LyapunovResult>(b.clone(), &format!("Floquet-derived exponents with {name}"));
+        let m: LyapunovResult = serde_json::from_value(b).unwrap();
+        assert_eq!(
+            gearsfd::record::RecordMessage::invariant_violation(&m),
+            Some(format!("{name} is present but method is \"floquet\" (QR fields only)"))
+        );
+    }
+    let mut b = floquet.clone();
+    b["pair_spread_1_s"] = json!(0.5);
+    assert_invalid::<LyapunovResult>(b, "Floquet-derived exponents with a pair spread");
+    let mut b = floquet.clone();
+    b.as_object_mut().unwrap().remove("period_n");
+    assert_invalid::<LyapunovResult>(b, "Floquet-derived exponents without the orbit's n");
+    let mut b = v.clone();
+    b["period_n"] = json!(1);
+    assert_invalid::<LyapunovResult>(b, "a QR spectrum with period_n");
+    let mut b = floquet.clone();
+    b["method"] = json!("shooting");
+    assert_invalid::<LyapunovResult>(b, "an unknown method");
     let mut b = v.clone();
     b["history"]["extra"] = json!(0);
     assert_invalid::<LyapunovResult>(b, "unknown history field");

@@ -206,7 +206,7 @@ fn item_2_gearsfd_params_documents_the_range_of_every_key() {
             "the comment above `{l}` gives no range: {above}"
         );
     }
-    assert_eq!(keys, 71, "every key of the printed configuration");
+    assert_eq!(keys, 73, "every key of the printed configuration");
     // the comments do not change what the text means
     assert_eq!(RunConfig::from_toml_str(&text).unwrap(), RunConfig::default());
 }

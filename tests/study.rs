@@ -8,7 +8,7 @@ use gearsfd::record::{
     Bifurcation, CaseFailure, CaseInfo, FailureKind, FloquetResult, FloquetRole, LyapunovResult, Reader,
     SweepResult, partial_path,
 };
-use gearsfd::vocab::MotionClass;
+use gearsfd::vocab::{ExponentMethod, MotionClass};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::Duration;
@@ -102,7 +102,9 @@ fn lyapunov_exponents_agree_with_the_multipliers_of_converged_stable_orbits() {
     // the study's Lyapunov settings (300 settling + 300 accumulated periods): fewer periods leave an
     // O(1/t) bias of several per cent on this strongly non-normal tangent map
     let d = dir("lyapunov");
-    let cfg = config_with(&d, &[], false);
+    // the QR spectrum at every point (the study's default, "auto", takes these points' exponents from
+    // their multipliers: tests/lyapunov_methods.rs)
+    let cfg = config_with(&d, &[("lyapunov = \"auto\"", "lyapunov = \"always\"")], false);
     let a = d.join("l.mcap");
     let out = study(&cfg, &a, &["--rpm", "4000:16000:3000", "--directions", "forward"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -143,6 +145,76 @@ fn lyapunov_exponents_agree_with_the_multipliers_of_converged_stable_orbits() {
     println!("{checked} stable points checked, {tight} with spread ≤ 5 %");
     assert!(checked >= 8, "{checked}");
     assert!(tight * 10 >= checked * 9, "spread ≤ 5 % at {tight} of {checked} points");
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn auto_and_always_give_the_same_classes_events_and_ranges() {
+    let d = dir("auto-always");
+    let auto_cfg = small_config(&d, &[]);
+    let a = d.join("auto.mcap");
+    let out = study(&auto_cfg, &a, &["--rpm", "6000:9000:500"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let always_dir = d.join("always");
+    std::fs::create_dir_all(&always_dir).unwrap();
+    let always_cfg = small_config(&always_dir, &[("lyapunov = \"auto\"", "lyapunov = \"always\"")]);
+    let b = d.join("always.mcap");
+    let out = study(&always_cfg, &b, &["--rpm", "6000:9000:500"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (ra, rb) = (Reader::open(&a).unwrap(), Reader::open(&b).unwrap());
+    let (sa, sb): (Vec<SweepResult>, Vec<SweepResult>) = (ra.read_all().unwrap(), rb.read_all().unwrap());
+    assert_eq!(sa.len(), 2);
+    // classes, periods, events, jumps, bistable and chaotic ranges, maxima: all of /sweep
+    assert_eq!(sa, sb, "the sweep-level results do not depend on the exponents' method");
+    let cases = ra.cases().unwrap();
+    let (mut floquet, mut qr) = (0, 0);
+    for c in &cases {
+        let (x, y) = (ra.summary(c.case_id).unwrap().unwrap(), rb.summary(c.case_id).unwrap().unwrap());
+        assert_eq!(
+            (x.motion_class, x.period_n, &x.motion_reason),
+            (y.motion_class, y.period_n, &y.motion_reason),
+            "case {} at {} rpm",
+            c.case_id,
+            c.speed_rpm
+        );
+        let la: LyapunovResult = ra.read_case::<LyapunovResult>(c.case_id).unwrap().pop().unwrap();
+        let lb: LyapunovResult = rb.read_case::<LyapunovResult>(c.case_id).unwrap().pop().unwrap();
+        assert_eq!(lb.method, Some(ExponentMethod::Qr), "always: QR at every point");
+        match la.method() {
+            ExponentMethod::Floquet => {
+                floquet += 1;
+                // λ1 of the certified orbit vs the QR spectrum (50 + 50 periods): within max(2 × spread,
+                // 2 %), a complex leading pair by its mean (whose members converge only as O(1/t))
+                let fl: Vec<FloquetResult> = ra.read_case(c.case_id).unwrap();
+                let att = fl.iter().find(|f| f.role == Some(FloquetRole::Attractor)).unwrap();
+                let complex = att.multipliers_im[0].abs() > 1e-8 * att.max_modulus;
+                let f = la.exponents_1_s[0];
+                let from_mu = att.max_modulus.ln() / (f64::from(att.period_n) * c.system_period_s);
+                assert!((f - from_mu).abs() <= 1e-12 * f.abs(), "λ1 {f} vs ln|μ|max/(nT) {from_mu}");
+                let (q, spread) = if complex {
+                    (0.5 * (lb.exponents_1_s[0] + lb.exponents_1_s[1]), lb.pair_spread_1_s.unwrap())
+                } else {
+                    (lb.exponents_1_s[0], lb.spread_1_s.as_ref().unwrap()[0])
+                };
+                let tol = (2.0 * spread).max(0.02 * f.abs());
+                assert!(
+                    (f - q).abs() <= tol,
+                    "case {}: λ1 Floquet {f} vs QR {q} (tolerance {tol})",
+                    c.case_id
+                );
+            }
+            ExponentMethod::Qr => {
+                qr += 1;
+                assert_eq!(
+                    la, lb,
+                    "case {}: a point that is not certified runs the same QR spectrum",
+                    c.case_id
+                );
+            }
+        }
+    }
+    println!("{floquet} Floquet-derived, {qr} QR of {} points", cases.len());
+    assert!(floquet * 2 >= cases.len(), "most points of this grid are certified stable orbits: {floquet}");
     std::fs::remove_dir_all(&d).ok();
 }
 
@@ -299,7 +371,7 @@ fn the_printed_equations_at_16400_rpm_without_sfd_are_quasi_periodic_not_chaotic
     let s = r.summary(0).unwrap().unwrap();
     let l: LyapunovResult = r.read_case::<LyapunovResult>(0).unwrap().pop().unwrap();
     println!(
-        "{:?} {:?} λ {:?} spread {:?} periods {}",
+        "{:?} {:?} λ {:?} spread {:?} periods {:?}",
         s.motion_class, s.motion_reason, l.exponents_1_s, l.spread_1_s, l.accumulated_periods
     );
     assert_eq!(s.motion_class, MotionClass::QuasiPeriodic, "{:?}", s.motion_reason);

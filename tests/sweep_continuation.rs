@@ -50,6 +50,7 @@ fn settings(lyapunov: bool) -> ChainSettings {
             settle_tolerance: 1e-9,
             max_settle_n: 8,
             fresh: true,
+            orbit_tolerance: 1e-7,
         },
         continued: TransientSpec {
             cap_periods: 30,
@@ -58,6 +59,7 @@ fn settings(lyapunov: bool) -> ChainSettings {
             settle_tolerance: 1e-9,
             max_settle_n: 8,
             fresh: false,
+            orbit_tolerance: 1e-7,
         },
         window_periods: 50,
         stability: StabilityOptions {
@@ -68,6 +70,7 @@ fn settings(lyapunov: bool) -> ChainSettings {
                 max_periods: 400,
                 agreement: 0.1,
                 history_points: 50,
+                certify_max_modulus: None,
             }),
             max_period: 8,
             rule: ClassRule {
@@ -78,6 +81,7 @@ fn settings(lyapunov: bool) -> ChainSettings {
             newton_iterations: 12,
             newton_backtracks: 6,
         },
+        continued_orbit_max_modulus: Some(0.99),
     }
 }
 
@@ -90,6 +94,42 @@ fn sweep<'a>(model: &'a DuffingFamily, params: &[f64]) -> ParametrisedChain<'a, 
     let mut chain = ParametrisedChain { model, settings: settings(false), points: Vec::new() };
     run_chain(&mut chain, params, ChainStart::default(), &Interrupt::never()).unwrap();
     chain
+}
+
+#[test]
+fn ending_continued_transients_on_the_continued_orbit_keeps_the_sweep_and_shortens_it() {
+    // the Duffing sweep through its hysteresis loop with the continued-orbit end (the default settings
+    // here) and without it (full transients): the same classes, jumps and folds, the PPVs within 1e-6, and
+    // fewer transient periods
+    let model = DuffingFamily { force: 0.3 };
+    let up = grid(0.80, 2.20, 0.02);
+    let with = sweep(&model, &up);
+    let mut full = ParametrisedChain { model: &model, settings: settings(false), points: Vec::new() };
+    full.settings.continued_orbit_max_modulus = None;
+    run_chain(&mut full, &up, ChainStart::default(), &Interrupt::never()).unwrap();
+    let (a, b) = (summaries(&with), summaries(&full));
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!((x.class, x.period_n), (y.class, y.period_n), "Ω {}", x.param);
+        assert!(
+            (x.ppv[0] - y.ppv[0]).abs() <= 1e-6 * y.ppv[0],
+            "Ω {}: PPV {} vs {}",
+            x.param,
+            x.ppv[0],
+            y.ppv[0]
+        );
+    }
+    let o = EventOptions::default();
+    let (ea, eb) = (sweep_events(Some(&a), None, &o), sweep_events(Some(&b), None, &o));
+    let jumps =
+        |e: &gearsfd::results::rules::SweepEvents| e.jumps.iter().map(|j| (j.from, j.to)).collect::<Vec<_>>();
+    assert_eq!(jumps(&ea), jumps(&eb));
+    assert!(!jumps(&ea).is_empty(), "the sweep jumps at the upper fold");
+    let periods =
+        |c: &ParametrisedChain<'_, DuffingFamily>| c.points.iter().map(|p| p.transient_periods).sum::<u64>();
+    let (pa, pb) = (periods(&with), periods(&full));
+    println!("transient periods: {pa} on the continued orbit, {pb} full");
+    // measured: 4471 vs 5538 (−19 %)
+    assert!(pa * 100 <= pb * 85, "at least 15 % fewer transient periods: {pa} vs {pb}");
 }
 
 fn summaries(c: &ParametrisedChain<'_, DuffingFamily>) -> Vec<PointSummary> {

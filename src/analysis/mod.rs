@@ -35,12 +35,12 @@ pub use lyapunov::{
 };
 pub use poincare::{
     Direction, Hyperplane, SectionPoint, Stroboscopic, TransientEnd, TransientReport, TransientSettings,
-    run_transient, stroboscopic_points,
+    run_transient, run_transient_to, stroboscopic_points,
 };
 pub use qr::HouseholderQr;
 pub use shooting::{
-    FloquetResult, PeriodicOrbit, ShootingAttempt, ShootingSettings, ShootingStop, find_periodic_orbit,
-    shoot_period,
+    FloquetResult, PeriodicOrbit, SAME_ORBIT_TOL, ShootingAttempt, ShootingSettings, ShootingStop,
+    find_periodic_orbit, minimal_period, shoot_period,
 };
 pub use spectrum::{Fft, Spectrum, Window, amplitude_spectrum, dft, peak_to_peak};
 pub use tangent::{Flow, Tangent, tangent_flow};

@@ -264,12 +264,15 @@ pub struct TransientSettings {
     pub abs_tol: f64,
     /// … for one whole cycle of some `n ≤ max_n` (default 8): `n` consecutive points repeat.
     pub max_n: usize,
+    /// A known orbit's state at phase 0 ends the transient as soon as a stroboscopic point comes within
+    /// `orbit_tol·‖p_k‖` of it ([`run_transient_to`]); unused by [`run_transient`].
+    pub orbit_tol: f64,
 }
 
 impl TransientSettings {
     /// Defaults for period `period` and at most `max_periods` periods (see the field docs; `min_periods` = 2).
     pub fn new(period: f64, max_periods: u64) -> Self {
-        Self { period, max_periods, min_periods: 2, rel_tol: 1e-8, abs_tol: 1e-10, max_n: 8 }
+        Self { period, max_periods, min_periods: 2, rel_tol: 1e-8, abs_tol: 1e-10, max_n: 8, orbit_tol: 1e-7 }
     }
 }
 
@@ -285,6 +288,8 @@ pub enum TransientEnd {
     MaxDuration,
     /// The caller's stop test asked to stop (checked after every period).
     Stopped,
+    /// A stroboscopic point came within `orbit_tol` of the given orbit's state ([`run_transient_to`]).
+    OnOrbit,
 }
 
 /// Outcome of [`run_transient`].
@@ -316,6 +321,26 @@ where
     S: OdeSystem + ?Sized,
     M: Stepper<S>,
 {
+    run_transient_to(sys, stepper, state, settings, None, limits, stop)
+}
+
+/// [`run_transient`], ended also when a stroboscopic point comes within `settings.orbit_tol·‖p_k‖` of
+/// `orbit` (a known stable orbit's state at phase 0, e.g. the continued orbit of a sweep: a trajectory
+/// converging on a period-n orbit visits that state every n periods), [`TransientEnd::OnOrbit`]. A
+/// trajectory on another attractor never comes that close and runs the full transient.
+pub fn run_transient_to<S, M>(
+    sys: &mut S,
+    stepper: &mut M,
+    state: &mut State,
+    settings: &TransientSettings,
+    orbit: Option<&[f64]>,
+    limits: &Limits,
+    stop: &dyn Fn() -> bool,
+) -> Result<TransientReport, AnalysisError>
+where
+    S: OdeSystem + ?Sized,
+    M: Stepper<S>,
+{
     let period = positive("period", settings.period)?;
     check_finite("initial state", &state.y)?;
     let keep = 2 * settings.max_n.max(1) + 1;
@@ -339,6 +364,11 @@ where
         let tol = settings.abs_tol + settings.rel_tol * scale;
         let at = |back: usize| &ring[(k as usize + keep - back % keep) % keep];
         let d = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt();
+        if let Some(o) = orbit
+            && d(&state.y, o) <= settings.orbit_tol * scale
+        {
+            return Ok(TransientReport { periods: k, end: TransientEnd::OnOrbit, change, stats });
+        }
         change = f64::INFINITY;
         for n in 1..=settings.max_n.max(1) {
             if (k as usize) < 2 * n {

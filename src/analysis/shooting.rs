@@ -164,31 +164,16 @@ pub fn find_periodic_orbit<S: Jacobian + ?Sized>(
     for n in 1..=settings.max_periods {
         let (attempt, mono) = shoot_period(sys, t0, y_guess, n, settings)?;
         attempts.push(attempt.clone());
-        if let (true, Some(mut mono)) = (attempt.converged, mono) {
+        if let (true, Some(mono)) = (attempt.converged, mono) {
             // The orbit may have a smaller period d | n that Newton missed from this guess for d itself.
-            let tol = settings.abs_tol + settings.rel_tol * mono.extent;
-            let mut n = n;
-            if let Some(d) =
-                (1..n).find(|d| n % d == 0 && norm_diff(&mono.strobe[*d as usize], &mono.strobe[0]) <= tol)
-            {
-                mono = monodromy(
-                    sys,
-                    t0,
-                    &attempt.y,
-                    settings.period,
-                    d,
-                    &settings.integrator,
-                    &settings.limits,
-                )?;
-                n = d;
-            }
+            let (n, y0, mono) = minimal_period(sys, t0, &attempt.y, n, mono, settings)?;
             let multipliers = Multipliers::of(&mono, &settings.multipliers)?;
             let extent = mono.extent.max(f64::MIN_POSITIVE);
-            let residual = norm_diff(&mono.y_end, &attempt.y);
+            let residual = norm_diff(&mono.y_end, &y0);
             return Ok(FloquetResult::Periodic(Box::new(PeriodicOrbit {
                 n,
                 t0,
-                y0: attempt.y.clone(),
+                y0,
                 residual,
                 relative_residual: residual / extent,
                 iterations: attempt.iterations,
@@ -209,6 +194,45 @@ pub fn find_periodic_orbit<S: Jacobian + ?Sized>(
 
 fn norm_diff(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
+}
+
+/// Two states of one orbit differ by at most this fraction of its extent ([`minimal_period`]): far above
+/// the shooting tolerance (1e-8), far below the splitting of a period-2n orbit from its period-n parent
+/// anywhere but at the doubling itself.
+pub const SAME_ORBIT_TOL: f64 = 1e-6;
+
+/// The minimal period of an orbit converged over `nT` at `y` (`mono` its monodromy over `nT`): the
+/// smallest divisor `d` of `n` whose stroboscopic point `φ_dT(y)` returns to `y` — within the shooting
+/// tolerance, or within [`SAME_ORBIT_TOL`]·extent when Newton for `dT` from `y` converges on a state within
+/// that distance of `y` (a period-d orbit whose multipliers rotate by nearly 2π/(n/d) makes
+/// I + M + … + M^(n/d−1) nearly singular, so Newton over nT stops short of the period-d orbit in that
+/// direction). Returns `(d, state, monodromy over dT)`; `(n, y, mono)` when no divisor closes.
+pub fn minimal_period<S: Jacobian + ?Sized>(
+    sys: &mut S,
+    t0: f64,
+    y: &[f64],
+    n: u32,
+    mono: Monodromy,
+    settings: &ShootingSettings,
+) -> Result<(u32, Vec<f64>, Monodromy), AnalysisError> {
+    let tol = settings.abs_tol + settings.rel_tol * mono.extent;
+    let same = SAME_ORBIT_TOL * mono.extent;
+    for d in (1..n).filter(|d| n.is_multiple_of(*d)) {
+        let gap = norm_diff(&mono.strobe[d as usize], &mono.strobe[0]);
+        if gap <= tol {
+            let m = monodromy(sys, t0, y, settings.period, d, &settings.integrator, &settings.limits)?;
+            return Ok((d, y.to_vec(), m));
+        }
+        if gap <= same {
+            let (attempt, m) = shoot_period(sys, t0, y, d, settings)?;
+            if let (true, Some(m)) = (attempt.converged, m)
+                && norm_diff(&attempt.y, y) <= same
+            {
+                return Ok((d, attempt.y, m));
+            }
+        }
+    }
+    Ok((n, y.to_vec(), mono))
 }
 
 /// Damped Newton shooting for period `nT` from `y_guess` at `t0`. Returns the attempt and, when converged,

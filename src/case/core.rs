@@ -6,7 +6,7 @@
 //! Mathieu continuation tests), so the reference tests exercise the product's path.
 
 use super::{Completion, TransientSpec};
-use crate::analysis::{AnalysisError, TransientEnd as StrobeEnd, TransientSettings, run_transient};
+use crate::analysis::{AnalysisError, TransientEnd as StrobeEnd, TransientSettings, run_transient_to};
 use crate::integrate::{IntegrateError, Limits, Observer, OdeSystem, State, Stats, Stepper, integrate};
 
 /// How a transient ended.
@@ -18,6 +18,8 @@ pub struct TransientRun {
     pub extended_periods: u64,
     /// Period multiple n of the repetition, when the points repeated.
     pub settle_n: Option<u32>,
+    /// A stroboscopic point came within the spec's `orbit_tolerance` of the given orbit's state.
+    pub on_orbit: bool,
     /// Integration work.
     pub stats: Stats,
 }
@@ -62,13 +64,16 @@ fn add(a: &mut Stats, b: &Stats) {
 
 /// The transient of `spec` from `state` (at τ = 0, forcing period `period`), with its extension: an
 /// unsettled transient at its cap runs the settle test again, `cap_periods` at a time, up to
-/// `extension × cap_periods`. `Interrupted` when `stop` answers true at a period boundary.
+/// `extension × cap_periods`. With `orbit` (a continued stable orbit's state at phase 0) it ends also
+/// when a stroboscopic point comes within `spec.orbit_tolerance` of it (`analysis::run_transient_to`).
+/// `Interrupted` when `stop` answers true at a period boundary.
 pub fn run_point_transient<S, M>(
     sys: &mut S,
     stepper: &mut M,
     state: &mut State,
     period: f64,
     spec: &TransientSpec,
+    orbit: Option<&[f64]>,
     limits: &Limits,
     stop: &dyn Fn() -> bool,
 ) -> Result<Completion<TransientRun>, AnalysisError>
@@ -81,14 +86,26 @@ where
     settings.rel_tol = spec.settle_tolerance;
     settings.abs_tol = spec.settle_tolerance;
     settings.max_n = spec.max_settle_n;
-    let mut run = TransientRun { periods: 0, extended_periods: 0, settle_n: None, stats: Stats::default() };
+    settings.orbit_tol = spec.orbit_tolerance;
+    let mut run = TransientRun {
+        periods: 0,
+        extended_periods: 0,
+        settle_n: None,
+        on_orbit: false,
+        stats: Stats::default(),
+    };
     loop {
-        let report = run_transient(sys, stepper, state, &settings, limits, stop)?;
+        let report = run_transient_to(sys, stepper, state, &settings, orbit, limits, stop)?;
         run.periods += report.periods;
         add(&mut run.stats, &report.stats);
         match report.end {
             StrobeEnd::Settled { n } => {
                 run.settle_n = Some(n as u32);
+                run.extended_periods = 0;
+                return Ok(Completion::Done(run));
+            }
+            StrobeEnd::OnOrbit => {
+                run.on_orbit = true;
                 run.extended_periods = 0;
                 return Ok(Completion::Done(run));
             }
@@ -118,6 +135,7 @@ pub fn run_point_core<S, M, O>(
     state: &mut State,
     period: f64,
     spec: &TransientSpec,
+    orbit: Option<&[f64]>,
     stops: &[f64],
     limits: &Limits,
     observer: &mut O,
@@ -128,7 +146,7 @@ where
     M: Stepper<S>,
     O: SpanObserver,
 {
-    let transient = match run_point_transient(sys, stepper, state, period, spec, limits, stop)
+    let transient = match run_point_transient(sys, stepper, state, period, spec, orbit, limits, stop)
         .map_err(CoreError::Transient)?
     {
         Completion::Done(t) => t,

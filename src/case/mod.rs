@@ -508,6 +508,10 @@ pub struct TransientSpec {
     /// How a transient that ends unsettled is reported: `time_constants` for a fresh start of 5 time
     /// constants, `cap` under continuation and for the maximum duration of an undamped mode.
     pub fresh: bool,
+    /// A continued point whose case carries the continued orbit ([`CaseSpec::continued_orbit`]) ends its
+    /// transient once a stroboscopic point is within this fraction of the state's norm of the orbit's
+    /// state (`study.transient_orbit_tolerance`; unused otherwise).
+    pub orbit_tolerance: f64,
 }
 
 impl TransientSpec {
@@ -523,6 +527,7 @@ impl TransientSpec {
             settle_tolerance: cfg.integrator.settle_tolerance,
             max_settle_n: 8,
             fresh: !setup.transient_is_capped(cfg),
+            orbit_tolerance: cfg.study.transient_orbit_tolerance,
         }
     }
 
@@ -537,6 +542,7 @@ impl TransientSpec {
             settle_tolerance: cfg.integrator.settle_tolerance,
             max_settle_n: 8,
             fresh: false,
+            orbit_tolerance: cfg.study.transient_orbit_tolerance,
         }
     }
 }
@@ -596,6 +602,11 @@ pub struct CaseSpec {
     pub transient: TransientSpec,
     /// Analysis span.
     pub window: WindowSpec,
+    /// A continued point: the state at phase 0 of the continued family orbit at this speed, when it is
+    /// stable with |μ|max ≤ `study.lyapunov_certify_max_modulus` (`sweep::gear`); the transient ends
+    /// once the motion reaches it ([`TransientSpec::orbit_tolerance`]). A point whose motion is on
+    /// another attractor (after a jump) never comes that close and runs its full transient.
+    pub continued_orbit: Option<Vec<f64>>,
 }
 
 impl CaseSpec {
@@ -608,6 +619,7 @@ impl CaseSpec {
             start: Start::Configured,
             transient: TransientSpec::fresh(cfg, setup, speed_rpm),
             window: WindowSpec::output(cfg),
+            continued_orbit: None,
         }
     }
 }
@@ -671,6 +683,8 @@ pub enum TransientEnd {
     /// The transient's maximum duration elapsed unsettled: the continuation cap (possibly extended), or
     /// [`MAX_AUTO_TRANSIENT_S`] for a fresh start whose slowest mode is undamped.
     Cap,
+    /// A continued point's motion reached the continued stable orbit ([`CaseSpec::continued_orbit`]).
+    ContinuedOrbit,
 }
 
 /// How the transient ended, with its length.
@@ -917,28 +931,32 @@ pub fn run_case(
         AnalysisError::Integrate(e) => fail_in(CasePart::Transient)(e),
         source => CaseError::Analysis { speed_rpm, source },
     };
-    let run = match core::run_point_transient(&mut m, &mut stepper, &mut st, period, tr, &limits, &stop)
-        .map_err(analysis_fail)?
-    {
-        Completion::Done(r) => r,
-        Completion::Interrupted => return Ok(Completion::Interrupted),
-    };
+    let orbit = spec.continued_orbit.as_deref().filter(|_| tr.orbit_tolerance > 0.0);
+    let run =
+        match core::run_point_transient(&mut m, &mut stepper, &mut st, period, tr, orbit, &limits, &stop)
+            .map_err(analysis_fail)?
+        {
+            Completion::Done(r) => r,
+            Completion::Interrupted => return Ok(Completion::Interrupted),
+        };
     steps.add(&run.stats);
     let (transient_periods, extended_periods, settle_n) = (run.periods, run.extended_periods, run.settle_n);
+    let settled = settle_n.is_some() || run.on_orbit;
     // The transient ends at a whole number of periods: restart the clock at τ = 0 (phase 0), so the span and
     // everything after it do not depend on the transient's length.
     st.t = 0.0;
     let transient = TransientSummary {
         duration_s: transient_periods as f64 * period_s,
         periods: transient_periods,
-        ended_by: match (settle_n, tr.fresh) {
-            (Some(_), _) => TransientEnd::PoincareSettled,
-            (None, true) => TransientEnd::TimeConstants,
-            (None, false) => TransientEnd::Cap,
+        ended_by: match (settle_n, run.on_orbit, tr.fresh) {
+            (Some(_), _, _) => TransientEnd::PoincareSettled,
+            (None, true, _) => TransientEnd::ContinuedOrbit,
+            (None, false, true) => TransientEnd::TimeConstants,
+            (None, false, false) => TransientEnd::Cap,
         },
-        settled: settle_n.is_some(),
+        settled,
         settle_period_n: settle_n,
-        extended_periods: if settle_n.is_some() { 0 } else { extended_periods },
+        extended_periods: if settled { 0 } else { extended_periods },
     };
 
     let w = &spec.window;

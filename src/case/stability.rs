@@ -13,10 +13,17 @@
 //!    when the set is finite — from the case's end state (Newton from a point on the attractor).
 //! 3. The family orbit is the previous point's family orbit continued by shooting with the same n (kept
 //!    while Newton converges, stable or not); without one, the attractor's orbit starts a new family.
-//! 4. Lyapunov exponents start on the attractor's orbit when it converged stable, else from the end state.
-//!    Whenever the first estimate gives λ1 > 0 the accumulation doubles until two successive estimates
-//!    agree within `agreement` or `max_periods` are reached (a strongly non-normal tangent map needs long
-//!    runs before a positive estimate can be trusted).
+//! 4. Lyapunov exponents. With `lyapunov = "auto"`, a point whose attractor is a *certified* stable orbit
+//!    — shooting converged (residual below the shooting tolerance), |μ|max ≤ `certify_max_modulus`, and the
+//!    window's last stroboscopic point within [`CERTIFY_RETURN_TOL`] (relative to the state's norm) of the
+//!    orbit's state — takes its exponents from its multipliers, λ_i = ln|μ_i|/(nT) (the Lyapunov exponents
+//!    of a periodic orbit are its Floquet exponents' real parts: Oseledets 1968; Parker & Chua, *Practical
+//!    Numerical Algorithms for Chaotic Systems*, 1989, §3.2), a complex pair giving both members its
+//!    modulus, and runs no tangent integration (`method = floquet`). Every other point runs the QR
+//!    spectrum (`method = qr`): it starts on the attractor's orbit when it converged stable, else from the
+//!    end state; whenever the first estimate gives λ1 > 0 the accumulation doubles until two successive
+//!    estimates agree within `agreement` or `max_periods` are reached (a strongly non-normal tangent map
+//!    needs long runs before a positive estimate can be trusted).
 //! 5. The class follows from this evidence by the rule that readers share
 //!    ([`crate::results::class::decide`]): chaotic only if λ1 > max(2 × spread, floor) **and** the section
 //!    is a strange set; quasi-periodic when it is a continuum and λ1 ≈ 0 within the same bound.
@@ -24,14 +31,15 @@
 use super::{CaseError, CaseResult, Completion, Interrupt, Setup};
 use crate::analysis::{
     AnalysisError, FloquetResult as Shot, Integrator, LyapunovRun, LyapunovSettings, MultiplierOptions,
-    Multipliers, ShootingSettings, Stability, classify_motion, find_periodic_orbit, monodromy, shoot_period,
+    Multipliers, ShootingSettings, Stability, classify_motion, find_periodic_orbit, minimal_period,
+    monodromy, shoot_period,
 };
-use crate::config::RunConfig;
+use crate::config::{LyapunovMode, RunConfig};
 use crate::integrate::{Jacobian, Limits};
 use crate::model::DIM;
 use crate::results::class::{ClassRule, Motion, classify_evidence, decide};
 use crate::results::point::FamilySeed;
-use crate::vocab::{DamperKind, MotionClass};
+use crate::vocab::{DamperKind, ExponentMethod, MotionClass};
 use serde::Serialize;
 
 /// Lyapunov settings of a point.
@@ -49,7 +57,14 @@ pub struct LyapunovOptions {
     pub agreement: f64,
     /// Points kept in the convergence history.
     pub history_points: u32,
+    /// `lyapunov = "auto"`: the largest |μ| of a stable orbit whose multipliers give the exponents
+    /// (`None`: the QR spectrum at every point, `"always"`).
+    pub certify_max_modulus: Option<f64>,
 }
+
+/// A certified orbit's state and the window's last stroboscopic point differ by at most this fraction of
+/// the state's Euclidean norm (`lyapunov = "auto"`, module docs).
+pub const CERTIFY_RETURN_TOL: f64 = 1e-6;
 
 /// What to compute for a finished case.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,6 +94,7 @@ impl StabilityOptions {
                 max_periods: p,
                 agreement: 0.1,
                 history_points: 100,
+                certify_max_modulus: None,
             }),
             max_period,
             rule: ClassRule::single(),
@@ -92,13 +108,15 @@ impl StabilityOptions {
     pub fn study(cfg: &RunConfig, time_scale_s: f64) -> Self {
         let s = &cfg.study;
         Self {
-            lyapunov: s.lyapunov.then_some(LyapunovOptions {
+            lyapunov: (s.lyapunov != LyapunovMode::Never).then_some(LyapunovOptions {
                 exponents: s.lyapunov_exponents as usize,
                 settle_periods: s.lyapunov_settle_periods,
                 periods: s.lyapunov_periods,
                 max_periods: s.lyapunov_max_periods,
                 agreement: s.lyapunov_agreement,
                 history_points: 100,
+                certify_max_modulus: (s.lyapunov == LyapunovMode::Auto)
+                    .then_some(s.lyapunov_certify_max_modulus),
             }),
             max_period: s.max_period,
             rule: ClassRule::study(cfg, time_scale_s),
@@ -123,6 +141,8 @@ pub struct Orbit {
     pub relative_residual: f64,
     /// Newton iterations.
     pub iterations: u32,
+    /// ∫ tr J dt over nT along the orbit (Liouville: ln|det M|).
+    pub trace_integral: f64,
 }
 
 impl Orbit {
@@ -160,9 +180,15 @@ pub struct SteadyState {
 /// Lyapunov exponents of a point, in 1/(the system's time unit).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Exponents {
+    /// How they were obtained; a [`ExponentMethod::Floquet`] spectrum has no spread, history, settling or
+    /// accumulation (those fields are empty or zero and are not recorded).
+    pub method: ExponentMethod,
+    /// The certified orbit's period multiple n ([`ExponentMethod::Floquet`] only).
+    pub period_n: Option<u32>,
     /// Exponents, descending.
     pub values: Vec<f64>,
-    /// Spread of each (max − min of its running estimate over the last half of the history: a full range).
+    /// Spread of each (max − min of its running estimate over the last half of the history: a full range;
+    /// empty for [`ExponentMethod::Floquet`]).
     pub spread: Vec<f64>,
     /// Spread of the running mean of the first two exponents, (λ1 + λ2)/2, over the last half of the
     /// history: the estimate of a complex leading pair, whose two exponents converge only as O(1/t)
@@ -185,13 +211,48 @@ pub struct Exponents {
 }
 
 impl Exponents {
-    /// λ1 and its spread.
+    /// λ1 and its spread (0 for [`ExponentMethod::Floquet`]: the exponents of a certified orbit are not a
+    /// running estimate).
     pub fn leading(&self) -> (f64, f64) {
-        (
-            self.values.first().copied().unwrap_or(f64::NAN),
-            self.spread.first().copied().unwrap_or(f64::INFINITY),
-        )
+        let spread = match self.method {
+            ExponentMethod::Floquet => 0.0,
+            ExponentMethod::Qr => self.spread.first().copied().unwrap_or(f64::INFINITY),
+        };
+        (self.values.first().copied().unwrap_or(f64::NAN), spread)
     }
+
+    /// The exponents of a certified stable orbit from its multipliers: λ_i = ln|μ_i|/(nT), the leading
+    /// `k` (a complex pair gives both members ln|μ|/(nT)); Σλ of those `k`, ⟨tr J⟩ = ∫tr J/(nT).
+    pub fn of_orbit(orbit: &Orbit, period: f64, k: usize) -> Self {
+        let duration = f64::from(orbit.n) * period;
+        let mut values = orbit.multipliers.exponents(duration);
+        values.truncate(k.max(1));
+        Self {
+            method: ExponentMethod::Floquet,
+            period_n: Some(orbit.n),
+            sum: values.iter().sum(),
+            values,
+            spread: Vec::new(),
+            pair_spread: None,
+            mean_trace: orbit.trace_integral / duration,
+            settle_periods: 0,
+            periods: 0,
+            extensions: 0,
+            history: Vec::new(),
+            from_orbit: true,
+        }
+    }
+}
+
+/// Whether `orbit` certifies its Floquet-derived exponents (module docs, decision 4): converged (it is an
+/// [`Orbit`] only then), stable with |μ|max ≤ `max_modulus`, and `end_state` (the window's last
+/// stroboscopic point) within [`CERTIFY_RETURN_TOL`] of its state.
+pub fn certifies(orbit: &Orbit, end_state: &[f64], max_modulus: f64) -> bool {
+    let norm = orbit.y0.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let gap = orbit.y0.iter().zip(end_state).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+    orbit.multipliers.stability == Stability::Stable
+        && orbit.multipliers.max_modulus() <= max_modulus
+        && gap <= CERTIFY_RETURN_TOL * norm
 }
 
 /// Everything [`point_stability`] finds.
@@ -247,6 +308,7 @@ fn orbit_of(
         y0: attempt_y,
         multipliers,
         iterations,
+        trace_integral: mono.trace_integral,
     })
 }
 
@@ -259,18 +321,11 @@ fn shoot<S: Jacobian + ?Sized>(
 ) -> Result<(Option<Orbit>, f64), AnalysisError> {
     let (attempt, mono) = shoot_period(sys, 0.0, guess, n, ss)?;
     let rel = attempt.relative_residual;
-    let Some(mut m) = mono else { return Ok((None, rel)) };
+    let Some(m) = mono else { return Ok((None, rel)) };
     // An nT orbit that already closes after a divisor d of n has minimal period dT (e.g. a period-1 orbit
     // found by shooting over 2T): report it with its monodromy over dT.
-    let tol = ss.abs_tol + ss.rel_tol * m.extent;
-    let close =
-        |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt() <= tol;
-    let mut n = n;
-    if let Some(d) = (1..n).find(|d| n.is_multiple_of(*d) && close(&m.strobe[*d as usize], &m.strobe[0])) {
-        m = monodromy(sys, 0.0, &attempt.y, ss.period, d, &ss.integrator, &ss.limits)?;
-        n = d;
-    }
-    Ok((Some(orbit_of(attempt.y, n, attempt.iterations, &m)?), rel))
+    let (n, y, m) = minimal_period(sys, 0.0, &attempt.y, n, m, ss)?;
+    Ok((Some(orbit_of(y, n, attempt.iterations, &m)?), rel))
 }
 
 /// Relative return distance below which a stroboscopic set counts as converging to a period-n orbit.
@@ -348,6 +403,7 @@ pub fn point_stability<S: Jacobian + ?Sized>(
                         residual: o.residual,
                         relative_residual: rel,
                         iterations: o.iterations,
+                        trace_integral: o.monodromy.trace_integral,
                     }),
                     (tried, rel),
                 )
@@ -378,8 +434,16 @@ pub fn point_stability<S: Jacobian + ?Sized>(
         .map(|o| (o.n, o.y0.clone()));
 
     // Lyapunov exponents, extended while a positive estimate has not converged.
+    let certified = opts.lyapunov.as_ref().and_then(|lo| {
+        let max_modulus = lo.certify_max_modulus?;
+        attractor
+            .as_ref()
+            .filter(|o| certifies(o, end_state, max_modulus))
+            .map(|o| Exponents::of_orbit(o, period, lo.exponents.min(end_state.len())))
+    });
     let lyapunov = match &opts.lyapunov {
         None => None,
+        Some(_) if certified.is_some() => certified,
         Some(lo) => {
             let y_start = stable_attractor.as_ref().map_or(end_state, |(_, y)| y.as_slice());
             let mut ls = LyapunovSettings::new(period, lo.periods.max(1));
@@ -423,6 +487,8 @@ pub fn point_stability<S: Jacobian + ?Sized>(
                 hi - lo
             });
             Some(Exponents {
+                method: ExponentMethod::Qr,
+                period_n: None,
                 values: order.iter().map(|&i| spec.exponents[i]).collect(),
                 spread: order.iter().map(|&i| spec.spread[i]).collect(),
                 pair_spread,

@@ -245,3 +245,35 @@ fn keyed(text: &str, e: serde_path_to_error::Error<toml::de::Error>) -> ConfigEr
     };
     invalid(key, value_text(text, inner.span()), allowed)
 }
+
+/// `[study] lyapunov`: one of the words, or a boolean as written before `"auto"` existed (`true` is
+/// `"always"`, so an old configuration keeps its numbers; `false` is `"never"`).
+impl<'de> Deserialize<'de> for super::LyapunovMode {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use super::LyapunovMode as M;
+        struct V;
+
+        impl Visitor<'_> for V {
+            type Value = M;
+
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("\"auto\", \"always\" or \"never\" (true = \"always\", false = \"never\")")
+            }
+
+            fn visit_bool<E: de::Error>(self, v: bool) -> Result<M, E> {
+                Ok(if v { M::Always } else { M::Never })
+            }
+
+            fn visit_str<E: de::Error>(self, s: &str) -> Result<M, E> {
+                match s {
+                    "auto" => Ok(M::Auto),
+                    "always" => Ok(M::Always),
+                    "never" => Ok(M::Never),
+                    _ => Err(E::invalid_value(Unexpected::Str(s), &self)),
+                }
+            }
+        }
+
+        d.deserialize_any(V)
+    }
+}

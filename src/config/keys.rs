@@ -25,6 +25,10 @@ const fn above(lo: f64, hi: f64, unit: &'static str) -> Allowed {
     Allowed::Real { lo, lo_open: true, hi, hi_open: false, unit }
 }
 
+const fn open_(lo: f64, hi: f64, unit: &'static str) -> Allowed {
+    Allowed::Real { lo, lo_open: true, hi, hi_open: true, unit }
+}
+
 const fn int(lo: u64, hi: u64) -> Allowed {
     Allowed::Int { lo, hi }
 }
@@ -349,7 +353,18 @@ pub(crate) const KEYS: &[KeyDoc] = &[
         int(1, 100),
         "",
     ),
-    doc("study.lyapunov", "compute Lyapunov exponents at every speed", Allowed::Words("true or false"), ""),
+    doc(
+        "study.transient_orbit_tolerance",
+        "a continued transient ends within this fraction of the state's norm of the continued stable orbit",
+        closed(0.0, 1e-3, ""),
+        "0 = the full transient (a configuration without this key)",
+    ),
+    doc(
+        "study.lyapunov",
+        "Lyapunov exponents: QR spectrum except at certified stable orbits (auto), at every point, or none",
+        Allowed::Words("\"auto\", \"always\" or \"never\" (true = \"always\", false = \"never\")"),
+        "",
+    ),
     doc("study.lyapunov_exponents", "number of Lyapunov exponents", int(1, 16), ""),
     doc(
         "study.lyapunov_settle_periods",
@@ -368,6 +383,12 @@ pub(crate) const KEYS: &[KeyDoc] = &[
         "study.lyapunov_agreement",
         "relative agreement of two successive λ1 estimates that ends the extension",
         above(0.0, 1.0, ""),
+        "",
+    ),
+    doc(
+        "study.lyapunov_certify_max_modulus",
+        "lyapunov = \"auto\": a stable orbit's multipliers give its exponents only if |μ|max ≤ this",
+        open_(0.0, 1.0, ""),
         "",
     ),
     doc(

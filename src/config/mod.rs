@@ -97,6 +97,19 @@ impl<T: Copy> Auto<T> {
     }
 }
 
+/// When a study point computes its Lyapunov exponents by the QR method (`[study] lyapunov`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LyapunovMode {
+    /// QR spectrum except where the attractor is a certified stable periodic orbit, whose exponents are
+    /// ln|μ_i|/(nT) of its Floquet multipliers (`case::stability` module docs).
+    Auto,
+    /// QR spectrum at every point (`true` in configurations written before `auto` existed).
+    Always,
+    /// No exponents (`false`; `--no-lyapunov`).
+    Never,
+}
+
 /// Integration method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -338,8 +351,15 @@ pub struct StudyToml {
     /// A continuation transient that reaches its cap unsettled is extended up to this multiple of the cap
     /// and recorded `settled = false` if it still has not settled. In [1, 100].
     pub transient_extension: u32,
-    /// Compute Lyapunov exponents at every speed.
-    pub lyapunov: bool,
+    /// A continued point's transient ends once its stroboscopic state is within this fraction of the
+    /// state's norm of the continued stable orbit's state (`ended_by = continued_orbit`), in [0, 1e-3];
+    /// 0 = never (the full transient). The embedded presets write 1e-7; a configuration written before
+    /// this key existed reads 0, so it keeps its numbers.
+    #[serde(default)]
+    pub transient_orbit_tolerance: f64,
+    /// Lyapunov exponents: `"auto"` (QR spectrum except at certified stable orbits, whose exponents come
+    /// from their multipliers), `"always"` (QR everywhere; `true`) or `"never"` (`false`).
+    pub lyapunov: LyapunovMode,
     /// Number of Lyapunov exponents (1 … 16).
     pub lyapunov_exponents: u32,
     /// Settling periods of the tangent frame before accumulation, in [0, 1e6].
@@ -352,6 +372,10 @@ pub struct StudyToml {
     pub lyapunov_max_periods: u32,
     /// Relative agreement of two successive λ1 estimates that ends the extension, in (0, 1].
     pub lyapunov_agreement: f64,
+    /// With `lyapunov = "auto"`, a converged stable orbit certifies its Floquet-derived exponents only if
+    /// its largest multiplier modulus is at most this, in (0, 1): closer to the unit circle, the window's
+    /// points settle slowly and a bifurcation may be near, so the QR spectrum runs.
+    pub lyapunov_certify_max_modulus: f64,
     /// A point is chaotic only if λ1 exceeds max(2 × spread, this floor) (1/s, in [0, 1e6]) …
     pub chaos_floor_1_s: f64,
     /// … and the Poincaré set has a correlation dimension above this (in [0, 16]; and diverging neighbours).
@@ -380,12 +404,14 @@ impl Default for StudyToml {
             poincare_points: 200,
             transient_cap_s: Auto::Word(AutoWord::Auto),
             transient_extension: 2,
-            lyapunov: true,
+            transient_orbit_tolerance: 1e-7,
+            lyapunov: LyapunovMode::Auto,
             lyapunov_exponents: 2,
             lyapunov_settle_periods: 300,
             lyapunov_periods: 300,
             lyapunov_max_periods: 4000,
             lyapunov_agreement: 0.1,
+            lyapunov_certify_max_modulus: 0.99,
             chaos_floor_1_s: 5.0,
             chaos_min_correlation_dimension: 1.2,
             max_period: 8,
@@ -951,6 +977,7 @@ impl RunConfig {
             c.real("study.transient_cap_s", x);
         }
         c.int("study.transient_extension", u64::from(st.transient_extension));
+        c.real("study.transient_orbit_tolerance", st.transient_orbit_tolerance);
         c.int("study.lyapunov_exponents", u64::from(st.lyapunov_exponents));
         c.int("study.lyapunov_settle_periods", u64::from(st.lyapunov_settle_periods));
         c.int("study.lyapunov_periods", u64::from(st.lyapunov_periods));
@@ -963,6 +990,7 @@ impl RunConfig {
             ));
         }
         c.real("study.lyapunov_agreement", st.lyapunov_agreement);
+        c.real("study.lyapunov_certify_max_modulus", st.lyapunov_certify_max_modulus);
         c.real("study.chaos_floor_1_s", st.chaos_floor_1_s);
         c.real("study.chaos_min_correlation_dimension", st.chaos_min_correlation_dimension);
         c.int("study.max_period", u64::from(st.max_period));

@@ -13,7 +13,7 @@ use crate::record::{
     TransientEndedBy, TransientInfo,
 };
 use crate::results::point::{FamilyPoint, LATERAL, PointFacts, Scales, StateRange};
-use crate::vocab::{Direction, MotionClass};
+use crate::vocab::{Direction, ExponentMethod, MotionClass};
 
 /// The record's bifurcation type of a multiplier classification.
 pub fn bifurcation(s: Stability) -> Bifurcation {
@@ -51,6 +51,7 @@ fn transient_end(e: TransientEnd) -> TransientEndedBy {
         TransientEnd::PoincareSettled => TransientEndedBy::PoincareSettled,
         TransientEnd::TimeConstants => TransientEndedBy::TimeConstants,
         TransientEnd::Cap => TransientEndedBy::Cap,
+        TransientEnd::ContinuedOrbit => TransientEndedBy::ContinuedOrbit,
     }
 }
 
@@ -278,23 +279,27 @@ pub fn steady_state(case_id: u32, s: &SteadyState) -> FloquetResult {
 /// The `/stability/lyapunov` message (exponents in the model's time unit converted with `wn`; `period`
 /// = T in the model's time).
 pub fn lyapunov(case_id: u32, e: &Exponents, wn: f64, period: f64) -> LyapunovResult {
+    let qr = e.method == ExponentMethod::Qr;
     LyapunovResult {
         case_id,
+        method: Some(e.method),
+        period_n: e.period_n.filter(|_| !qr),
         exponents_1_s: e.values.iter().map(|l| l * wn).collect(),
         exponents_per_period: e.values.iter().map(|l| l * period).collect(),
         sum_1_s: e.sum * wn,
         mean_trace_1_s: e.mean_trace * wn,
-        settle_periods: e.settle_periods,
-        accumulated_periods: e.periods,
-        convergence_1_s: e.spread.first().copied().unwrap_or(0.0) * wn,
-        history: LyapunovHistory {
+        // the running estimate's fields exist only for a QR spectrum (schema: required by method)
+        settle_periods: qr.then_some(e.settle_periods),
+        accumulated_periods: qr.then_some(e.periods),
+        convergence_1_s: qr.then(|| e.spread.first().copied().unwrap_or(0.0) * wn),
+        history: qr.then(|| LyapunovHistory {
             time_s: e.history.iter().map(|h| h.0 / wn).collect(),
             exponents_1_s: e.history.iter().map(|h| h.1.iter().map(|l| l * wn).collect()).collect(),
-        },
-        spread_1_s: Some(e.spread.iter().map(|s| s * wn).collect()),
-        pair_spread_1_s: e.pair_spread.map(|s| s * wn),
-        extensions: Some(e.extensions),
-        from_orbit: Some(e.from_orbit),
+        }),
+        spread_1_s: qr.then(|| e.spread.iter().map(|s| s * wn).collect()),
+        pair_spread_1_s: e.pair_spread.filter(|_| qr).map(|s| s * wn),
+        extensions: qr.then_some(e.extensions),
+        from_orbit: qr.then_some(e.from_orbit),
     }
 }
 

@@ -11,7 +11,7 @@
 
 use std::collections::BTreeMap;
 
-use crate::vocab::{DamperKind, Direction, MotionClass};
+use crate::vocab::{DamperKind, Direction, ExponentMethod, MotionClass};
 use serde::de::{self, DeserializeOwned, Deserializer, SeqAccess, Visitor};
 use serde::ser::{SerializeSeq, Serializer};
 use serde::{Deserialize, Serialize};
@@ -395,6 +395,12 @@ pub struct LyapunovHistory {
 pub struct LyapunovResult {
     /// Case identifier.
     pub case_id: u32,
+    /// v5: how the exponents were obtained (absent before version 5: the QR spectrum).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub method: Option<ExponentMethod>,
+    /// v5: period multiple n of the certified orbit (`method = floquet` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub period_n: Option<u32>,
     /// Exponents in 1/s, decreasing.
     pub exponents_1_s: Vec<f64>,
     /// Exponents per system period (λ·T).
@@ -403,28 +409,50 @@ pub struct LyapunovResult {
     pub sum_1_s: f64,
     /// Time average of tr J in 1/s.
     pub mean_trace_1_s: f64,
-    /// Periods of tangent-frame settling before accumulation.
-    pub settle_periods: u32,
-    /// Periods of accumulation.
-    pub accumulated_periods: u32,
-    /// Convergence estimate of the leading exponent in 1/s.
-    pub convergence_1_s: f64,
-    /// Convergence history.
-    pub history: LyapunovHistory,
+    /// Periods of tangent-frame settling before accumulation (QR only; absent for `floquet`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settle_periods: Option<u32>,
+    /// Periods of accumulation (QR only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accumulated_periods: Option<u32>,
+    /// Convergence estimate of the leading exponent in 1/s (QR only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub convergence_1_s: Option<f64>,
+    /// Convergence history (QR only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub history: Option<LyapunovHistory>,
     /// v2: spread of each exponent in 1/s (max − min of its running estimate over the last half of the
-    /// history: a full range).
+    /// history: a full range; QR only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spread_1_s: Option<Vec<f64>>,
     /// v2: spread in 1/s of the running mean of the first two exponents (the estimate of a complex leading
-    /// pair), over the last half of the history (absent with one exponent).
+    /// pair), over the last half of the history (absent with one exponent; QR only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pair_spread_1_s: Option<f64>,
-    /// v2: doublings of the accumulation by the adaptive extension.
+    /// v2: doublings of the accumulation by the adaptive extension (QR only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub extensions: Option<u32>,
-    /// v2: started on the attractor's converged periodic orbit (else from the end state).
+    /// v2: started on the attractor's converged periodic orbit (else from the end state; QR only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub from_orbit: Option<bool>,
+}
+
+impl LyapunovResult {
+    /// How the exponents were obtained (files before version 5 hold QR spectra only).
+    pub fn method(&self) -> ExponentMethod {
+        self.method.unwrap_or(ExponentMethod::Qr)
+    }
+
+    /// The spread of λ1 in 1/s, as the class rule reads it: 0 for Floquet-derived exponents (not a running
+    /// estimate), `spread_1_s[0]` for a QR spectrum, ∞ when a QR spectrum has none (version 1).
+    pub fn leading_spread_1_s(&self) -> f64 {
+        match self.method() {
+            ExponentMethod::Floquet => 0.0,
+            ExponentMethod::Qr => {
+                self.spread_1_s.as_ref().and_then(|s| s.first().copied()).unwrap_or(f64::INFINITY)
+            }
+        }
+    }
 }
 
 /// Dynamic mesh force statistics of one stage.
@@ -490,6 +518,8 @@ pub enum TransientEndedBy {
     TimeConstants,
     /// The continuation cap (possibly extended) elapsed.
     Cap,
+    /// v5: the motion reached the continued stable orbit.
+    ContinuedOrbit,
 }
 
 /// Force transmitted to the housing by one support (`/summary.support_force`, v2).
@@ -1049,7 +1079,39 @@ impl Invariants for LyapunovResult {
                 self.exponents_per_period.len()
             ));
         }
-        let h = &self.history;
+        let qr_fields = [
+            ("settle_periods", self.settle_periods.is_some()),
+            ("accumulated_periods", self.accumulated_periods.is_some()),
+            ("convergence_1_s", self.convergence_1_s.is_some()),
+            ("history", self.history.is_some()),
+        ];
+        match self.method() {
+            ExponentMethod::Floquet => {
+                let more = [
+                    ("spread_1_s", self.spread_1_s.is_some()),
+                    ("pair_spread_1_s", self.pair_spread_1_s.is_some()),
+                    ("extensions", self.extensions.is_some()),
+                    ("from_orbit", self.from_orbit.is_some()),
+                ];
+                let present = qr_fields.iter().chain(&more).find(|(_, p)| *p);
+                if let Some((name, _)) = present {
+                    return Some(format!("{name} is present but method is \"floquet\" (QR fields only)"));
+                }
+                if self.period_n.is_none() {
+                    return Some("period_n is absent but method is \"floquet\"".to_string());
+                }
+                return None;
+            }
+            ExponentMethod::Qr => {
+                if let Some((name, _)) = qr_fields.iter().find(|(_, p)| !*p) {
+                    return Some(format!("{name} is absent but method is \"qr\""));
+                }
+                if self.period_n.is_some() {
+                    return Some("period_n is present but method is \"qr\" (floquet only)".to_string());
+                }
+            }
+        }
+        let h = self.history.as_ref()?;
         if h.time_s.len() != h.exponents_1_s.len() {
             return Some(format!(
                 "history.time_s has {} entries but history.exponents_1_s {}",

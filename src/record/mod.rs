@@ -61,11 +61,13 @@ pub use writer::{
 
 /// Version of the message schemas in `schemas/`, stored in the `gearsfd` metadata record.
 /// Bump it on any incompatible schema change.
-/// Version 3 adds `/map`, `/case.chain` and `/sweep.chain` (maps); version 4 adds `/modes`.
-pub const SCHEMA_VERSION: &str = "4";
+/// Version 3 adds `/map`, `/case.chain` and `/sweep.chain` (maps); version 4 adds `/modes`; version 5
+/// adds `/stability/lyapunov.method` (QR spectrum or Floquet-derived exponents of a certified orbit, whose
+/// QR fields are absent).
+pub const SCHEMA_VERSION: &str = "5";
 
 /// Schema versions this reader understands (older files are read with the newer fields absent).
-pub const SUPPORTED_SCHEMA_VERSIONS: &[&str] = &["1", "2", "3", SCHEMA_VERSION];
+pub const SUPPORTED_SCHEMA_VERSIONS: &[&str] = &["1", "2", "3", "4", SCHEMA_VERSION];
 
 /// Name of the MCAP metadata record describing the run.
 pub const METADATA_NAME: &str = "gearsfd";

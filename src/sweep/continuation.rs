@@ -109,6 +109,9 @@ pub struct ChainSettings {
     pub window_periods: u32,
     /// Stability analysis.
     pub stability: StabilityOptions,
+    /// End a continued point's transient on the continued family orbit when it is stable with |μ|max ≤
+    /// this (the gear chain's `study.lyapunov_certify_max_modulus`; `None`: never, the full transient).
+    pub continued_orbit_max_modulus: Option<f64>,
 }
 
 /// A point of a [`ParametrisedChain`].
@@ -225,12 +228,23 @@ impl<P: Parametrised> PointSolver for ParametrisedChain<'_, P> {
         };
         let stop = || interrupt.is_set();
         let t_end = f64::from(s.window_periods) * st.period;
+        // a continued point ends its transient on the continued stable orbit (as the gear chain does)
+        let orbit = match (start, family) {
+            (Some(_), Some(seed)) => continue_family(&mut sys, &st, &s.stability, seed)?
+                .filter(|o| {
+                    o.multipliers.stability == crate::analysis::Stability::Stable
+                        && s.continued_orbit_max_modulus.is_some_and(|b| o.multipliers.max_modulus() <= b)
+                })
+                .map(|o| o.y0),
+            _ => None,
+        };
         let report = match run_point_core(
             &mut sys,
             &mut rk,
             &mut state,
             st.period,
             spec,
+            orbit.as_deref(),
             &[t_end],
             &st.limits,
             &mut w,

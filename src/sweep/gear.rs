@@ -104,7 +104,26 @@ impl GearChain<'_> {
             Some(s) => (Start::Handover(s), TransientSpec::continuation(cfg, setup, speed_rpm)),
             None => (Start::Configured, TransientSpec::fresh(cfg, setup, speed_rpm)),
         };
-        CaseSpec { speed_rpm, damper: chain.damper, start, transient, window }
+        CaseSpec { speed_rpm, damper: chain.damper, start, transient, window, continued_orbit: None }
+    }
+
+    /// The continued family orbit at `speed_rpm` from `seed` when it is stable with |μ|max ≤
+    /// `study.lyapunov_certify_max_modulus`: its state at phase 0 ends a continued point's transient
+    /// ([`CaseSpec::continued_orbit`]). A shooting that fails or does not converge gives none (the
+    /// point's own analysis reports it).
+    fn continued_orbit(
+        cfg: &RunConfig,
+        setup: &Setup,
+        damper: crate::vocab::DamperKind,
+        opts: &StabilityOptions,
+        speed_rpm: f64,
+        seed: &FamilySeed,
+    ) -> Option<Vec<f64>> {
+        let mut shooter = GearShooter { cfg, setup, damper, opts };
+        let (orbit, m) = shooter.family_at(speed_rpm, seed).ok()??;
+        (m.stability == crate::analysis::Stability::Stable
+            && m.max_modulus() <= cfg.study.lyapunov_certify_max_modulus)
+            .then_some(orbit.y0)
     }
 }
 
@@ -120,8 +139,15 @@ impl PointSolver for GearChain<'_> {
         interrupt: &Interrupt,
     ) -> Result<Completion<PointEnd>, Self::Error> {
         let (cfg, setup, plan, chain) = (self.cfg, self.setup, self.plan, self.chain);
-        let spec = GearChain::spec(cfg, setup, plan, chain, speed_rpm, start);
+        let mut spec = GearChain::spec(cfg, setup, plan, chain, speed_rpm, start);
         let opts = GearChain::options(cfg, plan, speed_rpm);
+        if start.is_some()
+            && cfg.study.transient_orbit_tolerance > 0.0
+            && let Some(seed) = family
+        {
+            spec.continued_orbit =
+                GearChain::continued_orbit(cfg, setup, chain.damper, &opts, speed_rpm, seed);
+        }
         let case_id = chain.case_ids[index];
         let req = RecordedCase {
             cfg,

@@ -14,7 +14,7 @@ use gearsfd::record::{
     StateBlock, StateNames, StateRow, SupportForceStats, SweepMax, SweepResult, TransientEndedBy,
     TransientInfo, Writer,
 };
-use gearsfd::vocab::{DamperKind, Direction, MotionClass};
+use gearsfd::vocab::{DamperKind, Direction, ExponentMethod, MotionClass};
 
 /// Floats that must survive a round trip bit for bit.
 pub const AWKWARD: [f64; 8] =
@@ -150,21 +150,45 @@ pub fn lyapunov(case_id: u32) -> LyapunovResult {
     let exponents_1_s = vec![-0.0, -12.5, -40.0, -1e-300];
     LyapunovResult {
         case_id,
+        method: Some(ExponentMethod::Qr),
+        period_n: None,
         exponents_per_period: exponents_1_s.iter().map(|l| l * 0.0125).collect(),
         sum_1_s: exponents_1_s.iter().sum(),
         exponents_1_s,
         mean_trace_1_s: -52.5,
-        settle_periods: 20,
-        accumulated_periods: 200,
-        convergence_1_s: 0.1 + 0.2,
-        history: LyapunovHistory {
+        settle_periods: Some(20),
+        accumulated_periods: Some(200),
+        convergence_1_s: Some(0.1 + 0.2),
+        history: Some(LyapunovHistory {
             time_s: vec![0.125, 0.25, 0.5],
             exponents_1_s: (0..3).map(|i| vec![-(i as f64) * 0.5; k]).collect(),
-        },
+        }),
         spread_1_s: Some(vec![0.1 + 0.2, 0.5, 1e-300, 0.0]),
         pair_spread_1_s: Some(0.25),
         extensions: Some(2),
         from_orbit: Some(false),
+    }
+}
+
+/// Floquet-derived exponents of a certified period-2 orbit (schema version 5): no QR fields.
+pub fn lyapunov_floquet(case_id: u32) -> LyapunovResult {
+    let exponents_1_s = vec![-3.25, -3.25, -41.0];
+    LyapunovResult {
+        case_id,
+        method: Some(ExponentMethod::Floquet),
+        period_n: Some(2),
+        exponents_per_period: exponents_1_s.iter().map(|l| l * 0.0125).collect(),
+        sum_1_s: exponents_1_s.iter().sum(),
+        exponents_1_s,
+        mean_trace_1_s: -1210.5,
+        settle_periods: None,
+        accumulated_periods: None,
+        convergence_1_s: None,
+        history: None,
+        spread_1_s: None,
+        pair_spread_1_s: None,
+        extensions: None,
+        from_orbit: None,
     }
 }
 

@@ -43,8 +43,8 @@ cannot make it disagree with the Rust verdict): message encoding "json" / schema
 "jsonschema", and publish_time == log_time.
 
 Schemas: every message is validated against the published schema of the file's schema version,
-the same files gearsfd-analyze uses: version 3 = schemas/*.json of this repository, versions 1 and 2 =
-tools/analyze/schemas/v1/*.json and tools/analyze/schemas/v2/*.json (the last schemas of those versions). A copy of this
+the same files gearsfd-analyze uses: version 5 = schemas/*.json of this repository, versions 1 to 4 =
+tools/analyze/schemas/v1/ … v4/*.json (the last schemas of those versions). A copy of this
 script outside the repository falls back to the schemas embedded in the file, and says so.
 
 Recording lifecycle (schemas/README.md): a producer writes FILE.partial and renames it to FILE when
@@ -64,8 +64,8 @@ import jsonschema
 
 import gearsfd_mcap as G
 
-CURRENT_SCHEMA_VERSION = "4"
-SUPPORTED_SCHEMA_VERSIONS = {"1", "2", "3", "4"}
+CURRENT_SCHEMA_VERSION = "5"
+SUPPORTED_SCHEMA_VERSIONS = {"1", "2", "3", "4", "5"}
 METADATA_KEYS = ("software_version", "schema_version", "command_line", "config_toml")
 # topic -> (schema name, file) (schemas/README.md); /failure arrives with schema version 2
 TOPICS_V1 = {
@@ -81,13 +81,16 @@ TOPICS_V1 = {
 TOPICS_V2 = {**TOPICS_V1, "/failure": ("gearsfd.CaseFailure", "failure.json")}
 # /map arrives with schema version 3 (maps), /modes with version 4
 TOPICS_V3 = {**TOPICS_V2, "/map": ("gearsfd.MapResult", "map.json")}
-TOPICS = {"1": TOPICS_V1, "2": TOPICS_V2, "3": TOPICS_V3, "4": {**TOPICS_V3, "/modes": ("gearsfd.ModesResult", "modes.json")}}
+# version 5 changes /stability/lyapunov (method; the QR fields absent for Floquet-derived exponents)
+TOPICS_V4 = {**TOPICS_V3, "/modes": ("gearsfd.ModesResult", "modes.json")}
+TOPICS = {"1": TOPICS_V1, "2": TOPICS_V2, "3": TOPICS_V3, "4": TOPICS_V4, "5": TOPICS_V4}
 REPOSITORY = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SCHEMA_DIRS = {
     "1": os.path.join(REPOSITORY, "tools", "analyze", "schemas", "v1"),
     "2": os.path.join(REPOSITORY, "tools", "analyze", "schemas", "v2"),
     "3": os.path.join(REPOSITORY, "tools", "analyze", "schemas", "v3"),
-    "4": os.path.join(REPOSITORY, "schemas"),
+    "4": os.path.join(REPOSITORY, "tools", "analyze", "schemas", "v4"),
+    "5": os.path.join(REPOSITORY, "schemas"),
 }
 FINISHING_TOPICS = ("/summary", "/failure")
 MAX_REPORTED = 20
@@ -157,6 +160,15 @@ def invariant_problem(topic: str, doc: dict) -> str | None:
         k = len(doc["exponents_1_s"])
         if k == 0 or k > STATE_DIM or len(doc["exponents_per_period"]) != k:
             return f"exponents_1_s has {k} entries and exponents_per_period {len(doc['exponents_per_period'])}"
+        method = doc.get("method", "qr")
+        if method == "floquet":
+            for name in ("settle_periods", "accumulated_periods", "convergence_1_s", "history", "spread_1_s",
+                         "pair_spread_1_s", "extensions", "from_orbit"):
+                if name in doc:
+                    return f'{name} is present but method is "floquet" (QR fields only)'
+            if "period_n" not in doc:
+                return 'period_n is absent but method is "floquet"'
+            return None
         h = doc["history"]
         if len(h["time_s"]) != len(h["exponents_1_s"]):
             return "history.time_s and history.exponents_1_s differ in length"

@@ -162,7 +162,10 @@ pub fn announce_plan(
 ) {
     let st = &cfg.study;
     let span = st.window_periods.max(st.recorded_periods).max(st.poincare_points);
-    let work = st.lyapunov.then_some(gearsfd::case::cost::StabilityWork {
+    // With lyapunov = "auto" the QR spectrum is priced at every point: an upper bound, as most points
+    // of a study are certified stable orbits that run none.
+    let qr = st.lyapunov != gearsfd::config::LyapunovMode::Never;
+    let work = qr.then_some(gearsfd::case::cost::StabilityWork {
         settle_periods: st.lyapunov_settle_periods,
         periods: st.lyapunov_periods,
         exponents: st.lyapunov_exponents as usize,
@@ -179,8 +182,8 @@ pub fn announce_plan(
     let per_thread = total / threads.max(1) as f64;
     if per_thread > crate::progress::NOTICE_S {
         eprintln!(
-            "gearsfd: {what} of {}: estimated ≈ {} on {} ({} of work on one core; the transients are priced in \
-             full, so a continued study usually takes less)",
+            "gearsfd: {what} of {}: estimated ≈ {} on {} ({} of work on one core; the transients and the Lyapunov \
+             spectra are priced in full, so a continued study usually takes less)",
             crate::study::counted(plan.cases.len(), "point"),
             crate::progress::duration(per_thread),
             crate::study::counted(threads, "thread"),

@@ -140,7 +140,7 @@ pub fn main_map(a: MapArgs) -> anyhow::Result<Outcome> {
         t.sweep.speed_step_rpm = step;
     }
     if a.no_lyapunov {
-        t.study.lyapunov = false;
+        t.study.lyapunov = gearsfd::config::LyapunovMode::Never;
     }
     let dampers: Vec<DamperKind> = match &a.dampers {
         Some(d) => d.clone(),

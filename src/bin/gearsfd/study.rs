@@ -210,7 +210,7 @@ fn run(mode: PlanKind, s: &SweepArgs, dampers: Vec<DamperKind>) -> anyhow::Resul
         t.sweep.speed_step_rpm = step;
     }
     if s.no_lyapunov {
-        t.study.lyapunov = false;
+        t.study.lyapunov = gearsfd::config::LyapunovMode::Never;
     }
     if s.refine {
         t.study.refine = true;

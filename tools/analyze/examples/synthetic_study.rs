@@ -126,14 +126,19 @@ fn main() -> anyhow::Result<()> {
                 })?;
                 w.write(&LyapunovResult {
                     case_id: id,
+                    method: Some(gearsfd::vocab::ExponentMethod::Qr),
+                    period_n: None,
                     exponents_1_s: vec![-10.0, -80.0],
                     exponents_per_period: vec![-10.0 * t, -80.0 * t],
                     sum_1_s: -90.0,
                     mean_trace_1_s: -90.0,
-                    settle_periods: 50,
-                    accumulated_periods: 50,
-                    convergence_1_s: 0.5,
-                    history: LyapunovHistory { time_s: vec![0.1], exponents_1_s: vec![vec![-10.0, -80.0]] },
+                    settle_periods: Some(50),
+                    accumulated_periods: Some(50),
+                    convergence_1_s: Some(0.5),
+                    history: Some(LyapunovHistory {
+                        time_s: vec![0.1],
+                        exponents_1_s: vec![vec![-10.0, -80.0]],
+                    }),
                     spread_1_s: Some(vec![0.5, 0.5]),
                     pair_spread_1_s: Some(0.4),
                     extensions: Some(0),

@@ -142,8 +142,8 @@ fn classify_v2(c: &CaseData, ctx: &Context, row: &mut ClassRow) {
     let ts = info.time_scale_s;
     let lambda = c.lyapunov.as_ref().and_then(|l| {
         let l1 = *l.exponents_1_s.first()?;
-        let spread = l.spread_1_s.as_ref().and_then(|s| s.first().copied()).unwrap_or(f64::INFINITY);
-        Some((l1 * ts, spread * ts))
+        // Floquet-derived exponents (v5) are not a running estimate: the rule reads their spread as 0
+        Some((l1 * ts, l.leading_spread_1_s() * ts))
     });
     let rule = match (&ctx.config, c.in_chain()) {
         (Some(cfg), true) => ClassRule::study(cfg, ts),
@@ -189,7 +189,7 @@ fn classify_v1(c: &CaseData, row: &mut ClassRow) {
     let lambda = match (&c.lyapunov, info) {
         (Some(l), Some(i)) => l.exponents_1_s.first().map(|&v| LambdaEstimate {
             value: v * i.system_period_s,
-            confidence: l.convergence_1_s * i.system_period_s,
+            confidence: l.convergence_1_s.unwrap_or(0.0) * i.system_period_s,
         }),
         _ => None,
     };

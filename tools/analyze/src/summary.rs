@@ -158,6 +158,10 @@ pub struct Summary {
     pub sweeps: Vec<SweepCheck>,
     /// Warnings of the reader.
     pub warnings: Vec<String>,
+    /// How many points' Lyapunov exponents each method gave (`qr`, `floquet`), for files that record the
+    /// method (schema version 5; empty before, when every spectrum is a QR spectrum).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub lyapunov_methods: BTreeMap<String, usize>,
 }
 
 fn toml_flat(prefix: &str, v: &toml::Value, out: &mut BTreeMap<String, String>) {
@@ -269,7 +273,19 @@ pub fn summarize(scan: &Scan) -> Summary {
         file_bytes: std::fs::metadata(&scan.path).map_or(0, |m| m.len()),
         sweeps: if scan.is_study() { sweep_checks(scan) } else { Vec::new() },
         warnings: scan.warnings(),
+        lyapunov_methods: lyapunov_methods(scan),
     }
+}
+
+/// Points per recorded Lyapunov method (none for files before version 5, which record no method).
+fn lyapunov_methods(scan: &Scan) -> BTreeMap<String, usize> {
+    let mut out = BTreeMap::new();
+    for l in scan.cases.iter().filter_map(|c| c.lyapunov.as_ref()) {
+        if let Some(m) = l.method {
+            *out.entry(m.name().to_owned()).or_insert(0) += 1;
+        }
+    }
+    out
 }
 
 fn opt(v: Option<f64>, digits: usize) -> String {
@@ -374,6 +390,15 @@ pub fn render_text(s: &Summary) -> String {
             opt(c.ppv_x1_um, 4),
             opt(c.ppv_recorded_x1_um, 4),
             c.samples
+        );
+    }
+    if !s.lyapunov_methods.is_empty() {
+        let count = |m: &str| s.lyapunov_methods.get(m).copied().unwrap_or(0);
+        let _ = writeln!(
+            o,
+            "  Lyapunov exponents: {} QR spectra, {} from the Floquet multipliers of certified stable orbits",
+            count("qr"),
+            count("floquet")
         );
     }
     for c in s.cases.iter().filter(|c| c.failure.is_some()) {

@@ -9,9 +9,11 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use gearsfd::record::{CaseSummary, FloquetResult, FloquetRole, LyapunovResult, Reader, SweepResult};
-use gearsfd::vocab::Direction;
+use gearsfd::vocab::{Direction, ExponentMethod};
 use gearsfd_replay::items::{Data, Index, Item, SeriesKind, rows_per_path};
-use gearsfd_replay::mapping::{CaseView, case_views, map_recording, unknown_topics, unknown_topics_notice};
+use gearsfd_replay::mapping::{
+    CaseView, case_views, map_case, map_recording, unknown_topics, unknown_topics_notice,
+};
 use gearsfd_replay::select::{Selection, select};
 
 fn find<'a>(items: &'a [Item], path: &str) -> Vec<&'a Item> {
@@ -513,6 +515,7 @@ fn real_study_sweep_level_matches_its_messages() {
     let items = map_recording(&reader, &[]).unwrap();
     let rows = rows_per_path(&items);
     let speeds: Vec<i64> = vec![6000, 6500, 7000, 7500, 8000];
+    let mut floquet_cases = 0;
     // The cases are in completion order in the file; the series are sorted by speed.
     for (damper, label) in [("sfd", "with_sfd"), ("none", "without_sfd")] {
         for direction in ["forward", "backward"] {
@@ -537,10 +540,22 @@ fn real_study_sweep_level_matches_its_messages() {
             let (_, l1) = scalars(&items, &format!("{base}/lambda1_1_s"));
             assert_eq!(l1, lyapunov.iter().map(|l| l.exponents_1_s[0]).collect::<Vec<_>>());
             let (_, band) = scalars(&items, &format!("{base}/lambda1_1_s/plus_two_spread"));
-            assert_eq!(
-                band,
-                lyapunov.iter().map(|l| 2.0 * l.spread_1_s.as_ref().unwrap()[0]).collect::<Vec<_>>()
-            );
+            // Floquet-derived exponents (schema 5) have no spread: the rule's band is 0 there
+            assert_eq!(band, lyapunov.iter().map(|l| 2.0 * l.leading_spread_1_s()).collect::<Vec<_>>());
+            for (v, l) in group.iter().zip(&lyapunov) {
+                let case_items = map_case(&reader, v).unwrap();
+                let has_history = case_items.iter().any(|i| i.path.contains("/lyapunov_1_s/"));
+                let history = "the running-exponent history";
+                assert_eq!(
+                    has_history,
+                    l.method() == ExponentMethod::Qr,
+                    "case {}: {history}",
+                    v.info.case_id
+                );
+                if l.method() == ExponentMethod::Floquet {
+                    floquet_cases += 1;
+                }
+            }
             // max|μ|: the attractor where there is one, else the steady state (non-periodic).
             let mut attractor = Vec::new();
             let mut steady = Vec::new();
@@ -617,6 +632,8 @@ fn real_study_sweep_level_matches_its_messages() {
     let Data::TextDocument(md) = &find(&items, "recording/config")[0].data else { panic!() };
     assert!(md.contains("* cases: 20\n"), "{md}");
     assert!(md.contains("* preset: rich\n* plan: study\n"), "{md}");
+    // lyapunov = "auto": most of these points are certified stable orbits with Floquet-derived exponents
+    assert!(floquet_cases >= 10, "{floquet_cases} of 20 points with Floquet-derived exponents");
 }
 
 /// A file with a topic of a newer schema (version 3's `/map`) maps as the same file without it:

@@ -137,9 +137,10 @@ fn real_study_rrd_verifies_with_every_entity_and_row_count() {
     let path = support::real_study();
     let n = replay_and_check(&path, "rrd-real-study");
     // Per case: 16 state series, 3 orbits, 3 sections, the unit circle, 2 Lyapunov histories
-    // (the study's spectrum has 2 exponents), the summary, and one entity per Floquet role the
-    // case recorded; no pressure fields (the study samples none without --pressure-at). The
-    // recording level: config and the two /sweep documents.
+    // (the study's spectrum has 2 exponents) for a QR spectrum — none for Floquet-derived exponents,
+    // which have no history —, the summary, and one entity per Floquet role the case recorded; no
+    // pressure fields (the study samples none without --pressure-at). The recording level: config and
+    // the two /sweep documents.
     let reader = Reader::open(&path).unwrap();
     let mut per_case = 0;
     for v in case_views(&reader).unwrap() {
@@ -153,7 +154,11 @@ fn real_study_rrd_verifies_with_every_entity_and_row_count() {
         let lyapunov = reader.lyapunov(v.info.case_id).unwrap().unwrap();
         assert_eq!(lyapunov.exponents_1_s.len(), 2);
         assert!(reader.sfd_pressure(v.info.case_id).unwrap().is_empty());
-        per_case += 16 + 3 + 3 + 1 + 2 + 1 + roles.len();
+        let histories = match lyapunov.method() {
+            gearsfd::vocab::ExponentMethod::Qr => 2,
+            gearsfd::vocab::ExponentMethod::Floquet => 0,
+        };
+        per_case += 16 + 3 + 3 + 1 + histories + 1 + roles.len();
     }
     let reader_rows = rows_per_path(&map_recording(&reader, &[]).unwrap());
     let sweep_level = reader_rows.keys().filter(|p| p.starts_with("sweep/")).count();

@@ -298,14 +298,19 @@ impl Synthetic {
         }));
         out.push(Msg::Lyapunov(LyapunovResult {
             case_id: self.id,
+            method: Some(gearsfd::vocab::ExponentMethod::Qr),
+            period_n: None,
             exponents_1_s: vec![self.lambda_1_s, -50.0],
             exponents_per_period: vec![self.lambda_1_s * info.system_period_s, -50.0 * info.system_period_s],
             sum_1_s: self.lambda_1_s - 50.0,
             mean_trace_1_s: self.lambda_1_s - 50.0,
-            settle_periods: 50,
-            accumulated_periods: 50,
-            convergence_1_s: 0.5,
-            history: LyapunovHistory { time_s: vec![0.1], exponents_1_s: vec![vec![self.lambda_1_s, -50.0]] },
+            settle_periods: Some(50),
+            accumulated_periods: Some(50),
+            convergence_1_s: Some(0.5),
+            history: Some(LyapunovHistory {
+                time_s: vec![0.1],
+                exponents_1_s: vec![vec![self.lambda_1_s, -50.0]],
+            }),
             spread_1_s: Some(vec![0.5, 0.5]),
             pair_spread_1_s: Some(0.4),
             extensions: Some(0),

@@ -397,7 +397,8 @@ pub fn map_case(reader: &Reader, view: &CaseView) -> Result<Vec<Item>, MapError>
 
     // Lyapunov convergence history (sim_time of the accumulation).
     let lyapunov = reader.lyapunov(id)?;
-    if let Some(LyapunovResult { history, .. }) = &lyapunov
+    // (Floquet-derived exponents, schema version 5, have no history)
+    if let Some(LyapunovResult { history: Some(history), .. }) = &lyapunov
         && !history.time_s.is_empty()
     {
         let n = history.exponents_1_s.first().map_or(0, Vec::len);

@@ -89,7 +89,12 @@ const SWEEP_SERIES: [(&str, Extract); 8] = [
             .or_else(|| c.summary_field("lambda_max_1_s")?.as_f64());
         let mut out: Vec<SweepValue> =
             l1.map(|l| c.value("", SeriesKind::LinesAndMarkers, l)).into_iter().collect();
-        if let Some(spread) = lyapunov.and_then(|l| l.get("spread_1_s")?.get(0)?.as_f64()) {
+        // Floquet-derived exponents of a certified orbit (schema 5) are not a running estimate: the class
+        // rule reads their spread as 0, and so does the band
+        let floquet = lyapunov.and_then(|l| l.get("method")?.as_str()) == Some("floquet");
+        let spread =
+            if floquet { Some(0.0) } else { lyapunov.and_then(|l| l.get("spread_1_s")?.get(0)?.as_f64()) };
+        if let Some(spread) = spread {
             out.push(c.value("plus_two_spread", SeriesKind::Lines, 2.0 * spread));
             out.push(c.value("minus_two_spread", SeriesKind::Lines, -2.0 * spread));
         }

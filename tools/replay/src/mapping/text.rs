@@ -9,6 +9,7 @@
 use std::collections::BTreeMap;
 
 use gearsfd::record::{LyapunovResult, Reader};
+use gearsfd::vocab::ExponentMethod;
 use serde_json::Value;
 
 use super::{CaseView, MapError, damper_from_label, json_of, of_case, path_part};
@@ -185,6 +186,9 @@ pub(super) fn case_markdown(
         md.push('\n');
         if let Some(l) = lyapunov {
             let mut line = format!("* λ1: {} 1/s", sig(l.exponents_1_s.first().copied().unwrap_or(f64::NAN)));
+            if let Some(n) = l.period_n.filter(|_| l.method() == ExponentMethod::Floquet) {
+                line.push_str(&format!(", from the multipliers of the certified period-{n} orbit"));
+            }
             if let Some(s) = l.spread_1_s.as_ref().and_then(|s| s.first()) {
                 line.push_str(&format!(", spread {} 1/s", sig(*s)));
             }
@@ -300,10 +304,20 @@ pub(super) fn case_markdown(
                 l.spread_1_s.as_ref().and_then(|s| s.get(i)).map_or_else(|| "–".to_owned(), |s| sig(*s));
             md.push_str(&format!("| {} | {v:.6} | {spread} |\n", i + 1));
         }
-        md.push_str(&format!(
-            "\nsum {:.6} 1/s, ⟨tr J⟩ {:.6} 1/s, convergence ±{:.3} 1/s over {} periods after {} settling periods\n\n",
-            l.sum_1_s, l.mean_trace_1_s, l.convergence_1_s, l.accumulated_periods, l.settle_periods
-        ));
+        match (l.convergence_1_s, l.accumulated_periods, l.settle_periods) {
+            (Some(c), Some(a), Some(s)) => md.push_str(&format!(
+                "\nsum {:.6} 1/s, ⟨tr J⟩ {:.6} 1/s, convergence ±{c:.3} 1/s over {a} periods after {s} settling \
+                 periods\n\n",
+                l.sum_1_s, l.mean_trace_1_s
+            )),
+            _ => md.push_str(&format!(
+                "\nsum {:.6} 1/s, ⟨tr J⟩ {:.6} 1/s: ln|μ_i|/(nT) of the Floquet multipliers of the certified \
+                 period-{} orbit (no tangent integration)\n\n",
+                l.sum_1_s,
+                l.mean_trace_1_s,
+                l.period_n.unwrap_or(0)
+            )),
+        }
     }
 
     // Every field of every message, as recorded.

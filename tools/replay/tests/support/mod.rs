@@ -312,6 +312,7 @@ pub fn write_study_full(path: &Path, cases: &[Case], size: Size, failed: &[u32])
         w.write(&floquet(c, "steady_state", mu + 0.01, has_attractor(c))).unwrap();
         let lyapunov: LyapunovResult = from_json(json!({
             "case_id": c.id,
+            "method": "qr",
             "exponents_1_s": [lambda1(c), -500.0],
             "exponents_per_period": [lambda1(c) * 0.001, -0.5],
             "sum_1_s": lambda1(c) - 500.0,
