@@ -16,7 +16,9 @@ fn bifurcation_diagram_has_points_on_the_branches_only() {
     let file = dir.join("study.mcap");
     write_study(&file, &study_cases());
     let out = dir.join("fig");
-    let r = plot(&file, &out, &PlotOptions { coord: 0, speeds: Vec::new(), quiet: true }).unwrap();
+    let r =
+        plot(&file, &out, &PlotOptions { coord: 0, speeds: Vec::new(), quiet: true, keep_sections: false })
+            .unwrap();
     check_files(&r.figures);
     let names: Vec<&str> = r.figures.iter().map(|f| f.name.as_str()).collect();
     for want in [
@@ -70,8 +72,12 @@ fn failed_points_are_marked() {
     cases[2].failed = true; // forward, 4000 rpm
     let file = dir.join("study.mcap");
     write_study(&file, &cases);
-    let r =
-        plot(&file, &dir.join("fig"), &PlotOptions { coord: 0, speeds: vec![6000.0], quiet: true }).unwrap();
+    let r = plot(
+        &file,
+        &dir.join("fig"),
+        &PlotOptions { coord: 0, speeds: vec![6000.0], quiet: true, keep_sections: false },
+    )
+    .unwrap();
     check_files(&r.figures);
     let failed = gearsfd_analyze::figures::build::FAILED;
     for name in ["bifurcation-sfd", "ppv-sfd", "stability", "support-force"] {
@@ -179,8 +185,12 @@ fn map_heat_maps_colour_every_cell_and_hatch_the_bistable_ones() {
             .unwrap();
     w.write(&map).unwrap();
     w.finish().unwrap();
-    let r =
-        plot(&file, &dir.join("fig"), &PlotOptions { coord: 0, speeds: Vec::new(), quiet: true }).unwrap();
+    let r = plot(
+        &file,
+        &dir.join("fig"),
+        &PlotOptions { coord: 0, speeds: Vec::new(), quiet: true, keep_sections: false },
+    )
+    .unwrap();
     check_files(&r.figures);
     let names: Vec<&str> = r.figures.iter().map(|f| f.name.as_str()).collect();
     assert_eq!(

@@ -107,6 +107,20 @@ fn the_stored_sweep_equals_the_one_recomputed_with_the_library() {
     let text = stdout(&o);
     assert_eq!(text.matches("stored /sweep: identical to the recomputed one").count(), 2, "{text}");
     assert!(text.contains("preset default") && text.contains("plan            study: 5 speeds"), "{text}");
+    // lyapunov = "auto": the summary counts the points of each method, from the file's messages
+    let methods: Vec<gearsfd::vocab::ExponentMethod> =
+        scanned().cases.iter().filter_map(|c| c.lyapunov.as_ref().map(|l| l.method())).collect();
+    let floquet = methods.iter().filter(|m| **m == gearsfd::vocab::ExponentMethod::Floquet).count();
+    assert!(
+        floquet > 0 && floquet < methods.len(),
+        "both methods in this study: {floquet} of {}",
+        methods.len()
+    );
+    let line = format!(
+        "  Lyapunov exponents: {} QR spectra, {floquet} from the Floquet multipliers of certified stable orbits\n",
+        methods.len() - floquet
+    );
+    assert!(text.contains(&line), "{line} in {text}");
 }
 
 #[test]
@@ -180,7 +194,12 @@ fn both_validators_and_the_python_example_read_it() {
 fn the_figures_show_the_recorded_data_where_it_is() {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("analyze").join("real-study-figures");
     let _ = std::fs::remove_dir_all(&dir);
-    let r = plot(study(), &dir, &PlotOptions { coord: 0, speeds: vec![FULL_RPM], quiet: true }).unwrap();
+    let r = plot(
+        study(),
+        &dir,
+        &PlotOptions { coord: 0, speeds: vec![FULL_RPM], quiet: true, keep_sections: false },
+    )
+    .unwrap();
     check_files(&r.figures);
     let names: Vec<&str> = r.figures.iter().map(|f| f.name.as_str()).collect();
     for want in [

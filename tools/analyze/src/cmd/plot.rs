@@ -21,8 +21,12 @@ pub struct Args {
 }
 
 pub fn main(a: Args, out: &mut dyn Write) -> anyhow::Result<u8> {
-    let opts =
-        PlotOptions { coord: super::coordinate(&a.coord)?, speeds: a.rpm.clone(), quiet: a.common.quiet };
+    let opts = PlotOptions {
+        coord: super::coordinate(&a.coord)?,
+        speeds: a.rpm.clone(),
+        quiet: a.common.quiet,
+        ..Default::default()
+    };
     let r = plot(&a.common.file, &a.out, &opts)?;
     for f in &r.figures {
         writeln!(out, "{}\t{}\t{}", f.name, f.png.display(), f.svg.display())?;

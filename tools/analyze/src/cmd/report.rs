@@ -23,7 +23,13 @@ pub struct Args {
 
 pub fn main(a: Args, out: &mut dyn Write) -> anyhow::Result<u8> {
     let opts =
-        PlotOptions { coord: super::coordinate(&a.coord)?, speeds: a.rpm.clone(), quiet: a.common.quiet };
+        // report reclassifies every case from its stroboscopic points: keep them
+        PlotOptions {
+            coord: super::coordinate(&a.coord)?,
+            speeds: a.rpm.clone(),
+            quiet: a.common.quiet,
+            keep_sections: true,
+        };
     let r = report(&a.common.file, &a.out, &opts)?;
     writeln!(out, "{} ({} figures)", r.index.display(), r.figures)?;
     Ok(super::finish_status(r.status, &r.warnings))

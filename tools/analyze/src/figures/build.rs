@@ -50,6 +50,10 @@ pub struct PlotInput {
     pub chosen: Vec<CaseData>,
     /// Coordinate plotted.
     pub coord: usize,
+    /// Per case id, the plotted coordinate of its stroboscopic points (the bifurcation diagram), taken
+    /// as each case finishes; the cases' own `/poincare` sets are dropped unless
+    /// [`PlotOptions::keep_sections`], so memory does not grow with 16 states × points × cases.
+    pub sections: BTreeMap<u32, Vec<f64>>,
 }
 
 /// Options of `plot` and `report`.
@@ -61,6 +65,8 @@ pub struct PlotOptions {
     pub speeds: Vec<f64>,
     /// No progress.
     pub quiet: bool,
+    /// Keep every case's full `/poincare` set in the scan (`report` reclassifies every case from it).
+    pub keep_sections: bool,
 }
 
 /// The cases of the per-case figures: at the requested speeds, else up to [`DEFAULT_CHOSEN`] speeds (the
@@ -100,11 +106,19 @@ pub fn choose(scan: &Scan, speeds: &[f64]) -> Vec<u32> {
 /// one for the chosen cases' histories and pressure fields.
 pub fn read(path: &Path, opts: &PlotOptions) -> Result<PlotInput, AnalyzeError> {
     let mut spectra = Vec::new();
+    let mut sections = BTreeMap::new();
     let first = ScanOptions { rows: Keep::All, points: true, quiet: opts.quiet, ..Default::default() };
     let coord = opts.coord;
     let s = scan(path, &first, &mut |c| {
         if let (Ok(sp), Some(info)) = (case_spectrum(c, coord, 0), c.info.as_ref()) {
             spectra.push(reduce(&sp, WATERFALL_ORDERS * info.mesh_frequency_stage1_hz, WATERFALL_BINS));
+        }
+        // the point summary is built (ScanOptions::points): only the diagram's coordinate stays
+        if let Some(ps) = &c.poincare {
+            sections.insert(c.id(), ps.points.iter().map(|row| row[coord]).collect::<Vec<f64>>());
+        }
+        if !opts.keep_sections {
+            c.poincare = None;
         }
         Ok(())
     })?;
@@ -135,7 +149,7 @@ pub fn read(path: &Path, opts: &PlotOptions) -> Result<PlotInput, AnalyzeError> 
     }
     chosen.sort_by_key(|c| ids.iter().position(|&i| i == c.id()));
     let checks = if s.is_study() { sweep_checks(&s) } else { Vec::new() };
-    Ok(PlotInput { scan: s, checks, spectra, chosen, coord })
+    Ok(PlotInput { scan: s, checks, spectra, chosen, coord, sections })
 }
 
 fn color(i: usize) -> Rgb {
@@ -191,7 +205,13 @@ fn mark_failed(p: &mut Panel, cases: &[&CaseData]) {
 
 /// Bifurcation diagram of one damper: the Poincaré values of `coord` against speed, one panel per sweep
 /// direction; bistable ranges shaded (the stored `/sweep`); failed points marked.
-pub fn bifurcation(scan: &Scan, checks: &[SweepCheck], damper: &str, coord: usize) -> Figure {
+pub fn bifurcation(
+    scan: &Scan,
+    checks: &[SweepCheck],
+    sections: &BTreeMap<u32, Vec<f64>>,
+    damper: &str,
+    coord: usize,
+) -> Figure {
     let name = STATE_NAMES[coord];
     let (scale, unit) = unit_of(name);
     let cases: Vec<&CaseData> = scan.cases.iter().filter(|c| c.damper() == damper).collect();
@@ -205,8 +225,8 @@ pub fn bifurcation(scan: &Scan, checks: &[SweepCheck], damper: &str, coord: usiz
         let list = by_speed(scan, damper, dir);
         let mut pts = Vec::new();
         for c in &list {
-            if let Some(ps) = &c.poincare {
-                pts.extend(ps.points.iter().map(|row| (c.speed_rpm(), row[coord] * scale)));
+            if let Some(values) = sections.get(&c.id()) {
+                pts.extend(values.iter().map(|v| (c.speed_rpm(), v * scale)));
             }
         }
         let mut s = Series::new(format!("{dir} sweep"), color(i), Style::Points, pts);
@@ -812,7 +832,7 @@ pub fn all(input: &PlotInput) -> (Vec<Figure>, Vec<(String, String)>) {
         return (figs, skipped);
     }
     for d in dampers(scan) {
-        figs.push(bifurcation(scan, checks, &d, input.coord));
+        figs.push(bifurcation(scan, checks, &input.sections, &d, input.coord));
         figs.push(ppv(scan, checks, &d, input.coord));
     }
     match stability(scan) {
