@@ -118,3 +118,50 @@ pub fn run_chains(
         .collect();
     Ok(ScheduleOutcome { chains, interrupted: interrupt.is_set(), threads_used: used.into_inner() })
 }
+
+/// Evaluate `f(worker, i)` for `i = 0 … n − 1` on up to `threads` worker threads and return the values in
+/// index order. Each worker builds its own state with `init` once (e.g. a system and a stepper) and takes
+/// the next index from a shared counter; as long as `f(_, i)` depends on `i` alone (not on what the
+/// worker computed before), the result does not depend on the thread count (house style §10). A panic
+/// in a worker is resumed on the calling thread.
+pub fn map_indexed<W, T, I, F>(n: usize, threads: usize, init: I, f: F) -> Vec<T>
+where
+    T: Send,
+    I: Fn() -> W + Sync,
+    F: Fn(&mut W, usize) -> T + Sync,
+{
+    let workers = threads.clamp(1, n.max(1));
+    if workers == 1 {
+        let mut w = init();
+        return (0..n).map(|i| f(&mut w, i)).collect();
+    }
+    let next = AtomicUsize::new(0);
+    let parts: Vec<Vec<(usize, T)>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..workers)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut w = init();
+                    let mut out = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, Ordering::SeqCst);
+                        if i >= n {
+                            break;
+                        }
+                        out.push((i, f(&mut w, i)));
+                    }
+                    out
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| match h.join() {
+                Ok(v) => v,
+                Err(panic) => std::panic::resume_unwind(panic),
+            })
+            .collect()
+    });
+    let mut all: Vec<(usize, T)> = parts.into_iter().flatten().collect();
+    all.sort_by_key(|(i, _)| *i);
+    all.into_iter().map(|(_, t)| t).collect()
+}
