@@ -6,7 +6,7 @@
 //! `tests/sweep_continuation.rs`), and reproducibility over thread counts.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 use gearsfd::analysis::ClassifySettings;
-use gearsfd::analysis::reference::Duffing;
+use gearsfd::analysis::reference::{Duffing, StuartLandau};
 use gearsfd::case::stability::{LyapunovOptions, StabilityOptions};
 use gearsfd::case::{Completion, Interrupt};
 use gearsfd::results::class::ClassRule;
@@ -306,6 +306,23 @@ fn duffing_basin_fractions_in_the_bistable_band_equal_a_brute_force_grid() {
         p.sample_iterations as f64 / f64::from(p.samples),
         p.classified
     );
+    // the cost of one new attractor: one sample, found by recurrence (100 + 40 + 60 periods) and classified
+    let t = Instant::now();
+    let mut found = 0;
+    for seed in 0..20 {
+        let mut one = settings(1, false);
+        one.seed = seed;
+        let Completion::Done(q) = basins_at(&family, 0, omega, &[], &one, &Interrupt::never()).unwrap()
+        else {
+            unreachable!()
+        };
+        found += q.classified;
+    }
+    println!(
+        "one new attractor (recurrence, settling, recording, classification): {:.2} ms",
+        1e3 * t.elapsed().as_secs_f64() / f64::from(found)
+    );
+    assert_eq!(found, 20);
     // the reference: its own fixed points, then the grid
     let t = Instant::now();
     let map = RefMap::new(omega);
@@ -624,4 +641,63 @@ fn settings_are_validated_with_the_field_and_its_value() {
     let e = SamplingBox::new(vec![0.0, 0.0], vec![1.0, 1.0], vec![0.5, 2.0]).unwrap_err();
     assert!(matches!(e, BasinError::InvalidSetting { field: "escape", value: 0.5, .. }), "{e}");
     println!("{e}");
+}
+
+/// The Stuart–Landau oscillator `z' = (μ + iω)z − |z|²z` (μ 1, ω 1) forced by `x' += F cos Ωt`, over Ω.
+struct ForcedLimitCycle {
+    force: f64,
+    bx: SamplingBox,
+}
+
+impl BasinFamily for ForcedLimitCycle {
+    type System = StuartLandau;
+    fn system(&self, omega: f64) -> Result<StuartLandau, BasinError> {
+        Ok(StuartLandau { mu: 1.0, omega: 1.0, force: self.force, force_omega: omega })
+    }
+    fn period(&self, omega: f64) -> f64 {
+        TAU / omega
+    }
+    fn steps_per_period(&self, _: f64) -> u32 {
+        STEPS
+    }
+    fn sampling_box(&self, _: f64) -> SamplingBox {
+        self.bx.clone()
+    }
+    fn observed(&self) -> Vec<usize> {
+        vec![0]
+    }
+}
+
+#[test]
+fn a_weakly_forced_limit_cycle_at_a_golden_frequency_ratio_is_one_quasi_periodic_attractor() {
+    // Unforced, the stroboscopic map rotates the circle r = √μ = 1 by 2π ω/Ω; at Ω = ω·(1 + √5)/2 the
+    // rotation number is the golden mean, outside every Arnold tongue of a weak forcing (F = 0.05): the
+    // section is an invariant closed curve near r = 1 and every start off the unstable origin reaches it.
+    let golden = 0.5 * (1.0 + 5f64.sqrt());
+    let family = ForcedLimitCycle {
+        force: 0.05,
+        bx: SamplingBox::new(vec![0.0, 0.0], vec![1.5, 1.5], vec![50.0, 50.0]).unwrap(),
+    };
+    let s = settings(300, false);
+    let t = Instant::now();
+    let Completion::Done(p) = basins_at(&family, 0, golden, &[], &s, &Interrupt::never()).unwrap() else {
+        unreachable!()
+    };
+    println!(
+        "{} ({:.2} s, {} iterations, {} classified)",
+        at(&p),
+        t.elapsed().as_secs_f64(),
+        p.sample_iterations,
+        p.classified
+    );
+    assert_eq!(p.attractors.len(), 1, "one closed curve, not one attractor per sample: {}", at(&p));
+    let a = &p.attractors[0];
+    assert_eq!(a.class, MotionClass::QuasiPeriodic, "{}", a.reason);
+    assert_eq!(a.basin.count + p.unresolved.count, 300);
+    assert!(p.unresolved.count <= 3, "{}", at(&p));
+    let radii: Vec<f64> = a.section.iter().map(|y| y[0].hypot(y[1])).collect();
+    let (lo, hi) = radii.iter().fold((f64::INFINITY, 0.0f64), |(l, h), r| (l.min(*r), h.max(*r)));
+    println!("section: {} points, radius {lo:.4} … {hi:.4}; PPV x {:.4}", a.section.len(), a.ppv[0]);
+    assert!(lo > 0.9 && hi < 1.1, "the curve lies near r = 1: {lo} … {hi}");
+    assert!((a.ppv[0] - 2.0).abs() < 0.2, "PPV {}", a.ppv[0]);
 }

@@ -18,7 +18,8 @@
 //!      counted separately from *unresolved* and from every attractor;
 //!    - *known attractor*: the state lies in the neighbourhood of one of the attractors already found at
 //!      this value — within `near_tolerance[c]` of one of its stroboscopic points in every projected
-//!      coordinate `c` — for `consecutive_near` consecutive iterations (Attractors.jl's
+//!      coordinate `c`, or in one of the grid cells (below) its discovery kept returning to — for
+//!      `consecutive_near` consecutive iterations (the role of Attractors.jl's
 //!      `consecutive_attractor_steps`);
 //!    - *recurrence*: the projected state's cell of a sparse grid (a hash set of integer cell indices,
 //!      cell size `cell_size[c]` per projected coordinate, cells counted from the box centre) was visited
@@ -35,7 +36,7 @@
 //!    no sample's outcome depends on another's path, which is what lets the samples run in parallel.
 //! 4. **Batches.** Initial conditions run in batches of `batch` (seeds first, then samples in index order)
 //!    against the attractors known when the batch starts; the candidates of a batch are merged in index
-//!    order — a candidate whose last `consecutive_near` points lie in the neighbourhood of an attractor
+//!    order — a candidate with at least half of its recorded points in the neighbourhood of an attractor
 //!    added earlier in the same batch is that attractor — and the new ones are classified. The batch size,
 //!    not the thread count, fixes what is known when, so results do not depend on the thread count.
 //! 5. **Classification** of a new attractor with the library's rules: [`point_stability`] on its
@@ -491,7 +492,16 @@ pub struct BasinContinuation {
 
 // ---- Identification of one initial condition.
 
-/// An attractor known at the current parameter value, for the neighbourhood test.
+/// The cell of the sparse grid that holds `y`: `floor((y_c − centre_c) / cell_size_c)` over the projected
+/// coordinates `c`.
+fn cell_of(y: &[f64], s: &BasinSettings, centre: &[f64]) -> Vec<i64> {
+    s.projection.iter().zip(&s.cell_size).map(|(&c, h)| ((y[c] - centre[c]) / h).floor() as i64).collect()
+}
+
+/// An attractor known at the current parameter value, for the neighbourhood test: its projected section
+/// points with the per-coordinate tolerance, and the grid cells its candidate kept returning to (the cells
+/// Attractors.jl labels as the attractor's; they let a trajectory on a non-periodic attractor be recognised
+/// between its recorded points).
 #[derive(Debug, Clone)]
 struct Known {
     /// Projected section points.
@@ -499,10 +509,14 @@ struct Known {
     /// Bounding box of the projected points, widened by the tolerance.
     lo: Vec<f64>,
     hi: Vec<f64>,
+    /// Cells of the section and of its candidate's recurrence streak, settling and recorded points.
+    cells: HashSet<Vec<i64>>,
 }
 
 impl Known {
-    fn of(section: &[Vec<f64>], projection: &[usize], tol: &[f64]) -> Self {
+    /// The neighbourhood of `section` (full states), of its cells and of `cells`.
+    fn of(section: &[Vec<f64>], cells: &HashSet<Vec<i64>>, s: &BasinSettings, centre: &[f64]) -> Self {
+        let (projection, tol) = (&s.projection, &s.near_tolerance);
         let points: Vec<Vec<f64>> =
             section.iter().map(|p| projection.iter().map(|&c| p[c]).collect()).collect();
         let m = projection.len();
@@ -514,11 +528,17 @@ impl Known {
                 hi[c] = hi[c].max(p[c] + tol[c]);
             }
         }
-        Self { points, lo, hi }
+        let mut cells = cells.clone();
+        cells.extend(section.iter().map(|y| cell_of(y, s, centre)));
+        Self { points, lo, hi, cells }
     }
 
-    /// Whether the projected state `z` lies within `tol` of one of the points in every coordinate.
-    fn near(&self, z: &[f64], tol: &[f64]) -> bool {
+    /// Whether the state with projection `z` and grid cell `cell` lies in one of the cells, or within
+    /// `tol` of one of the points in every projected coordinate.
+    fn near(&self, z: &[f64], cell: &[i64], tol: &[f64]) -> bool {
+        if self.cells.contains(cell) {
+            return true;
+        }
         if z.iter().zip(&self.lo).zip(&self.hi).any(|((v, lo), hi)| v < lo || v > hi) {
             return false;
         }
@@ -526,11 +546,14 @@ impl Known {
     }
 }
 
-/// A candidate for a new attractor: its recorded stroboscopic points and the PPV over their periods.
+/// A candidate for a new attractor: its recorded stroboscopic points, the PPV over their periods and the
+/// cells it kept returning to.
 #[derive(Debug, Clone)]
 struct Candidate {
     points: Vec<Vec<f64>>,
     ppv: Vec<f64>,
+    /// The cells of the recurrence streak, the settling and the recorded points.
+    cells: HashSet<Vec<i64>>,
 }
 
 /// The outcome of one initial condition.
@@ -614,11 +637,19 @@ struct NearCounter {
 }
 
 impl NearCounter {
-    /// Update with the state `y`; `Some(a)` once attractor `a` has been near `needed` times in a row.
-    fn update(&mut self, y: &[f64], known: &[Known], s: &BasinSettings, z: &mut Vec<f64>) -> Option<usize> {
+    /// Update with the state `y` and its grid cell; `Some(a)` once attractor `a` has been near
+    /// `consecutive_near` times in a row.
+    fn update(
+        &mut self,
+        y: &[f64],
+        cell: &[i64],
+        known: &[Known],
+        s: &BasinSettings,
+        z: &mut Vec<f64>,
+    ) -> Option<usize> {
         z.clear();
         z.extend(s.projection.iter().map(|&c| y[c]));
-        match known.iter().position(|a| a.near(z, &s.near_tolerance)) {
+        match known.iter().position(|a| a.near(z, cell, &s.near_tolerance)) {
             Some(a) => {
                 if self.last == Some(a) {
                     self.count += 1;
@@ -658,6 +689,8 @@ fn identify<S: Jacobian>(
     let mut near = NearCounter::default();
     let mut z = Vec::with_capacity(s.projection.len());
     let mut recurrences = 0u32;
+    // the cells since the last first visit: all revisits, the recurrent set
+    let mut streak: Vec<Vec<i64>> = Vec::new();
     let mut k = 0u64;
     let end = |e: StepEnd| match e {
         StepEnd::Diverged => Identified::Diverged,
@@ -675,22 +708,20 @@ fn identify<S: Jacobian>(
             return Ok(Some((end(e), k + 1)));
         }
         k += 1;
-        if let Some(a) = near.update(&state.y, known, s, &mut z) {
+        let cell = cell_of(&state.y, s, &bx.centre);
+        if let Some(a) = near.update(&state.y, &cell, known, s, &mut z) {
             return Ok(Some((Identified::Known(a), k)));
         }
-        let cell: Vec<i64> = s
-            .projection
-            .iter()
-            .zip(&s.cell_size)
-            .map(|(&c, h)| ((state.y[c] - bx.centre[c]) / h).floor() as i64)
-            .collect();
-        if visited.insert(cell) {
-            recurrences = 0;
-        } else {
+        if visited.contains(&cell) {
             recurrences += 1;
+            streak.push(cell);
             if recurrences >= s.consecutive_recurrences {
                 break;
             }
+        } else {
+            visited.insert(cell);
+            recurrences = 0;
+            streak.clear();
         }
     }
     // Settling, then the recorded points.
@@ -702,9 +733,11 @@ fn identify<S: Jacobian>(
             return Ok(Some((end(e), k + 1)));
         }
         k += 1;
-        if let Some(a) = near.update(&state.y, known, s, &mut z) {
+        let cell = cell_of(&state.y, s, &bx.centre);
+        if let Some(a) = near.update(&state.y, &cell, known, s, &mut z) {
             return Ok(Some((Identified::Known(a), k)));
         }
+        streak.push(cell);
     }
     let mut range = Range {
         observed,
@@ -721,13 +754,15 @@ fn identify<S: Jacobian>(
             return Ok(Some((end(e), k + 1)));
         }
         k += 1;
-        if let Some(a) = near.update(&state.y, known, s, &mut z) {
+        let cell = cell_of(&state.y, s, &bx.centre);
+        if let Some(a) = near.update(&state.y, &cell, known, s, &mut z) {
             return Ok(Some((Identified::Known(a), k)));
         }
+        streak.push(cell);
         points.push(state.y.clone());
     }
     let ppv = range.min.iter().zip(&range.max).map(|(a, b)| b - a).collect();
-    Ok(Some((Identified::New(Candidate { points, ppv }), k)))
+    Ok(Some((Identified::New(Candidate { points, ppv, cells: streak.into_iter().collect() }), k)))
 }
 
 // ---- One parameter value.
@@ -943,16 +978,21 @@ pub fn basins_at<F: BasinFamily>(
             let a = match outcome {
                 Identified::Known(a) => Some(a),
                 Identified::New(c) => {
-                    // a duplicate of an attractor found earlier in this batch?
-                    let tail = &c.points[c.points.len().saturating_sub(s.consecutive_near as usize)..];
+                    // a duplicate of an attractor found earlier in this batch: at least half of its
+                    // recorded points in that attractor's neighbourhood
                     let dup = (first_new..found.len()).find(|&b| {
-                        tail.iter().all(|y| {
-                            let z: Vec<f64> = s.projection.iter().map(|&c| y[c]).collect();
-                            found[b].known.near(&z, &s.near_tolerance)
-                        })
+                        let inside = c
+                            .points
+                            .iter()
+                            .filter(|y| {
+                                let z: Vec<f64> = s.projection.iter().map(|&c| y[c]).collect();
+                                found[b].known.near(&z, &cell_of(y, s, &bx.centre), &s.near_tolerance)
+                            })
+                            .count();
+                        2 * inside >= c.points.len()
                     });
                     Some(dup.unwrap_or_else(|| {
-                        let known = Known::of(&c.points, &s.projection, &s.near_tolerance);
+                        let known = Known::of(&c.points, &c.cells, s, &bx.centre);
                         found.push(Found {
                             candidate: c,
                             record: None,
@@ -999,7 +1039,7 @@ pub fn basins_at<F: BasinFamily>(
             for (j, r) in records.into_iter().enumerate() {
                 let Some(rec) = r? else { return Ok(Completion::Interrupted) };
                 let f = &mut found[first_new + j];
-                f.known = Known::of(&rec.section, &s.projection, &s.near_tolerance);
+                f.known = Known::of(&rec.section, &f.candidate.cells, s, &bx.centre);
                 f.record = Some(rec);
                 classified += 1;
             }
@@ -1195,11 +1235,20 @@ mod tests {
     }
 
     #[test]
-    fn the_neighbourhood_is_per_coordinate() {
-        let k = Known::of(&[vec![0.0, 0.0, 9.0], vec![1.0, 1.0, 9.0]], &[0, 1], &[0.1, 0.2]);
-        assert!(k.near(&[0.05, -0.15], &[0.1, 0.2]));
-        assert!(k.near(&[1.09, 1.19], &[0.1, 0.2]));
-        assert!(!k.near(&[0.15, 0.0], &[0.1, 0.2]));
-        assert!(!k.near(&[0.5, 0.5], &[0.1, 0.2]), "between the points is not near either");
+    fn the_neighbourhood_is_per_coordinate_or_a_recorded_cell() {
+        let stab = StabilityOptions::single(10, None, 8);
+        let mut s = BasinSettings::new(1, vec![0, 1], vec![1.0, 1.0], stab);
+        s.near_tolerance = vec![0.1, 0.2];
+        let centre = [0.0, 0.0, 0.0];
+        let section = [vec![0.0, 0.0, 9.0], vec![1.0, 1.0, 9.0]];
+        // a cell the discovery kept returning to: [3, 4) × [3, 4)
+        let k = Known::of(&section, &HashSet::from([vec![3, 3]]), &s, &centre);
+        let near = |z: [f64; 2]| k.near(&z, &cell_of(&[z[0], z[1], 0.0], &s, &centre), &s.near_tolerance);
+        assert!(near([0.05, -0.15]), "within the tolerance, in another cell");
+        assert!(near([1.09, 1.19]));
+        assert!(!near([-0.15, -0.5]), "beyond the x tolerance, outside the points' cells");
+        assert!(near([0.95, 0.05]), "in the cell of a point");
+        assert!(near([3.01, 3.99]), "in the cell of a recorded point");
+        assert!(!near([2.5, 2.5]), "between them is near none");
     }
 }
