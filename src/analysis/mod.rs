@@ -8,6 +8,8 @@
 //!   (1980) 9–30; seed §3.1, Eqs. (24)–(34)) for flows and for discrete maps;
 //! - [`floquet`]: monodromy matrices (seed §3.2, Eqs. (35)–(36)), multipliers and their classification;
 //! - [`shooting`]: periodic orbits of period `nT` by damped Newton shooting, with Floquet multipliers;
+//! - [`branch`]: pseudo-arclength continuation of those orbits in a parameter, bifurcations located along
+//!   the branch, branch switching at period doublings;
 //! - [`poincare`]: stroboscopic and hyperplane Poincaré sections as integration observers;
 //! - [`classify`]: motion classification (period-n, quasi-periodic, chaotic) from section points;
 //! - [`spectrum`]: peak-to-peak values, FFT (Cooley–Tukey radix-2 + Bluestein) and amplitude spectra;
@@ -17,6 +19,7 @@
 //! Nothing here names a particular model: every function takes an `OdeSystem`/`Jacobian` implementation.
 //! Times and rates are in the system's own time unit; callers convert (e.g. multiply by ωn for 1/s).
 
+pub mod branch;
 pub mod classify;
 pub mod floquet;
 pub mod lyapunov;
@@ -27,6 +30,11 @@ pub mod shooting;
 pub mod spectrum;
 pub mod tangent;
 
+pub use branch::{
+    Advance, Bifurcation, BifurcationType, Branch, BranchError, BranchOrigin, BranchPoint, BranchSettings,
+    BranchStop, ContinuationState, Heading, ParameterFamily, TestFunctions, advance, follow_branches,
+    run_branch, start_branch, switch_at_period_doubling,
+};
 pub use classify::{ClassifySettings, LambdaEstimate, MotionReport, classify_motion};
 pub use floquet::{Monodromy, MultiplierOptions, Multipliers, Stability, classify_multipliers, monodromy};
 pub use lyapunov::{
