@@ -606,3 +606,96 @@ fn a_circle_of_orbits_closes_on_itself_with_folds_at_plus_and_minus_one() {
     println!("arclength {length:.5} vs ellipse circumference {ellipse:.5}");
     assert!((length - ellipse).abs() < 0.02 * ellipse);
 }
+
+/// z' = (μ + iω)z − |z|²z + F e^{iΩt} (μ 1, ω 1, F 0.6) in real form, parameter Ω. In the rotating frame
+/// w = z e^{−iΩt}, w' = (μ + iν)w − |w|²w + F with ν = ω − Ω is autonomous: its equilibria are the
+/// period-2π/Ω orbits, and since e^{iΩT} = 1 their monodromy is exp(J_w T). J_w has the eigenvalues
+/// μ − 2ρ ± √(ρ² − ν²), ρ = |w|²; they cross the imaginary axis as a complex pair at ρ = μ/2 where the
+/// equilibrium condition ρ((μ − ρ)² + ν²) = F² gives ν² = 2F²/μ − μ²/4 = 0.47: a Neimark–Sacker point at
+/// Ω = 1 + √0.47, with multipliers exp(±i√(ν² − ρ²) T). For ν² > 1/3 the equilibrium is unique (no folds).
+#[derive(Clone, Copy)]
+struct RotatingForcedStuartLandau {
+    omega_f: f64,
+}
+
+impl OdeSystem for RotatingForcedStuartLandau {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], d: &mut [f64]) -> Result<(), EvalError> {
+        let r2 = y[0] * y[0] + y[1] * y[1];
+        let (s, c) = (self.omega_f * t).sin_cos();
+        d[0] = y[0] - y[1] - r2 * y[0] + 0.6 * c;
+        d[1] = y[0] + y[1] - r2 * y[1] + 0.6 * s;
+        Ok(())
+    }
+}
+
+impl Jacobian for RotatingForcedStuartLandau {
+    fn jacobian(&mut self, _t: f64, y: &[f64], j: &mut [f64]) -> Result<(), EvalError> {
+        let (x, v) = (y[0], y[1]);
+        j.copy_from_slice(&[
+            1.0 - 3.0 * x * x - v * v,
+            -1.0 - 2.0 * x * v,
+            1.0 - 2.0 * x * v,
+            1.0 - x * x - 3.0 * v * v,
+        ]);
+        Ok(())
+    }
+}
+
+struct StuartLandauOmega;
+
+impl ParameterFamily for StuartLandauOmega {
+    type System = RotatingForcedStuartLandau;
+    fn system(&self, omega_f: f64) -> RotatingForcedStuartLandau {
+        RotatingForcedStuartLandau { omega_f }
+    }
+    fn period(&self, omega_f: f64) -> f64 {
+        TAU / omega_f
+    }
+}
+
+#[test]
+fn the_entrained_orbit_of_a_forced_stuart_landau_oscillator_loses_stability_at_the_closed_form_neimark_sacker_point()
+ {
+    let (nu2, rho) = (0.47f64, 0.5f64);
+    let omega_ns = 1.0 + nu2.sqrt();
+    let angle = (nu2 - rho * rho).sqrt() * TAU / omega_ns;
+    let mut settings = BranchSettings::new(1.6, 2.2, 256);
+    settings.locate_tol = 1e-9;
+    let y = transient(&StuartLandauOmega, 1.6, &[1.0, 0.0], 100);
+    let mut state = start_branch(&StuartLandauOmega, &y, 1.6, 1, &settings).unwrap();
+    let mut branch = Branch::from_state(&state, None);
+    run_branch(&StuartLandauOmega, &mut state, &settings, &mut branch).unwrap();
+    println!(
+        "{} points, stop {:?}, bifurcations {:?}",
+        branch.points.len(),
+        branch.stop,
+        branch.bifurcations.iter().map(|b| (b.kind, b.p, b.critical.clone())).collect::<Vec<_>>()
+    );
+    assert_eq!(branch.stop, BranchStop::RangeEnd);
+    let kinds: Vec<_> = branch.bifurcations.iter().map(|b| b.kind).collect();
+    assert_eq!(kinds, [BifurcationType::NeimarkSacker]);
+    let ns = &branch.bifurcations[0];
+    let [re, im] = ns.critical[0];
+    let (modulus, arg) = (re.hypot(im), im.atan2(re));
+    println!(
+        "Neimark–Sacker at Ω = {:.9} vs 1 + √0.47 = {omega_ns:.9} (Δ {:.1e}); |μ| = {modulus:.9}, arg μ = {arg:.7} vs {angle:.7}",
+        ns.p,
+        ns.p - omega_ns
+    );
+    assert!((ns.p - omega_ns).abs() < 1e-6, "{} vs {omega_ns}", ns.p);
+    assert!((modulus - 1.0).abs() < 1e-6 && (arg - angle).abs() < 1e-5);
+    assert_eq!(ns.critical[1], [re, -im], "the pair");
+    // a complex eigenvector, unit length
+    let len: f64 = ns.eigenvector_re.iter().chain(&ns.eigenvector_im).map(|v| v * v).sum::<f64>().sqrt();
+    assert!((len - 1.0).abs() < 1e-12 && ns.eigenvector_im.iter().any(|v| v.abs() > 1e-3));
+    // stable before it, a complex pair outside the unit circle after it; the orbit is on the circle |z|² = ρ(Ω)
+    for p in &branch.points {
+        assert_eq!(p.stable, p.p < ns.p, "Ω = {}: {:?}", p.p, p.multipliers);
+        let r2 = p.y0[0] * p.y0[0] + p.y0[1] * p.y0[1];
+        let nu = 1.0 - p.p;
+        assert!((r2 * ((1.0 - r2).powi(2) + nu * nu) - 0.36).abs() < 1e-6, "Ω = {}: ρ = {r2}", p.p);
+    }
+}

@@ -1169,3 +1169,68 @@ pub fn follow_branches<F: ParameterFamily + ?Sized>(
     }
     Ok(branches)
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    fn c(re: f64, im: f64) -> Complex<f64> {
+        Complex::new(re, im)
+    }
+
+    /// The test functions have the sign of `det(M − I)`, `det(M + I)` and the bialternate product, and the
+    /// size of the factor nearest zero.
+    #[test]
+    fn test_functions_have_the_sign_of_the_products_and_the_size_of_the_nearest_factor() {
+        // one real multiplier beyond +1: det(M − I) = (2 − 1)(0.5 − 1) < 0
+        let t = TestFunctions::of(&[c(2.0, 0.0), c(0.5, 0.0)]);
+        assert_eq!((t.plus_one, t.minus_one, t.neimark_sacker), (-0.5, 1.5, 0.0));
+        // beyond −1: det(M + I) = (−1.5 + 1)(0.2 + 1) < 0
+        let t = TestFunctions::of(&[c(-1.5, 0.0), c(0.2, 0.0)]);
+        assert!((t.minus_one + 0.5).abs() < 1e-15 && t.plus_one > 0.0);
+        // a complex pair inside and outside the unit circle: μμ̄ − 1 changes sign, the others do not
+        let (inside, outside) = (0.9 * c(0.6, 0.8), 1.1 * c(0.6, 0.8));
+        let a = TestFunctions::of(&[inside, inside.conj(), c(0.1, 0.0)]);
+        let b = TestFunctions::of(&[outside, outside.conj(), c(0.1, 0.0)]);
+        assert!(a.neimark_sacker < 0.0 && b.neimark_sacker > 0.0, "{a:?} {b:?}");
+        assert!((a.neimark_sacker + 0.19).abs() < 1e-12 && (b.neimark_sacker - 0.21).abs() < 1e-12);
+        // det(M − I) = |μ − 1|²(0.1 − 1) < 0 on both sides, det(M + I) > 0
+        assert!(a.plus_one < 0.0 && b.plus_one < 0.0 && a.minus_one > 0.0 && b.minus_one > 0.0);
+        // a one-dimensional system has no pairs: the empty product
+        assert_eq!(TestFunctions::of(&[c(0.3, 0.0)]).neimark_sacker, 1.0);
+    }
+
+    #[test]
+    fn settings_errors_name_the_field() {
+        let mut s = BranchSettings::new(1.0, 2.0, 100);
+        assert!(s.validate().is_ok());
+        s.ds = 10.0;
+        let e = s.validate().unwrap_err();
+        assert!(
+            matches!(e, AnalysisError::InvalidSetting { field: "ds", value, .. } if value == 10.0),
+            "{e}"
+        );
+        let e = BranchSettings::new(2.0, 1.0, 100).validate().unwrap_err();
+        assert!(matches!(e, AnalysisError::InvalidSetting { field: "hi", .. }), "{e}");
+        let e = BranchSettings::new(1.0, 2.0, 0).validate().unwrap_err();
+        assert!(matches!(e, AnalysisError::InvalidSetting { field: "steps_per_period", .. }), "{e}");
+    }
+
+    /// The eigenvector of a known matrix, for a real and a complex eigenvalue.
+    #[test]
+    fn eigenvectors_of_a_known_matrix() {
+        // [[0, 1], [−1, 0]] has ±i with eigenvectors (1, ±i)/√2 (rotated so the largest component is real)
+        let m = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]);
+        let (re, im) = eigenvector(&m, c(0.0, 1.0));
+        let v = [c(re[0], im[0]), c(re[1], im[1])];
+        let r = [m[(0, 0)] * v[0] + m[(0, 1)] * v[1], m[(1, 0)] * v[0] + m[(1, 1)] * v[1]];
+        for k in 0..2 {
+            assert!((r[k] - c(0.0, 1.0) * v[k]).norm() < 1e-12, "{r:?} vs i·{v:?}");
+        }
+        let m = DMatrix::from_row_slice(2, 2, &[-1.0, 3.0, 0.0, 0.5]);
+        let (re, im) = eigenvector(&m, c(-1.0, 0.0));
+        assert_eq!(im, [0.0, 0.0]);
+        assert!((re[0] - 1.0).abs() < 1e-12 && re[1].abs() < 1e-12, "{re:?}");
+    }
+}
