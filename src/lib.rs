@@ -8,7 +8,7 @@
 //! |---|---|
 //! | [`vocab`] | the shared words: one enum per concept (motion class, sweep direction, damper kind) |
 //! | [`integrate`], [`sfd`] | ODE problems and steppers (RK4, Dormand–Prince) with one driver loop; the squeeze-film Reynolds FEM |
-//! | [`analysis`] | generic dynamics: tangent systems, Lyapunov spectra (QR), Floquet multipliers, shooting, Poincaré sections, spectra, reference systems |
+//! | [`analysis`] | generic dynamics: tangent systems, Lyapunov spectra (QR), Floquet multipliers, shooting, bifurcation branches (arclength continuation), Poincaré sections, spectra, reference systems |
 //! | [`model`] | the 8-DOF gear model (seed §2.2 with its corrections) on top of `integrate` and `sfd` |
 //! | [`record`] | the MCAP recording: message types mirroring `schemas/`, writer, streaming and recovering readers |
 //! | [`config`] | the only TOML-aware code: presets and validated run configurations |

@@ -1010,9 +1010,8 @@ fn locate<F: ParameterFamily + ?Sized>(
     let Some(tr) = chosen else { return Ok(None) };
     let d = tr.c.x.len() - 1;
     let tangent = bordered_tangent(&tr.c.ev, step.tau, step.wy).unwrap_or_else(|| step.tau.to_vec());
-    let (y0, p, sigma, values, tangent) =
-        (tr.c.x[..d].to_vec(), tr.c.x[d], tr.sigma, tr.mu.values.clone(), (tangent, tr.c.ev.mono.phi));
-    let (tangent, phi) = tangent;
+    let (y0, p, sigma) = (tr.c.x[..d].to_vec(), tr.c.x[d], tr.sigma);
+    let (values, phi) = (tr.mu.values, tr.c.ev.mono.phi);
     let one = Complex::new(1.0, 0.0);
     let nearest = |target: Complex<f64>| {
         values.iter().copied().min_by(|x, y| (x - target).norm().total_cmp(&(y - target).norm()))
