@@ -62,6 +62,7 @@ fn stability(lyapunov: bool) -> StabilityOptions {
             max_periods: 100,
             agreement: 0.1,
             history_points: 50,
+            certify_max_modulus: None,
         }),
         max_period: 8,
         rule: ClassRule {
