@@ -144,6 +144,11 @@ pub fn read(path: &Path, opts: &PlotOptions) -> Result<PlotInput, AnalyzeError> 
             if ids.contains(&c.id()) {
                 chosen.push(c.clone());
             }
+            // this pass only picks the chosen cases: the others' results are the first pass's, so they
+            // need not be held a second time
+            c.poincare = None;
+            c.floquet = Vec::new();
+            c.lyapunov = None;
             Ok(())
         })?;
     }
