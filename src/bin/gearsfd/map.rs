@@ -51,7 +51,7 @@ pub struct MapArgs {
     /// Worker threads (default: the available cores).
     #[arg(long, allow_negative_numbers = true)]
     pub threads: Option<i64>,
-    /// No Lyapunov exponents (a quick map: no λ1 grid).
+    /// No Lyapunov exponents (`[study] lyapunov = "never"`: a quick map, no λ1 grid).
     #[arg(long)]
     pub no_lyapunov: bool,
     /// Run although `mesh.damping_in_backlash = false` makes the vector field discontinuous (shooting,

@@ -39,7 +39,7 @@ pub struct SweepArgs {
     /// Worker threads (default: the available cores).
     #[arg(long, allow_negative_numbers = true)]
     pub threads: Option<i64>,
-    /// No Lyapunov exponents (a quick diagram).
+    /// No Lyapunov exponents (`[study] lyapunov = "never"`: a quick diagram).
     #[arg(long)]
     pub no_lyapunov: bool,
     /// Run although `mesh.damping_in_backlash = false` makes the vector field discontinuous (shooting,
