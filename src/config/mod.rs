@@ -1092,7 +1092,8 @@ fn to_toml_string(t: &ConfigToml) -> String {
     format!(
         "# gearsfd run configuration (SI units; the unit is in every key). Each key's comment gives its\n\
          # allowed range; a value outside it is refused with the key, the value and the range.\n\
-         # Default set: the documented proposal of docs/parameters.md, not the seed paper's missing tables.\n{}",
+         # Presets: `default` is the documented proposal of docs/parameters.md (the seed paper's tables are\n\
+         # missing); `as_printed` and `rich` change the keys listed there.\n{}",
         keys::annotate(&body)
     )
 }

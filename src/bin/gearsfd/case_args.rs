@@ -9,10 +9,13 @@ use std::path::{Path, PathBuf};
 /// Configuration: a file or an embedded preset.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ConfigArgs {
-    /// Run configuration (TOML); default: the embedded set (`gearsfd params`).
+    /// Run configuration (TOML); default: the command's preset (`rich` for `study` and `map`, `default`
+    /// for the others).
     #[arg(long, conflicts_with = "preset")]
     pub config: Option<PathBuf>,
-    /// Embedded preset (`gearsfd params --preset NAME` prints it): default, as_printed.
+    /// Embedded preset (`gearsfd params --preset NAME` prints it): default (the documented set),
+    /// as_printed (the seed's printed Eq. (8) signs), rich (a searched set with the seed's chaotic and
+    /// bistable ranges; the default of `study` and `map`).
     #[arg(long)]
     pub preset: Option<String>,
 }
