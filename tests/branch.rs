@@ -13,7 +13,7 @@ use gearsfd::analysis::branch::{
     Advance, BifurcationType, Branch, BranchPoint, BranchSettings, BranchStop, ContinuationState, Heading,
     ParameterFamily, advance, follow_branches, run_branch, start_branch,
 };
-use gearsfd::analysis::reference::Duffing;
+use gearsfd::analysis::reference::{Duffing, MathieuDuffing};
 use gearsfd::analysis::{Integrator, monodromy};
 use gearsfd::integrate::{EvalError, Jacobian, Limits, OdeSystem, Rk4, State, integrate};
 use nalgebra::{DMatrix, DVector};
@@ -31,40 +31,6 @@ impl ParameterFamily for DuffingOmega {
     }
     fn period(&self, omega: f64) -> f64 {
         TAU / omega
-    }
-}
-
-/// x'' + 2ζx' + (δ + ε cos t)x + c x³ = 0, period 2π, parameter δ.
-#[derive(Clone, Copy)]
-struct MathieuDuffing {
-    delta: f64,
-    epsilon: f64,
-    zeta: f64,
-    cubic: f64,
-}
-
-impl OdeSystem for MathieuDuffing {
-    fn dim(&self) -> usize {
-        2
-    }
-    fn rhs(&mut self, t: f64, y: &[f64], d: &mut [f64]) -> Result<(), EvalError> {
-        d[0] = y[1];
-        d[1] = -2.0 * self.zeta * y[1]
-            - (self.delta + self.epsilon * t.cos()) * y[0]
-            - self.cubic * y[0].powi(3);
-        Ok(())
-    }
-}
-
-impl Jacobian for MathieuDuffing {
-    fn jacobian(&mut self, t: f64, y: &[f64], j: &mut [f64]) -> Result<(), EvalError> {
-        j.copy_from_slice(&[
-            0.0,
-            1.0,
-            -(self.delta + self.epsilon * t.cos()) - 3.0 * self.cubic * y[0] * y[0],
-            -2.0 * self.zeta,
-        ]);
-        Ok(())
     }
 }
 

@@ -4,7 +4,7 @@
 //! real exponents singly — within max(2 × spread, 2 %) at 300 + 300 periods and within 1 % at 2000 + 2000.
 //! A point that is not certified (unsettled window, |μ|max above the bound) still gets the QR spectrum.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
-use gearsfd::analysis::reference::Duffing;
+use gearsfd::analysis::reference::{Duffing, MathieuDuffing};
 use gearsfd::analysis::{ClassifySettings, Integrator, Multipliers, Stability};
 use gearsfd::case::stability::{
     CERTIFY_RETURN_TOL, Exponents, LyapunovOptions, PointStability, StabilityOptions, SystemSettings,
@@ -12,42 +12,9 @@ use gearsfd::case::stability::{
 };
 use gearsfd::case::{CaseSpec, Completion, Interrupt, NoSink, Setup, run_case};
 use gearsfd::config::RunConfig;
-use gearsfd::integrate::{EvalError, Jacobian, Limits, OdeSystem};
+use gearsfd::integrate::{Jacobian, Limits, OdeSystem};
 use gearsfd::results::class::ClassRule;
 use gearsfd::vocab::{DamperKind, ExponentMethod};
-
-/// The Mathieu–Duffing oscillator x'' + 2ζx' + (δ + ε cos t)x + x³ = F cos t (period 2π).
-#[derive(Clone, Copy)]
-struct MathieuDuffing {
-    delta: f64,
-    epsilon: f64,
-    zeta: f64,
-    force: f64,
-}
-
-impl OdeSystem for MathieuDuffing {
-    fn dim(&self) -> usize {
-        2
-    }
-    fn rhs(&mut self, t: f64, y: &[f64], d: &mut [f64]) -> Result<(), EvalError> {
-        d[0] = y[1];
-        d[1] = -2.0 * self.zeta * y[1] - (self.delta + self.epsilon * t.cos()) * y[0] - y[0].powi(3)
-            + self.force * t.cos();
-        Ok(())
-    }
-}
-
-impl Jacobian for MathieuDuffing {
-    fn jacobian(&mut self, t: f64, y: &[f64], j: &mut [f64]) -> Result<(), EvalError> {
-        j.copy_from_slice(&[
-            0.0,
-            1.0,
-            -(self.delta + self.epsilon * t.cos()) - 3.0 * y[0] * y[0],
-            -2.0 * self.zeta,
-        ]);
-        Ok(())
-    }
-}
 
 const STEPS: u32 = 200;
 
@@ -62,7 +29,7 @@ fn strobe<S: OdeSystem>(
 ) -> Vec<Vec<f64>> {
     let n = y0.len();
     let h = period / f64::from(STEPS);
-    let (mut y, mut t) = (y0.to_vec(), 0.0);
+    let mut y = y0.to_vec();
     let mut out = Vec::new();
     let (mut k1, mut k2, mut k3, mut k4, mut tmp) =
         (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
@@ -86,12 +53,10 @@ fn strobe<S: OdeSystem>(
                 y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
             }
         }
-        t = (p + 1) as f64 * period;
         if p >= transient {
             out.push(y.clone());
         }
     }
-    let _ = t;
     out
 }
 
@@ -177,7 +142,7 @@ fn floquet_derived_exponents_equal_the_qr_spectrum_on_duffing_and_mathieu_duffin
     let mut real = 0;
     // inside the first instability tongue (δ* ≈ 0.34 at ε 0.2): the trivial solution has doubled into a
     // stable period-2 orbit
-    let md = MathieuDuffing { delta: 0.25, epsilon: 0.2, zeta: 0.02, force: 0.0 };
+    let md = MathieuDuffing { delta: 0.25, epsilon: 0.2, zeta: 0.02, cubic: 1.0 };
     for (name, zeta) in [
         ("duffing Ω 1.0", 0.05),
         ("duffing Ω 2.0", 0.05),

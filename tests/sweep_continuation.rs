@@ -2,11 +2,11 @@
 //! oscillator's jumps and folds, and the period doubling of a Mathieu–Duffing oscillator at the boundary of
 //! the first instability tongue.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
-use gearsfd::analysis::reference::Duffing;
+use gearsfd::analysis::reference::{Duffing, MathieuDuffing as RefMathieuDuffing};
 use gearsfd::analysis::{ClassifySettings, Integrator, MultiplierOptions, Multipliers, monodromy};
 use gearsfd::case::stability::{LyapunovOptions, StabilityOptions};
 use gearsfd::case::{Interrupt, TransientSpec};
-use gearsfd::integrate::{EvalError, Jacobian, Limits, OdeSystem};
+use gearsfd::integrate::Limits;
 use gearsfd::record::BifurcationKind;
 use gearsfd::results::class::ClassRule;
 use gearsfd::results::point::PointSummary;
@@ -216,43 +216,10 @@ struct MathieuDuffing {
     zeta: f64,
 }
 
-#[derive(Clone, Copy)]
-struct MdSystem {
-    delta: f64,
-    epsilon: f64,
-    zeta: f64,
-    cubic: f64,
-}
-
-impl OdeSystem for MdSystem {
-    fn dim(&self) -> usize {
-        2
-    }
-    fn rhs(&mut self, t: f64, y: &[f64], d: &mut [f64]) -> Result<(), EvalError> {
-        d[0] = y[1];
-        d[1] = -2.0 * self.zeta * y[1]
-            - (self.delta + self.epsilon * t.cos()) * y[0]
-            - self.cubic * y[0].powi(3);
-        Ok(())
-    }
-}
-
-impl Jacobian for MdSystem {
-    fn jacobian(&mut self, t: f64, y: &[f64], j: &mut [f64]) -> Result<(), EvalError> {
-        j.copy_from_slice(&[
-            0.0,
-            1.0,
-            -(self.delta + self.epsilon * t.cos()) - 3.0 * self.cubic * y[0] * y[0],
-            -2.0 * self.zeta,
-        ]);
-        Ok(())
-    }
-}
-
 impl Parametrised for MathieuDuffing {
-    type System = MdSystem;
-    fn system(&self, delta: f64) -> MdSystem {
-        MdSystem { delta, epsilon: self.epsilon, zeta: self.zeta, cubic: 1.0 }
+    type System = RefMathieuDuffing;
+    fn system(&self, delta: f64) -> RefMathieuDuffing {
+        RefMathieuDuffing { delta, epsilon: self.epsilon, zeta: self.zeta, cubic: 1.0 }
     }
     fn period(&self, _: f64) -> f64 {
         std::f64::consts::TAU
@@ -272,7 +239,7 @@ impl Parametrised for MathieuDuffing {
 /// has the multiplier −1, tr M = −(1 + det M), found by bisection.
 fn tongue_boundary(epsilon: f64, zeta: f64) -> f64 {
     let g = |delta: f64| {
-        let mut s = MdSystem { delta, epsilon, zeta, cubic: 0.0 };
+        let mut s = RefMathieuDuffing { delta, epsilon, zeta, cubic: 0.0 };
         let m = monodromy(
             &mut s,
             0.0,
@@ -327,7 +294,7 @@ fn period_doubling_of_the_mathieu_duffing_oscillator_at_the_tongue_boundary() {
     );
     assert!(e.critical.0 < -1.0 && e.critical.1 == 0.0, "critical multiplier {:?}", e.critical);
     // the linear monodromy at the boundary has the multiplier −1
-    let mut s = MdSystem { delta: boundary, epsilon, zeta, cubic: 0.0 };
+    let mut s = RefMathieuDuffing { delta: boundary, epsilon, zeta, cubic: 0.0 };
     let m = monodromy(
         &mut s,
         0.0,

@@ -213,6 +213,47 @@ impl Jacobian for Mathieu {
     }
 }
 
+/// The Mathieu–Duffing oscillator `x'' + 2ζx' + (δ + ε cos t)x + c x³ = 0`, state `(x, x')`, period 2π:
+/// the damped Mathieu equation ([`Mathieu`], `c = 0`) with a cubic stiffness, whose trivial orbit loses
+/// stability at the boundaries of the instability tongues (period doubling at the first, branch points at
+/// the second) and whose doubled orbit the cubic term bounds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MathieuDuffing {
+    /// δ.
+    pub delta: f64,
+    /// ε.
+    pub epsilon: f64,
+    /// ζ.
+    pub zeta: f64,
+    /// c (0: the linear Mathieu equation).
+    pub cubic: f64,
+}
+
+impl OdeSystem for MathieuDuffing {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], d: &mut [f64]) -> Result<(), EvalError> {
+        d[0] = y[1];
+        d[1] = -2.0 * self.zeta * y[1]
+            - (self.delta + self.epsilon * t.cos()) * y[0]
+            - self.cubic * y[0].powi(3);
+        Ok(())
+    }
+}
+
+impl Jacobian for MathieuDuffing {
+    fn jacobian(&mut self, t: f64, y: &[f64], j: &mut [f64]) -> Result<(), EvalError> {
+        j.copy_from_slice(&[
+            0.0,
+            1.0,
+            -(self.delta + self.epsilon * t.cos()) - 3.0 * self.cubic * y[0] * y[0],
+            -2.0 * self.zeta,
+        ]);
+        Ok(())
+    }
+}
+
 /// The Stuart–Landau oscillator in Cartesian form, `z' = (μ + iω) z − |z|² z` (`r' = r(μ − r²)`, `θ' = ω`),
 /// optionally forced: `x' += F cos(Ω t)`. Unforced, the limit cycle `r = √μ` has period `2π/ω`.
 #[derive(Debug, Clone, Copy, PartialEq)]
